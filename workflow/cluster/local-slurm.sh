@@ -29,6 +29,7 @@ MUNGE_SOCK=/run/munge/munge.socket.2
 PACKAGES=(munge mariadb-server slurmdbd slurmctld slurmd slurm-client)
 # Stop order; start order is the reverse.
 DAEMONS=(slurmd slurmctld slurmdbd mariadbd munged)
+STARTED=0
 
 say() { printf 'local-slurm: %s\n' "$*"; }
 die() { printf 'local-slurm: ERROR: %s\n' "$*" >&2; exit 1; }
@@ -252,6 +253,7 @@ start_munged() {
     record_from_pidfile munged /run/munge/munged.pid /var/log/munge/munged.log
     wait_for "$TIMEOUT" munge_ok || die_log "munged runs but munge/unmunge fails" /var/log/munge/munged.log
     say "munged started (pid $(recorded_pid munged))"
+    STARTED=$((STARTED + 1))
 }
 
 mysql_ok() { mariadb-admin --socket="$MYSQL_SOCK" ping; }
@@ -277,6 +279,7 @@ start_mariadb() {
     record_from_pidfile mariadbd /run/mysqld/mysqld.pid "$log"
     wait_for "$TIMEOUT" mysql_ok || die_log "mariadbd does not answer on $MYSQL_SOCK" "$log"
     say "mariadbd started (pid $(recorded_pid mariadbd))"
+    STARTED=$((STARTED + 1))
 }
 
 setup_database() {
@@ -302,12 +305,27 @@ start_slurm_daemon() {
     "$@" >>"$LOG_DIR/$name.start.log" 2>&1 || die_log "$name failed to start" "$log"
     record_from_pidfile "$name" "$pidfile" "$log"
     say "$name started (pid $(recorded_pid "$name"))"
+    STARTED=$((STARTED + 1))
 }
 
 node_idle() {
     local st
     st="$(sinfo -h -N -n "$NODE" -o %T 2>/dev/null | head -n 1)"
     [[ "$st" == idle || "$st" == mixed || "$st" == allocated ]]
+}
+
+# wait_ready CMD...: like wait_for with TIMEOUT, but fail at once, naming the daemon and its log,
+# if a slurm daemon this script started has exited meanwhile.
+wait_ready() {
+    local end=$((SECONDS + TIMEOUT)) d
+    until "$@" >/dev/null 2>&1; do
+        for d in slurmdbd slurmctld slurmd; do
+            [[ -z "$(recorded_pid "$d")" ]] || ours_running "$d" \
+                || die_log "$d (pid $(recorded_pid "$d")) exited during start" "$LOG_DIR/$d.log"
+        done
+        ((SECONDS < end)) || return 1
+        sleep 0.25
+    done
 }
 
 cmd_start() {
@@ -324,12 +342,14 @@ cmd_start() {
         || die_log "slurmdbd does not answer (sacctmgr show cluster)" "$LOG_DIR/slurmdbd.log"
     start_slurm_daemon slurmctld /run/slurm/slurmctld.pid slurmctld
     start_slurm_daemon slurmd /run/slurm/slurmd.pid slurmd -N "$NODE"
-    wait_for "$TIMEOUT" node_idle \
+    wait_ready node_idle \
         || die_log "node $NODE not idle after ${TIMEOUT}s: $(sinfo -h -N -o '%N %T %E' 2>&1 | head -n 3)" \
             "$LOG_DIR/slurmctld.log"
-    wait_for "$TIMEOUT" sacct -n -X \
+    wait_ready sacct -n -X \
         || die_log "sacct does not answer after ${TIMEOUT}s" "$LOG_DIR/slurmdbd.log"
-    say "ready in $((SECONDS - t0)) s: cluster $CLUSTER, node $NODE idle, partition debug (logs: $LOG_DIR)"
+    local how="ready in $((SECONDS - t0)) s"
+    ((STARTED)) || how="already running"
+    say "$how: cluster $CLUSTER, node $NODE idle, partition debug (logs: $LOG_DIR)"
 }
 
 # stop_one NAME: TERM the recorded PID if it still is NAME, wait ~10 s, then KILL that PID only.
@@ -342,7 +362,7 @@ stop_one() {
         rm -f "$PID_DIR/$name.pid"
         return 0
     fi
-    kill -TERM "$pid" 2>/dev/null || true
+    kill -TERM "$pid" 2>/dev/null || die "cannot signal $name (pid $pid): not root? (try: sudo $0 stop)"
     for ((i = 0; i < 50; i++)); do
         pid_alive "$pid" "$name" || break
         sleep 0.2
@@ -369,7 +389,6 @@ cmd_stop() {
         say "nothing to stop (no pid files in $PID_DIR)"
         return 0
     fi
-    need_root stop
     for d in "${DAEMONS[@]}"; do
         stop_one "$d"
     done
