@@ -1,0 +1,308 @@
+"""Validated parameters of a packing and of a run.
+
+Every parameter is SI (m, s, kg per unit depth, N per unit depth) unless its name says otherwise
+(``_deg`` for degrees, ``_d`` for multiples of the mean diameter d). Parameters are built from
+plain dictionaries (YAML / JSON / CLI) by :func:`geometry_from_dict` and :func:`run_from_dict`,
+which refuse unknown keys and out-of-range values with a :class:`ConfigError` naming the key,
+before anything is computed or written.
+
+Two choices the paper leaves open (NOTES.md, errata 2 and 4) are parameters here:
+
+``rupture_length_basis``
+    ``"diameter"`` (default): ℓ_r = k_r (r_i + r_j), k_r times the mean *diameter* of the pair,
+    consistent with d meaning the mean diameter everywhere else in the paper;
+    ``"radius"``: ℓ_r = k_r (r_i + r_j)/2, the literal reading of Sec. II.
+``friction_threshold``
+    ``"normal"`` (default): |T| ≤ μ max(N, 0), the plain Coulomb graph of Fig. 1(b): a contact
+    under tension (N < 0, possible only while bonded) carries no friction;
+    ``"shifted"``: |T| ≤ μ (N + F_c), the Coulomb cone shifted with the Signorini graph.
+"""
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+from dataclasses import dataclass, field, fields
+from typing import Any, Mapping
+
+
+class ConfigError(ValueError):
+    """A parameter is missing, unknown, or out of range. The message names it."""
+
+
+def _check(cond: bool, key: str, msg: str) -> None:
+    if not cond:
+        raise ConfigError(f"invalid parameter '{key}': {msg}")
+
+
+def _from_dict(cls, data: Mapping[str, Any] | None, where: str):
+    data = dict(data or {})
+    known = {f.name: f for f in fields(cls)}
+    unknown = sorted(set(data) - set(known))
+    if unknown:
+        raise ConfigError(
+            f"unknown parameter(s) in {where}: {', '.join(unknown)} "
+            f"(known: {', '.join(sorted(known))})"
+        )
+    kwargs = {}
+    for name, value in data.items():
+        default = known[name].default
+        if isinstance(default, bool):
+            if not isinstance(value, bool):
+                raise ConfigError(f"invalid parameter '{name}': expected true/false, got {value!r}")
+        elif isinstance(default, int) and not isinstance(default, bool):
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or int(value) != value:
+                raise ConfigError(f"invalid parameter '{name}': expected an integer, got {value!r}")
+            value = int(value)
+        elif isinstance(default, float):
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ConfigError(f"invalid parameter '{name}': expected a number, got {value!r}")
+            value = float(value)
+        elif isinstance(default, str):
+            if not isinstance(value, str):
+                raise ConfigError(f"invalid parameter '{name}': expected a string, got {value!r}")
+        kwargs[name] = value
+    obj = cls(**kwargs)
+    obj.validate()
+    return obj
+
+
+@dataclass(frozen=True)
+class GeometryConfig:
+    """The packing: free grains above a rough bottom of glued grains, periodic in x.
+
+    n_free        number of free grains (paper: 5280)
+    length_d      target box length L in mean diameters (paper: ≈ 80); the actual L is the sum
+                  of the bottom grains' diameters, laid side by side
+    d_mean        mean diameter d (m) (paper: 5e-3)
+    size_ratio    d_max / d_min (paper: 1.5); diameters uniform in [d_min, d_max]
+    rho           grain density (kg/m³); masses per unit depth m = ρ π r²
+    seed          seed of the diameters (numpy PCG64)
+    deposit_gravity_factor  gravity during deposition, as a fraction of g (reduced gravity)
+    deposit_max_steps, deposit_rest_velocity_star  deposition stops when the largest grain
+                  speed is below deposit_rest_velocity_star · √(g d) or after the step limit
+    """
+
+    n_free: int = 5280
+    length_d: float = 80.0
+    d_mean: float = 5.0e-3
+    size_ratio: float = 1.5
+    rho: float = 2600.0
+    g: float = 9.8
+    seed: int = 1
+    deposit_gravity_factor: float = 0.1
+    deposit_dt: float = 2.0e-4
+    deposit_max_steps: int = 200000
+    deposit_rest_velocity_star: float = 1.0e-3
+    lattice_spacing_factor: float = 1.02
+
+    @property
+    def d_min(self) -> float:
+        return 2.0 * self.d_mean / (1.0 + self.size_ratio)
+
+    @property
+    def d_max(self) -> float:
+        return self.size_ratio * self.d_min
+
+    def validate(self) -> None:
+        _check(self.n_free >= 1, "n_free", f"must be ≥ 1, got {self.n_free}")
+        _check(self.length_d >= 4.0, "length_d", f"must be ≥ 4 diameters, got {self.length_d}")
+        _check(self.d_mean > 0, "d_mean", f"must be > 0 m, got {self.d_mean}")
+        _check(self.size_ratio >= 1.0, "size_ratio",
+               f"d_max/d_min must be ≥ 1 (d_max < d_min is impossible), got {self.size_ratio}")
+        _check(self.rho > 0, "rho", f"must be > 0 kg/m³, got {self.rho}")
+        _check(self.g > 0, "g", f"must be > 0 m/s², got {self.g}")
+        _check(self.seed >= 0, "seed", f"must be ≥ 0, got {self.seed}")
+        _check(0 < self.deposit_gravity_factor <= 1, "deposit_gravity_factor",
+               f"must be in (0, 1], got {self.deposit_gravity_factor}")
+        _check(self.deposit_dt > 0, "deposit_dt", f"must be > 0 s, got {self.deposit_dt}")
+        _check(self.deposit_max_steps >= 1, "deposit_max_steps", "must be ≥ 1")
+        _check(self.deposit_rest_velocity_star > 0, "deposit_rest_velocity_star", "must be > 0")
+        _check(self.lattice_spacing_factor >= 1.0, "lattice_spacing_factor", "must be ≥ 1")
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+    def hash(self) -> str:
+        return config_hash(self.to_dict())
+
+
+@dataclass(frozen=True)
+class ContactLawConfig:
+    """Contact law (Fig. 1 of the paper): Signorini with adhesion, Coulomb friction, Newton
+    restitution.
+
+    mu              Coulomb friction coefficient μ_gg at every contact (paper: 0.2)
+    e_n, e_t        normal and tangential restitution coefficients (paper: 0)
+    bog             granular Bond number Bo_g; F_c = Bo_g m_ij g, m_ij = 2 (1/m_i + 1/m_j)⁻¹
+    k_r             rupture length factor, ℓ_r = k_r × (diameter or radius, see module doc)
+    """
+
+    mu: float = 0.2
+    e_n: float = 0.0
+    e_t: float = 0.0
+    bog: float = 0.0
+    k_r: float = 5.0e-4
+    rupture_length_basis: str = "diameter"
+    friction_threshold: str = "normal"
+
+    def validate(self) -> None:
+        _check(self.mu >= 0, "mu", f"must be ≥ 0, got {self.mu}")
+        _check(0 <= self.e_n <= 1, "e_n", f"must be in [0, 1], got {self.e_n}")
+        _check(0 <= self.e_t <= 1, "e_t", f"must be in [0, 1], got {self.e_t}")
+        _check(self.bog >= 0, "bog", f"Bo_g must be ≥ 0, got {self.bog}")
+        _check(self.k_r >= 0, "k_r", f"must be ≥ 0, got {self.k_r}")
+        _check(self.rupture_length_basis in ("diameter", "radius"), "rupture_length_basis",
+               f"must be 'diameter' or 'radius', got {self.rupture_length_basis!r}")
+        _check(self.friction_threshold in ("normal", "shifted"), "friction_threshold",
+               f"must be 'normal' or 'shifted', got {self.friction_threshold!r}")
+
+
+@dataclass(frozen=True)
+class SolverConfig:
+    """Moreau–Jean time stepping and the nonlinear Gauss–Seidel (NLGS) contact solver.
+
+    theta           θ of the Moreau–Jean scheme, in [0.5, 1] (LMGC90's usual 0.5)
+    tol             tolerance on the Quad norm (rms change of local velocities per sweep over the
+                    rms of W·r); LMGC90's usual value is 1.666e-4
+    max_iterations  sweeps per step at most
+    overlap_tol_d   max-norm guard: every contact's constraint violation, converted to a length
+                    (θ Δt · (b − u_n)), must be below overlap_tol_d · d_mean at convergence
+    relaxation      over/under-relaxation ω of the local impulse update, in (0, 2)
+    alert_d         contacts are built for pairs with a gap below alert_d · d_mean
+    verlet_skin_d   neighbour lists are rebuilt when a grain has moved more than half this skin
+    """
+
+    theta: float = 0.5
+    tol: float = 1.666e-4
+    max_iterations: int = 1000
+    min_iterations: int = 2
+    overlap_tol_d: float = 1.0e-4
+    relaxation: float = 1.0
+    alert_d: float = 0.05
+    verlet_skin_d: float = 0.5
+    threads: int = 1
+
+    def validate(self) -> None:
+        _check(0.5 <= self.theta <= 1.0, "theta", f"must be in [0.5, 1], got {self.theta}")
+        _check(self.tol > 0, "tol", f"must be > 0, got {self.tol}")
+        _check(self.max_iterations >= 1, "max_iterations", "must be ≥ 1")
+        _check(1 <= self.min_iterations <= self.max_iterations, "min_iterations",
+               "must be in [1, max_iterations]")
+        _check(self.overlap_tol_d > 0, "overlap_tol_d", "must be > 0")
+        _check(0 < self.relaxation < 2, "relaxation", f"must be in (0, 2), got {self.relaxation}")
+        _check(self.alert_d > 0, "alert_d", "must be > 0")
+        _check(self.verlet_skin_d > 0, "verlet_skin_d", "must be > 0")
+        _check(self.threads >= 1, "threads", "must be ≥ 1")
+
+
+@dataclass(frozen=True)
+class RegimeConfig:
+    """Rule that classifies a run from its recorded mean velocity V(t) (see engine.regime).
+
+    Times are in units of √(H/g), velocities in √(g d).
+    window_star          length of the sliding window over which V is averaged and its trend fitted
+    no_flow_velocity_star  V below this (window mean) is "no flow"
+    steady_rel_change    |trend × window| / mean below this is "steady"; above and rising is
+                         "accelerating"
+    early_stop           stop a run once its regime is certain (no flow for two windows after
+                         min_time_star; or accelerating with V above accelerating_velocity_star)
+    """
+
+    window_star: float = 20.0
+    no_flow_velocity_star: float = 0.01
+    steady_rel_change: float = 0.05
+    min_time_star: float = 200.0
+    accelerating_velocity_star: float = 200.0
+    early_stop: bool = True
+
+    def validate(self) -> None:
+        for k in ("window_star", "no_flow_velocity_star", "steady_rel_change", "min_time_star",
+                  "accelerating_velocity_star"):
+            _check(getattr(self, k) > 0, k, f"must be > 0, got {getattr(self, k)}")
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """One simulation on a packing: tilt, contact law, solver, duration and recording.
+
+    theta_deg       inclination θ in degrees, in (0, 90)
+    dt              time step Δt (s) (paper: 2e-4)
+    n_steps         number of steps (paper: 5e5)
+    record_every    record a frame every this many steps (paper: 500)
+    checkpoint_every  write a restart checkpoint every this many steps (a multiple of
+                    record_every)
+    """
+
+    theta_deg: float = 20.0
+    dt: float = 2.0e-4
+    n_steps: int = 500000
+    record_every: int = 500
+    checkpoint_every: int = 50000
+    contact: ContactLawConfig = field(default_factory=ContactLawConfig)
+    solver: SolverConfig = field(default_factory=SolverConfig)
+    regime: RegimeConfig = field(default_factory=RegimeConfig)
+
+    def validate(self) -> None:
+        _check(0 < self.theta_deg < 90, "theta_deg", f"must be in (0°, 90°), got {self.theta_deg}")
+        _check(self.dt > 0, "dt", f"Δt must be > 0 s, got {self.dt}")
+        _check(self.n_steps >= 1, "n_steps", f"must be ≥ 1, got {self.n_steps}")
+        _check(self.record_every >= 1, "record_every", f"must be ≥ 1, got {self.record_every}")
+        _check(self.checkpoint_every >= 1 and self.checkpoint_every % self.record_every == 0,
+               "checkpoint_every",
+               f"must be a positive multiple of record_every ({self.record_every}), "
+               f"got {self.checkpoint_every}")
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+    def hash(self) -> str:
+        return config_hash(self.to_dict())
+
+
+_SECTIONS = {"contact": ContactLawConfig, "solver": SolverConfig, "regime": RegimeConfig}
+
+
+def geometry_from_dict(data: Mapping[str, Any] | None) -> GeometryConfig:
+    """Build and validate a :class:`GeometryConfig`; unknown keys are refused."""
+    return _from_dict(GeometryConfig, data, "geometry")
+
+
+def run_from_dict(data: Mapping[str, Any] | None) -> RunConfig:
+    """Build and validate a :class:`RunConfig` with its ``contact``, ``solver`` and ``regime``
+    sections (each a mapping); unknown keys are refused at every level."""
+    data = dict(data or {})
+    sections = {}
+    for name, cls in _SECTIONS.items():
+        value = data.pop(name, None)
+        if value is not None and not isinstance(value, Mapping):
+            raise ConfigError(f"invalid parameter '{name}': expected a mapping")
+        sections[name] = _from_dict(cls, value, name)
+    top = _from_dict(_RunTop, data, "run")
+    cfg = RunConfig(**dataclasses.asdict(top), **sections)
+    cfg.validate()
+    return cfg
+
+
+@dataclass(frozen=True)
+class _RunTop:
+    theta_deg: float = 20.0
+    dt: float = 2.0e-4
+    n_steps: int = 500000
+    record_every: int = 500
+    checkpoint_every: int = 50000
+
+    def validate(self) -> None:  # validated as part of RunConfig
+        pass
+
+
+def config_hash(data: Mapping[str, Any]) -> str:
+    """sha256 of the canonical JSON (sorted keys, floats in repr) of a configuration."""
+    text = json.dumps(data, sort_keys=True, separators=(",", ":"), default=float)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def froude_time(h: float, g: float) -> float:
+    """√(H/g) in s for a height H (m)."""
+    return math.sqrt(h / g)

@@ -1,0 +1,314 @@
+"""A run: tilt a packing, integrate, record to HDF5 (docs/run-format.md), checkpoint, resume.
+
+Crash safety and resume
+-----------------------
+While running, everything lives in ``<out>.parts/``: a checkpoint (``checkpoint.h5``: the full
+state the next step depends on — positions, velocities, contact impulses and bonds — and the
+number of steps done) and one segment file per checkpoint interval holding the frames, contacts
+and per-step diagnostics recorded since the previous checkpoint. Each is written to a ``.tmp``
+file and renamed, so a kill at any instant leaves either the previous or the new one. A run started
+again with the same configuration and packing resumes from the last checkpoint, and — the engine
+being deterministic and its contacts independent of when neighbour lists were built — produces
+the same output bit for bit as an uninterrupted run. At the end the segments are assembled into
+``<out>.tmp``, which is renamed to ``<out>``: a file named ``<out>`` is always complete.
+"""
+from __future__ import annotations
+
+import glob
+import json
+import math
+import os
+import shutil
+import time
+from dataclasses import dataclass
+
+import h5py
+import numpy as np
+
+from .. import __version__
+from ..config import GeometryConfig, RunConfig, config_hash
+from .packing import Packing, read_packing
+from .regime import certain_regime, classify
+from .scene import ContactDynamics
+from .solver import DIAGNOSTIC_UNITS, DIAGNOSTICS
+
+RUN_FORMAT = "chuteflow-run"
+FRAME_FIELDS = ("x", "y", "angle", "vx", "vy", "omega")
+CONTACT_FIELDS = ("i", "j", "fn", "ft", "nx", "ny", "gap", "bonded")
+UNITS = {
+    "x": "m", "y": "m", "angle": "rad", "vx": "m/s", "vy": "m/s", "omega": "rad/s",
+    "time": "s", "radius": "m", "mass": "kg/m", "fn": "N/m", "ft": "N/m", "gap": "m",
+    "L": "m", "dt": "s", "g": "m/s^2", "rho": "kg/m^3", "d_mean": "m", "theta_deg": "deg",
+    "diagnostics": DIAGNOSTIC_UNITS,
+}
+_COMPRESS = {"compression": "gzip", "compression_opts": 4, "shuffle": True}
+
+
+@dataclass
+class RunSummary:
+    path: str
+    steps_done: int
+    time_star: float
+    regime: str
+    regime_reason: str
+    stopped_early: bool
+    mean_iterations: float
+    max_quad: float
+    max_violation: float
+    wall_seconds: float
+
+    def line(self) -> str:
+        return (f"{self.path}: {self.steps_done} steps (t = {self.time_star:.1f} √(H/g)), "
+                f"regime {self.regime}{' (stopped early)' if self.stopped_early else ''}; "
+                f"mean sweeps {self.mean_iterations:.1f}, max Quad {self.max_quad:.2e}, "
+                f"max violation {self.max_violation:.2e} m; {self.wall_seconds:.1f} s")
+
+
+def _atomic_h5(path: str):
+    return h5py.File(path + ".tmp", "w")
+
+
+def _commit(path: str):
+    os.replace(path + ".tmp", path)
+
+
+def _full_config(cfg: RunConfig, packing: Packing) -> dict:
+    return {"run": cfg.to_dict(), "geometry": packing.geometry.to_dict(),
+            "packing_hash": packing.geometry.hash()}
+
+
+class Simulation:
+    """One run of ``cfg`` on the packing file ``packing_path``, written to ``out_path``.
+
+    ``expect_geometry``: refuse a packing of another geometry (ValueError, before any write).
+    """
+
+    def __init__(self, packing_path, cfg: RunConfig, out_path,
+                 expect_geometry: GeometryConfig | None = None):
+        cfg.validate()
+        self.cfg = cfg
+        self.packing = read_packing(packing_path, expect=expect_geometry)
+        self.out_path = os.fspath(out_path)
+        self.parts = self.out_path + ".parts"
+        self.full_config = _full_config(cfg, self.packing)
+        self.hash = config_hash(self.full_config)
+        geom = self.packing.geometry
+        th = math.radians(cfg.theta_deg)
+        self.g = geom.g
+        self.scene = self.packing.scene()
+        self.engine = ContactDynamics(
+            self.scene, (geom.g * math.sin(th), -geom.g * math.cos(th)), cfg.dt,
+            cfg.contact, cfg.solver, d_ref=geom.d_mean, g_abs=geom.g)
+        self.t_unit = math.sqrt(self.packing.height / geom.g)   # √(H/g), s
+        self.v_unit = math.sqrt(geom.g * geom.d_mean)            # √(g d), m/s
+
+    # ---------------------------------------------------------------- recording buffers
+    def _new_buffers(self):
+        self._frames = {k: [] for k in FRAME_FIELDS + ("time", "step")}
+        self._contacts = {k: [] for k in CONTACT_FIELDS}
+        self._counts = []
+        self._diag = []
+
+    def _record(self, step: int):
+        s, nf = self.scene, self.scene.n_free
+        for k in FRAME_FIELDS:
+            self._frames[k].append(getattr(s, k)[:nf].copy())
+        self._frames["time"].append(step * self.cfg.dt)
+        self._frames["step"].append(step)
+        ct = self.engine.contact_table(active_only=True)
+        for k in CONTACT_FIELDS:
+            self._contacts[k].append(ct[k])
+        self._counts.append(len(ct["i"]))
+        self._mean_v.append(float(np.mean(s.vx[:nf])) if nf else 0.0)
+        self._t_rec.append(step * self.cfg.dt)
+
+    def _write_segment(self, index: int):
+        path = os.path.join(self.parts, f"segment_{index:05d}.h5")
+        with _atomic_h5(path) as f:
+            for k, v in self._frames.items():
+                f[f"frames/{k}"] = np.asarray(v)
+            for k, v in self._contacts.items():
+                f[f"contacts/{k}"] = np.concatenate(v) if v else np.zeros(0)
+            f["contacts/count"] = np.asarray(self._counts, dtype=np.int64)
+            f["diagnostics"] = (np.concatenate(self._diag) if self._diag
+                                else np.zeros((0, len(DIAGNOSTICS))))
+        _commit(path)
+
+    def _write_checkpoint(self, step: int, n_segments: int):
+        path = os.path.join(self.parts, "checkpoint.h5")
+        with _atomic_h5(path) as f:
+            f.attrs["config_hash"] = self.hash
+            f.attrs["step"] = step
+            f.attrs["n_segments"] = n_segments
+            for k, v in self.engine.get_state().items():
+                f[k] = v
+        _commit(path)
+
+    def _try_resume(self):
+        path = os.path.join(self.parts, "checkpoint.h5")
+        if not os.path.exists(path):
+            return None
+        with h5py.File(path, "r") as f:
+            if f.attrs["config_hash"] != self.hash:
+                return None
+            state = {k: f[k][()] for k in f.keys()}
+            step, nseg = int(f.attrs["step"]), int(f.attrs["n_segments"])
+        for k in range(nseg):
+            if not os.path.exists(os.path.join(self.parts, f"segment_{k:05d}.h5")):
+                return None
+        self.engine.set_state(state)
+        for k in range(nseg):  # the regime detector needs the recorded mean velocities
+            with h5py.File(os.path.join(self.parts, f"segment_{k:05d}.h5"), "r") as f:
+                vx = f["frames/vx"][()]
+                self._t_rec.extend(f["frames/time"][()].tolist())
+                self._mean_v.extend(vx.mean(axis=1).tolist() if vx.size else [0.0] * len(vx))
+        return step, nseg
+
+    # ---------------------------------------------------------------- main loop
+    def run(self, progress: bool = False, resume: bool = True, stop_after_steps=None) -> RunSummary:
+        """Integrate ``cfg.n_steps`` steps (or until the regime is certain).
+
+        ``stop_after_steps`` (tests only): return after that many steps, leaving the
+        checkpoint and segments in place as a killed run would.
+        """
+        cfg = self.cfg
+        try:
+            import numba
+            numba.set_num_threads(min(cfg.solver.threads, numba.config.NUMBA_NUM_THREADS))
+        except (ImportError, ValueError):
+            pass
+        t0 = time.time()
+        self._t_rec, self._mean_v = [], []
+        self._new_buffers()
+        resumed = self._try_resume() if resume else None
+        if resumed is None:
+            shutil.rmtree(self.parts, ignore_errors=True)
+            os.makedirs(self.parts)
+            step, nseg = 0, 0
+            self._record(0)
+        else:
+            step, nseg = resumed
+        stop_reason, early = "completed n_steps", None
+        bar = None
+        if progress:
+            from tqdm import tqdm
+            bar = tqdm(total=cfg.n_steps, initial=step, unit="step", mininterval=2.0,
+                       desc=os.path.basename(self.out_path))
+        steps_this_call = 0
+        while step < cfg.n_steps:
+            n = min(cfg.record_every - step % cfg.record_every, cfg.n_steps - step)
+            self._diag.append(self.engine.step(n))
+            step += n
+            steps_this_call += n
+            if bar is not None:
+                bar.update(n)
+            if step % cfg.record_every == 0 or step == cfg.n_steps:
+                self._record(step)
+                early = certain_regime(np.asarray(self._t_rec) / self.t_unit,
+                                       np.asarray(self._mean_v) / self.v_unit, cfg.regime)
+            last = step == cfg.n_steps or early is not None
+            if step % cfg.checkpoint_every == 0 or last:
+                self._write_segment(nseg)
+                nseg += 1
+                self._new_buffers()
+                self._write_checkpoint(step, nseg)
+            if early is not None:
+                stop_reason = early[1]
+                break
+            if stop_after_steps is not None and steps_this_call >= stop_after_steps:
+                if bar is not None:
+                    bar.close()
+                return None
+        if bar is not None:
+            bar.close()
+        regime, reason = early if early is not None else classify(
+            np.asarray(self._t_rec) / self.t_unit, np.asarray(self._mean_v) / self.v_unit,
+            cfg.regime)
+        summary = self._assemble(step, nseg, regime, reason, early is not None, stop_reason,
+                                 time.time() - t0)
+        shutil.rmtree(self.parts, ignore_errors=True)
+        return summary
+
+    def _assemble(self, step, nseg, regime, reason, early, stop_reason, wall) -> RunSummary:
+        frames = {k: [] for k in FRAME_FIELDS + ("time", "step")}
+        contacts = {k: [] for k in CONTACT_FIELDS}
+        counts, diag = [], []
+        for k in range(nseg):
+            with h5py.File(os.path.join(self.parts, f"segment_{k:05d}.h5"), "r") as f:
+                for name in frames:
+                    frames[name].append(f[f"frames/{name}"][()])
+                for name in contacts:
+                    contacts[name].append(f[f"contacts/{name}"][()])
+                counts.append(f["contacts/count"][()])
+                diag.append(f["diagnostics"][()])
+        frames = {k: np.concatenate(v) for k, v in frames.items()}
+        contacts = {k: np.concatenate(v) for k, v in contacts.items()}
+        counts = np.concatenate(counts)
+        diag = np.concatenate(diag)
+        p, cfg, geom = self.packing, self.cfg, self.packing.geometry
+        with _atomic_h5(self.out_path) as f:
+            a = f.attrs
+            a["format"] = RUN_FORMAT
+            a["format_version"] = 1
+            a["chuteflow_version"] = __version__
+            a["config_json"] = json.dumps(self.full_config, sort_keys=True)
+            a["config_hash"] = self.hash
+            a["units_json"] = json.dumps(UNITS, sort_keys=True)
+            a["n_free"] = p.n_free
+            a["n_fixed"] = p.n_fixed
+            a["L"] = p.box_length
+            a["height"] = p.height
+            a["theta_deg"] = cfg.theta_deg
+            a["bog"] = cfg.contact.bog
+            a["e_n"] = cfg.contact.e_n
+            a["d_mean"] = geom.d_mean
+            a["g"] = geom.g
+            a["rho"] = geom.rho
+            a["dt"] = cfg.dt
+            a["record_every"] = cfg.record_every
+            a["regime"] = regime
+            a["regime_reason"] = reason
+            a["stopped_early"] = bool(early)
+            a["stop_reason"] = stop_reason
+            a["n_steps_done"] = step
+            g = f.create_group("grains")
+            g["radius"] = p.radius
+            g["mass"] = self.scene.mass
+            g["fixed"] = np.arange(len(p.x)) >= p.n_free
+            g["x0"] = p.x
+            g["y0"] = p.y
+            nf = p.n_free
+            for k in FRAME_FIELDS:
+                f.create_dataset(f"frames/{k}", data=frames[k],
+                                 chunks=(1, max(nf, 1)) if frames[k].size else None, **_COMPRESS)
+            f["frames/time"] = frames["time"]
+            f["frames/step"] = frames["step"].astype(np.int64)
+            f["contacts/offset"] = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+            for k in CONTACT_FIELDS:
+                data = contacts[k]
+                if k == "bonded":
+                    data = data.astype(bool)
+                elif k in ("i", "j"):
+                    data = data.astype(np.int32)
+                f.create_dataset(f"contacts/{k}", data=data,
+                                 chunks=True if data.size else None, **_COMPRESS)
+            for c, name in enumerate(DIAGNOSTICS):
+                f.create_dataset(f"diagnostics/{name}", data=diag[:, c],
+                                 chunks=True if len(diag) else None, **_COMPRESS)
+        _commit(self.out_path)
+        return RunSummary(self.out_path, step, step * cfg.dt / self.t_unit, regime, reason,
+                          bool(early), float(diag[:, 0].mean()) if len(diag) else 0.0,
+                          float(diag[:, 2].max()) if len(diag) else 0.0,
+                          float(diag[:, 3].max()) if len(diag) else 0.0, wall)
+
+
+def simulate(packing_path, cfg: RunConfig, out_path, expect_geometry=None, progress=False,
+             resume=True) -> RunSummary:
+    """Run ``cfg`` on a packing and write ``out_path`` (see :class:`Simulation`)."""
+    return Simulation(packing_path, cfg, out_path, expect_geometry).run(progress=progress,
+                                                                       resume=resume)
+
+
+def leftover_parts(out_path) -> list[str]:
+    """Files of an interrupted run (for users wondering what ``<out>.parts`` is)."""
+    return sorted(glob.glob(os.fspath(out_path) + ".parts/*"))

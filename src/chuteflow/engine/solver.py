@@ -1,0 +1,382 @@
+r"""Moreau–Jean time stepping with a nonlinear Gauss–Seidel (NLGS) contact solver, for rigid disks.
+
+Units: SI per unit depth (m, s, kg/m, N/m, impulses N·s/m).
+
+Time stepping (θ-method of Moreau and Jean)
+-------------------------------------------
+Over a step Δt with contact impulses P (N·s/m) and gravity g (m/s²):
+
+    v⁺ = v⁻ + Δt g + M⁻¹ Σ_c H_c P_c,         q⁺ = q⁻ + Δt [(1 − θ) v⁻ + θ v⁺].
+
+Contacts are detected at the predicted configuration q_m = q⁻ + (1 − θ) Δt v⁻, so that the gap at
+the end of the step is g⁺ ≈ g_m + θ Δt u_n⁺ (u_n: relative normal velocity, > 0 separating).
+
+Contact frame: n is the unit vector from j to i (minimum image), t = (−n_y, n_x). The relative
+velocity of i with respect to j at the contact point is
+
+    u_n = (v_i − v_j)·n,        u_t = (v_i − v_j)·t − (r_i ω_i + r_j ω_j).
+
+An impulse P = P_n n + P_t t acts on i at its contact point and −P on j; for disks the Delassus
+operator is diagonal in (n, t): W_nn = 1/m_i + 1/m_j, W_tt = W_nn + r_i²/I_i + r_j²/I_j.
+
+Contact law (per contact, with A = F_c Δt the adhesive impulse, 0 unless the bond is active)
+--------------------------------------------------------------------------------------------
+Signorini, velocity form with gap anticipation, and Newton restitution:
+
+    b_n = −g_m / (θ Δt)              if g_m > 0  (an open contact may close exactly at step end)
+    b_n = e_n · max(−u_n⁻, 0)        if g_m ≤ 0  (closed: u_n⁺ ≥ −e_n u_n⁻)
+    P_n + A ≥ 0,   u_n⁺ − b_n ≥ 0,   (P_n + A)(u_n⁺ − b_n) = 0,
+
+i.e. the Signorini graph shifted by the adhesion F_c = Bo_g m_ij g (eq. 1). Coulomb friction with
+tangential restitution: |P_t| ≤ s, and P_t = clip((b_t − u_t^free)/W_tt, −s, s) with
+b_t = −e_t u_t⁻; s = μ max(P_n, 0) (``friction_threshold = normal``) or s = μ (P_n + A)
+(``shifted``). Here u⁻ is the relative velocity at the start of the step (so resting contacts do
+not chatter) and u_t^free the relative velocity without the contact's own impulse.
+
+Adhesive bond (hysteresis of Fig. 1a): a bond forms only at actual contact — the gap at the start
+of the step is ≤ 0, or the contact carried a compressive impulse at the previous step — and then
+survives while the gap stays ≤ ℓ_r. Two grains approaching each other do not attract until they
+touch.
+
+Gauss–Seidel and its convergence norms
+--------------------------------------
+Warm start: every persisting contact starts from its impulse of the previous step (bonded or not,
+clamped to its admissible set). Contacts are swept from the top of the pile to the bottom (the
+order in which weight is transmitted), alternating the direction at each sweep (symmetric GS).
+After each sweep, with ΔU_c = W ΔP_c the change of the local velocity of contact c in that sweep:
+
+* Quad norm (LMGC90):  quad = √(Σ_c |ΔU_c|² / n_c) / √(Σ_c |W P_c|² / n_c)
+* max norm:            residual = max_c |ΔU_c| / √(Σ_c |W P_c|² / n_c)
+* overlap guard:       max_violation = θ Δt · max_c (b_n − u_n) (m), taken when contact c is
+  visited, i.e. how far the constraint was left violated by the rest of the sweep.
+
+The step has converged when quad < tol AND max_violation < overlap_tol (m), after at least
+``min_iterations`` sweeps; otherwise it stops at ``max_iterations`` (and the diagnostics say so).
+The overlap guard is the max-norm check that catches the known failure of mean norms (a newly
+formed contact left unresolved while the average has converged).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .partition import build_neighbor_list
+from .space import minimum_image, wrap
+
+# columns of the per-step diagnostics array
+DIAGNOSTICS = (
+    "iterations", "residual", "quad", "max_violation", "largest_overlap", "kinetic_energy",
+    "mean_vx", "n_contacts", "n_bonded", "wall_fx", "wall_fy",
+)
+DIAGNOSTIC_UNITS = {
+    "iterations": "1", "residual": "1", "quad": "1", "max_violation": "m",
+    "largest_overlap": "m", "kinetic_energy": "J/m", "mean_vx": "m/s", "n_contacts": "1",
+    "n_bonded": "1", "wall_fx": "N/m", "wall_fy": "N/m",
+}
+N_DIAG = len(DIAGNOSTICS)
+
+
+@njit(cache=True)
+def _match_previous(new_keys, old_keys):
+    """Index into old_keys of each new key (−1 if new); both sorted ascending."""
+    out = -np.ones(new_keys.shape[0], dtype=np.int64)
+    k = 0
+    n_old = old_keys.shape[0]
+    for a in range(new_keys.shape[0]):
+        key = new_keys[a]
+        while k < n_old and old_keys[k] < key:
+            k += 1
+        if k < n_old and old_keys[k] == key:
+            out[a] = k
+    return out
+
+
+@njit(cache=True)
+def advance(
+    x, y, angle, vx, vy, omega,          # state (N,) — modified in place
+    radius, mass, inv_mass, inv_inertia, n_free, box_length,
+    gx, gy, dt, n_steps,
+    mu, e_n, e_t, bog, g_abs, rupture_factor, shifted_friction,
+    theta, tol, max_iterations, min_iterations, overlap_tol, relaxation, alert, skin,
+    c_key, c_pn, c_pt, c_bond,           # persistent contact state, sorted by key
+    nb_i, nb_j, ref_x, ref_y,            # Verlet list and the positions it was built at
+    diag, diag_row,                      # (rows, N_DIAG) float64 output, first row to fill
+):
+    """Advance the scene by ``n_steps`` steps of ``dt`` (s). See the module docstring.
+
+    Modifies x, y, angle, vx, vy, omega in place and writes one diagnostics row per step.
+    Returns the new contact state and neighbour list:
+    (c_key, c_pn, c_pt, c_bond, c_nx, c_ny, c_gap, nb_i, nb_j, ref_x, ref_y, n_rebuilds).
+    c_pn, c_pt are impulses (N·s/m) of the last step; c_gap the gap (m) at its start.
+    ``rupture_factor`` gives ℓ_r = rupture_factor · (r_i + r_j).
+    """
+    n = x.shape[0]
+    vx0 = np.empty(n)
+    vy0 = np.empty(n)
+    om0 = np.empty(n)
+    c_nx = np.empty(0)
+    c_ny = np.empty(0)
+    c_gap = np.empty(0)
+    n_rebuilds = 0
+    for step in range(n_steps):
+        # ---- neighbour list (Verlet, rebuilt when a grain may have moved half the skin) ----
+        need = nb_i.shape[0] == 0 and n > 1
+        if not need:
+            dmax = 0.0
+            for a in range(n_free):
+                ddx = minimum_image(x[a] - ref_x[a], box_length)
+                ddy = y[a] - ref_y[a]
+                sp = math.sqrt(vx[a] * vx[a] + vy[a] * vy[a])
+                dd = math.sqrt(ddx * ddx + ddy * ddy) + (1.0 - theta) * dt * sp
+                if dd > dmax:
+                    dmax = dd
+            need = 2.0 * dmax > skin
+        if need:
+            nb_i, nb_j = build_neighbor_list(x, y, radius, n_free, box_length, alert + skin)
+            ref_x = x.copy()
+            ref_y = y.copy()
+            n_rebuilds += 1
+        # ---- contacts at the predicted configuration ----
+        npairs = nb_i.shape[0]
+        sel = np.empty(npairs, dtype=np.int64)
+        gm_all = np.empty(npairs)
+        gn_all = np.empty(npairs)
+        nx_all = np.empty(npairs)
+        ny_all = np.empty(npairs)
+        nc = 0
+        h1 = (1.0 - theta) * dt
+        for p in range(npairs):
+            i = nb_i[p]
+            j = nb_j[p]
+            dxn = minimum_image(x[i] - x[j], box_length)
+            dyn = y[i] - y[j]
+            gn = math.sqrt(dxn * dxn + dyn * dyn) - radius[i] - radius[j]
+            dxm = minimum_image(dxn + h1 * (vx[i] - vx[j]), box_length)
+            dym = dyn + h1 * (vy[i] - vy[j])
+            dm = math.sqrt(dxm * dxm + dym * dym)
+            gm = dm - radius[i] - radius[j]
+            if gm < alert or gn < alert:
+                sel[nc] = p
+                gm_all[nc] = gm
+                gn_all[nc] = gn
+                nx_all[nc] = dxm / dm
+                ny_all[nc] = dym / dm
+                nc += 1
+        ci = np.empty(nc, dtype=np.int64)
+        cj = np.empty(nc, dtype=np.int64)
+        keys = np.empty(nc, dtype=np.int64)
+        for c in range(nc):
+            ci[c] = nb_i[sel[c]]
+            cj[c] = nb_j[sel[c]]
+            keys[c] = ci[c] * n + cj[c]
+        prev = _match_previous(keys, c_key)
+        cnx = nx_all[:nc].copy()
+        cny = ny_all[:nc].copy()
+        cgap = gn_all[:nc].copy()
+        pn = np.zeros(nc)
+        pt = np.zeros(nc)
+        bond = np.zeros(nc, dtype=np.uint8)
+        amax = np.zeros(nc)
+        bn = np.empty(nc)
+        bt = np.empty(nc)
+        wnn = np.empty(nc)
+        wtt = np.empty(nc)
+        height = np.empty(nc)
+        largest_overlap = 0.0
+        for c in range(nc):
+            i = ci[c]
+            j = cj[c]
+            k = prev[c]
+            gn = gn_all[c]
+            gm = gm_all[c]
+            if -gn > largest_overlap:
+                largest_overlap = -gn
+            old_pn = 0.0
+            old_pt = 0.0
+            old_bond = False
+            if k >= 0:
+                old_pn = c_pn[k]
+                old_pt = c_pt[k]
+                old_bond = c_bond[k] != 0
+            lr = rupture_factor * (radius[i] + radius[j])
+            touching = gn <= 0.0 or old_pn > 0.0
+            bonded = bog > 0.0 and gn <= lr and (old_bond or touching)
+            a_imp = 0.0
+            if bonded:
+                mij = 2.0 / (1.0 / mass[i] + 1.0 / mass[j])
+                a_imp = bog * mij * g_abs * dt
+                bond[c] = 1
+            amax[c] = a_imp
+            # warm start, projected on the admissible set of this step
+            p0 = old_pn
+            if p0 < -a_imp:
+                p0 = -a_imp
+            pn[c] = p0
+            if shifted_friction:
+                s0 = mu * (p0 + a_imp)
+            else:
+                s0 = mu * max(p0, 0.0)
+            if old_pt > s0:
+                old_pt = s0
+            elif old_pt < -s0:
+                old_pt = -s0
+            pt[c] = old_pt
+            nxc = cnx[c]
+            nyc = cny[c]
+            un0 = (vx[i] - vx[j]) * nxc + (vy[i] - vy[j]) * nyc
+            ut0 = (-(vx[i] - vx[j]) * nyc + (vy[i] - vy[j]) * nxc
+                   - (radius[i] * omega[i] + radius[j] * omega[j]))
+            if gm > 0.0:
+                bn[c] = -gm / (theta * dt)
+            else:
+                bn[c] = e_n * max(-un0, 0.0)
+            bt[c] = -e_t * ut0
+            wnn[c] = inv_mass[i] + inv_mass[j]
+            wtt[c] = (wnn[c] + radius[i] * radius[i] * inv_inertia[i]
+                      + radius[j] * radius[j] * inv_inertia[j])
+            height[c] = y[j] + radius[j] * nyc
+        order = np.argsort(-height)
+        # ---- free velocities and warm start ----
+        for a in range(n):
+            vx0[a] = vx[a]
+            vy0[a] = vy[a]
+            om0[a] = omega[a]
+        for a in range(n_free):
+            vx[a] += dt * gx
+            vy[a] += dt * gy
+        for c in range(nc):
+            i = ci[c]
+            j = cj[c]
+            px = pn[c] * cnx[c] - pt[c] * cny[c]
+            py = pn[c] * cny[c] + pt[c] * cnx[c]
+            vx[i] += inv_mass[i] * px
+            vy[i] += inv_mass[i] * py
+            omega[i] -= radius[i] * inv_inertia[i] * pt[c]
+            vx[j] -= inv_mass[j] * px
+            vy[j] -= inv_mass[j] * py
+            omega[j] -= radius[j] * inv_inertia[j] * pt[c]
+        # ---- nonlinear Gauss–Seidel ----
+        quad = 0.0
+        residual = 0.0
+        max_viol = 0.0
+        it = 0
+        while it < max_iterations:
+            sum_dv2 = 0.0
+            sum_wr2 = 0.0
+            max_dv = 0.0
+            max_viol = 0.0
+            forward = it % 2 == 0
+            for kk in range(nc):
+                c = order[kk] if forward else order[nc - 1 - kk]
+                i = ci[c]
+                j = cj[c]
+                nxc = cnx[c]
+                nyc = cny[c]
+                dvx = vx[i] - vx[j]
+                dvy = vy[i] - vy[j]
+                un = dvx * nxc + dvy * nyc
+                ut = -dvx * nyc + dvy * nxc - (radius[i] * omega[i] + radius[j] * omega[j])
+                viol = bn[c] - un
+                if viol > max_viol:
+                    max_viol = viol
+                a_imp = amax[c]
+                pn_old = pn[c]
+                pt_old = pt[c]
+                pn_new = pn_old + (bn[c] - un) / wnn[c]
+                if pn_new < -a_imp:
+                    pn_new = -a_imp
+                pn_new = relaxation * pn_new + (1.0 - relaxation) * pn_old
+                if pn_new < -a_imp:
+                    pn_new = -a_imp
+                if shifted_friction:
+                    s = mu * (pn_new + a_imp)
+                else:
+                    s = mu * max(pn_new, 0.0)
+                pt_new = pt_old + (bt[c] - ut) / wtt[c]
+                pt_new = relaxation * pt_new + (1.0 - relaxation) * pt_old
+                if pt_new > s:
+                    pt_new = s
+                elif pt_new < -s:
+                    pt_new = -s
+                dpn = pn_new - pn_old
+                dpt = pt_new - pt_old
+                if dpn != 0.0 or dpt != 0.0:
+                    px = dpn * nxc - dpt * nyc
+                    py = dpn * nyc + dpt * nxc
+                    vx[i] += inv_mass[i] * px
+                    vy[i] += inv_mass[i] * py
+                    omega[i] -= radius[i] * inv_inertia[i] * dpt
+                    vx[j] -= inv_mass[j] * px
+                    vy[j] -= inv_mass[j] * py
+                    omega[j] -= radius[j] * inv_inertia[j] * dpt
+                pn[c] = pn_new
+                pt[c] = pt_new
+                dvn = wnn[c] * dpn
+                dvt = wtt[c] * dpt
+                dv2 = dvn * dvn + dvt * dvt
+                sum_dv2 += dv2
+                if dv2 > max_dv:
+                    max_dv = dv2
+                wrn = wnn[c] * pn_new
+                wrt = wtt[c] * pt_new
+                sum_wr2 += wrn * wrn + wrt * wrt
+            it += 1
+            if sum_wr2 > 0.0:
+                quad = math.sqrt(sum_dv2 / sum_wr2)
+                residual = math.sqrt(max_dv) / math.sqrt(sum_wr2 / nc)
+            elif sum_dv2 == 0.0:
+                quad = 0.0
+                residual = 0.0
+            else:
+                quad = np.inf
+                residual = np.inf
+            if it >= min_iterations and quad < tol and theta * dt * max_viol < overlap_tol:
+                break
+            if nc == 0:
+                break
+        # ---- positions ----
+        ke = 0.0
+        sum_vx = 0.0
+        for a in range(n_free):
+            x[a] = wrap(x[a] + dt * ((1.0 - theta) * vx0[a] + theta * vx[a]), box_length)
+            y[a] += dt * ((1.0 - theta) * vy0[a] + theta * vy[a])
+            angle[a] += dt * ((1.0 - theta) * om0[a] + theta * omega[a])
+            ke += 0.5 * mass[a] * (vx[a] * vx[a] + vy[a] * vy[a])
+            if inv_inertia[a] > 0.0:
+                ke += 0.5 * omega[a] * omega[a] / inv_inertia[a]
+            sum_vx += vx[a]
+        # ---- diagnostics and new contact state (sorted by key, as built) ----
+        n_act = 0
+        n_bond = 0
+        wfx = 0.0
+        wfy = 0.0
+        for c in range(nc):
+            if pn[c] != 0.0 or pt[c] != 0.0 or bond[c] != 0:
+                n_act += 1
+            if bond[c] != 0:
+                n_bond += 1
+            if cj[c] >= n_free:
+                wfx += pn[c] * cnx[c] - pt[c] * cny[c]
+                wfy += pn[c] * cny[c] + pt[c] * cnx[c]
+        row = diag_row + step
+        diag[row, 0] = it
+        diag[row, 1] = residual
+        diag[row, 2] = quad
+        diag[row, 3] = theta * dt * max_viol
+        diag[row, 4] = largest_overlap
+        diag[row, 5] = ke
+        diag[row, 6] = sum_vx / max(n_free, 1)
+        diag[row, 7] = n_act
+        diag[row, 8] = n_bond
+        diag[row, 9] = wfx / dt
+        diag[row, 10] = wfy / dt
+        c_key = keys
+        c_pn = pn
+        c_pt = pt
+        c_bond = bond
+        c_nx = cnx
+        c_ny = cny
+        c_gap = cgap
+    return c_key, c_pn, c_pt, c_bond, c_nx, c_ny, c_gap, nb_i, nb_j, ref_x, ref_y, n_rebuilds
