@@ -1,0 +1,267 @@
+"""Global fits across runs (paper Secs. V–VI): μ(I), τ_c–Bo_g, Rumpf–Richefeu, λ_slip, local Coulomb.
+
+Every fit returns a frozen dataclass holding the value, its 1σ standard error and the
+number of points used; ``Estimate.method`` says where the error comes from
+("curve_fit covariance", "linregress stderr" or "standard error of the mean").
+
+Per-run table (``runs``: pandas DataFrame, one row per run, the paper's normalisations):
+
+================  =============================================================
+column            meaning
+================  =============================================================
+theta_deg         incline angle θ [degrees]
+bog               granular Bond number Bo_g = F_c/(m g)
+regime            "steady", "accelerating" or "no_flow"; only "steady" rows are used
+                  (optional: all rows are used if absent)
+I_mid, I_mid_err  inertial number at y/H = 0.5 and its 1σ error (I_mid_err optional)
+H_star            layer thickness H/d
+phi               mean volume fraction φ
+u_max_star        u_max/√(g d) (second-to-last layer below the surface)
+u_slip_star       u_slip/√(g d) (bottom layer)
+Hc_star_<c>       plug thickness H_c/d for the ΔV/V cutoff c, e.g. ``Hc_star_0.01``
+                  (column name ``f"Hc_star_{c:g}"``)
+Z, Zc             coordination number and adhesive coordination number
+gdot_b_star       bottom shear rate γ̇_b/√(g/d)
+================  =============================================================
+
+τ_c is reported as ``tau_c_star = τ_c d/(m g)`` (2D mass m = ρ π d²/4, see model.py), so the
+proportionality τ_c = k F_c/d reads tau_c_star = k Bo_g.
+"""
+from dataclasses import dataclass
+from typing import Mapping
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+from scipy.optimize import curve_fit
+
+from chuteflow import model
+
+#: The paper's REPORTED values (Ma et al. 2026, Secs. V–VI). For the comparison table and
+#: for reference marks on figures ONLY; never used as defaults or inputs of any fit.
+PAPER_REFERENCE_VALUES = {
+    "mu0": 0.253,            # μ(I) = 1.027 I + 0.253, Fig. 9(b)
+    "dmu_over_I0": 1.027,
+    "k_umax": 0.08,          # τ_c ≈ k F_c/d from u_max matching, Sec. V B
+    "k_Hc_0.01": 0.12,       # from H_c matching, eq. (18), ΔV/V cutoffs
+    "k_Hc_0.007": 0.11,
+    "k_Hc_0.005": 0.10,
+    "k_rumpf_Z": 0.21,       # eq. (19) with Z, Sec. V D
+    "k_rumpf_Zc": 0.067,     # eq. (19) with Z_c
+    "lambda_slip": 2.0,      # λ_slip/d for γ̇_b/√(g/d) ≲ 1.6, Sec. V E
+}
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """A fitted quantity: value, 1σ standard error ``err``, number of points ``n``."""
+    value: float
+    err: float
+    n: int
+    method: str
+
+
+@dataclass(frozen=True)
+class MuOfIFit:
+    """Eq. (5) calibration: μ0 and Δμ/I0 with their 2×2 covariance (order μ0, Δμ/I0)."""
+    mu0: Estimate
+    dmu_over_I0: Estimate
+    cov: np.ndarray
+    n: int
+
+
+@dataclass(frozen=True)
+class LocalCoulombFit:
+    """Local τ = μ P + τ_c at one target I (Sec. VI); NaN estimates and a ``reason`` if not fitted."""
+    I: float
+    mu: Estimate
+    tau_c: Estimate
+    n: int
+    reason: str = ""
+
+
+def _curve_fit(f, x, y, p0, sigma):
+    p, cov = curve_fit(f, x, y, p0=p0, sigma=sigma, absolute_sigma=sigma is not None)
+    return p, cov
+
+
+def fit_mu_of_I(I, mu, I_err=None):
+    """Affine μ(I) = μ0 + (Δμ/I0) I (eq. 5) from points (I_k, μ_k = tan θ_k), shape (n,), n ≥ 3.
+
+    μ = tan θ is exact and the error is on I, so the fitted model is I = (μ − μ0)/(Δμ/I0)
+    (scipy.optimize.curve_fit, weights 1/I_err², ``absolute_sigma=True`` if I_err is given;
+    otherwise unweighted with the covariance scaled by the residual variance).
+    Errors: square roots of the covariance diagonal.
+    """
+    I, mu = np.asarray(I, float), np.asarray(mu, float)
+    if I.size < 3:
+        raise ValueError(f"mu(I) calibration needs >= 3 runs, got {I.size}")
+    sigma = None if I_err is None else np.asarray(I_err, float)
+    lr = stats.linregress(mu, I)  # starting point: I = a + b μ
+    p, cov = _curve_fit(lambda m, mu0, s: (m - mu0) / s, mu, I,
+                        [-lr.intercept / lr.slope, 1 / lr.slope], sigma)
+    e = np.sqrt(np.diag(cov))
+    how = "curve_fit covariance"
+    return MuOfIFit(Estimate(p[0], e[0], I.size, how), Estimate(p[1], e[1], I.size, how), cov, I.size)
+
+
+def fit_through_origin(x, y, sigma=None):
+    """y = k x (scipy.optimize.curve_fit); non-finite pairs are ignored; needs ≥ 2 points.
+
+    x, y, sigma: shape (n,). k_err from the covariance (absolute if sigma is given, else
+    scaled by the residual variance).
+    """
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    ok = np.isfinite(x) & np.isfinite(y)
+    if sigma is not None:
+        sigma = np.asarray(sigma, float)[ok]
+    x, y = x[ok], y[ok]
+    if x.size < 2:
+        raise ValueError(f"fit through the origin needs >= 2 finite points, got {x.size}")
+    p, cov = _curve_fit(lambda x_, k: k * x_, x, y, [np.dot(x, y) / np.dot(x, x)], sigma)
+    return Estimate(p[0], np.sqrt(cov[0, 0]), x.size, "curve_fit covariance")
+
+
+def fit_slip_length(gdot_b_star, u_slip_star, gdot_max=1.6):
+    """λ_slip/d from u_slip = λ_slip γ̇_b (eq. 12) over runs with γ̇_b/√(g/d) < gdot_max.
+
+    gdot_b_star = γ̇_b/√(g/d), u_slip_star = u_slip/√(g d), shape (n,); fit through the origin.
+    """
+    g = np.asarray(gdot_b_star, float)
+    keep = g < gdot_max
+    return fit_through_origin(g[keep], np.asarray(u_slip_star, float)[keep])
+
+
+def rumpf_k(Z, phi, mu_s):
+    """Rumpf–Richefeu k = mean over runs of μ_s φ Z/π (eq. 19, 2D), error = SEM (scipy.stats.sem).
+
+    Z (or Z_c) and phi: shape (n,) or scalar phi; n ≥ 2.
+    """
+    k = np.atleast_1d(model.rumpf_richefeu(mu_s, phi, Z))
+    if k.size < 2:
+        raise ValueError("Rumpf-Richefeu mean needs >= 2 runs")
+    return Estimate(float(np.mean(k)), float(stats.sem(k)), k.size, "standard error of the mean")
+
+
+def _crossings(I, P, tau, target):
+    """(P, τ) where the profile I(y) crosses ``target``, linearly interpolated between layers."""
+    d = np.asarray(I, float) - target
+    P, tau = np.asarray(P, float), np.asarray(tau, float)
+    exact = np.flatnonzero(d == 0)
+    j = np.flatnonzero(d[:-1] * d[1:] < 0)
+    f = d[j] / (d[j] - d[j + 1])
+    Pc = np.concatenate([P[exact], P[j] + f * (P[j + 1] - P[j])])
+    tc = np.concatenate([tau[exact], tau[j] + f * (tau[j + 1] - tau[j])])
+    return Pc, tc
+
+
+def local_coulomb(profiles, I_targets):
+    """Local Coulomb fits (Sec. VI, Figs. 17–18) at equal Bo_g.
+
+    profiles: sequence over runs of (I, P, τ), each an array of shape (n_layers,) ordered in y;
+    P and τ in one common stress unit (in m g/d the intercept is tau_c_star directly).
+    For each target I, every crossing of a run's I profile (linear interpolation between
+    layers; NaN layers never cross) gives a pair (P, τ); τ = μ P + τ_c is fitted with
+    scipy.stats.linregress (errors: its slope and intercept standard errors).
+    Fewer than 3 pairs (or all at one P) gives NaN estimates and a ``reason``.
+    Returns a list of LocalCoulombFit, one per target.
+    """
+    out = []
+    for t in np.atleast_1d(I_targets):
+        pairs = [_crossings(I, P, tau, t) for I, P, tau in profiles]
+        P = np.concatenate([p for p, _ in pairs]) if pairs else np.empty(0)
+        tau = np.concatenate([q for _, q in pairs]) if pairs else np.empty(0)
+        how = "linregress stderr"
+        if P.size < 3 or np.ptp(P) == 0:
+            nan = Estimate(np.nan, np.nan, P.size, how)
+            why = (f"{P.size} (P, tau) pairs at I = {t:g}, need >= 3" if P.size < 3
+                   else f"all (P, tau) pairs at I = {t:g} have the same P")
+            out.append(LocalCoulombFit(float(t), nan, nan, P.size, why))
+            continue
+        lr = stats.linregress(P, tau)
+        out.append(LocalCoulombFit(float(t), Estimate(lr.slope, lr.stderr, P.size, how),
+                                   Estimate(lr.intercept, lr.intercept_stderr, P.size, how), P.size))
+    return out
+
+
+def _steady(runs):
+    return runs[runs["regime"] == "steady"] if "regime" in runs else runs
+
+
+def calibrate_mu_of_I(runs):
+    """fit_mu_of_I over the steady Bo_g = 0 runs with a finite I_mid: μ = tan θ vs I_mid
+    (weighted by I_mid_err if the column is present)."""
+    r = _steady(runs)
+    r = r[(r["bog"] == 0) & np.isfinite(r["I_mid"])]
+    err = r["I_mid_err"].to_numpy(float) if "I_mid_err" in r else None
+    return fit_mu_of_I(r["I_mid"].to_numpy(float), np.tan(np.radians(r["theta_deg"].to_numpy(float))), err)
+
+
+def tau_c_star_per_run(runs, mu0, dmu_over_I0, method="u_max", phi=None):
+    """tau_c_star for every row of ``runs``, shape (len(runs),); NaN where it cannot be inferred.
+
+    method="u_max": invert eq. (11) (model.tau_c_star_from_u_max) with the measured
+    u_slip, H and φ; u/√(gH) = u_star/√(H_star). NaN where there is no root in the
+    physical range (ValueError of the model).
+    method=<cutoff float>: invert eq. (9) (model.tau_c_star_from_Hc) with column
+    ``Hc_star_<cutoff>``. phi: a constant φ to use instead of the ``phi`` column.
+    """
+    th = np.radians(runs["theta_deg"].to_numpy(float))
+    ph = runs["phi"].to_numpy(float) if phi is None else np.full(th.shape, float(phi))
+    out = np.full(th.shape, np.nan)
+    if method == "u_max":
+        H = runs["H_star"].to_numpy(float)
+        um = runs["u_max_star"].to_numpy(float) / np.sqrt(H)
+        us = runs["u_slip_star"].to_numpy(float) / np.sqrt(H)
+        for i in range(th.size):
+            try:
+                out[i] = model.tau_c_star_from_u_max(um[i], us[i], th[i], mu0, dmu_over_I0, ph[i], H[i])
+            except ValueError:
+                pass
+        return out
+    hc = runs[f"Hc_star_{float(method):g}"].to_numpy(float)
+    ok = (np.tan(th) > mu0) & (hc >= 0)  # NaN H_c compares False
+    out[ok] = model.tau_c_star_from_Hc(hc[ok], th[ok], mu0, ph[ok])
+    return out
+
+
+def global_fits(runs, cutoffs=(0.01, 0.007, 0.005), phi=None, mu_s=None, gdot_max=1.6):
+    """All global fits from a per-run table; returns {key: Estimate} with the keys of
+    PAPER_REFERENCE_VALUES.
+
+    mu0, dmu_over_I0: calibrate_mu_of_I. k_umax, k_Hc_<c>: tau_c_star = k Bo_g through the
+    origin over steady cohesive runs (Bo_g > 0), runs without a tau_c_star skipped.
+    k_rumpf_Z, k_rumpf_Zc: rumpf_k over the same runs, μ_s = calibrated μ0 unless given.
+    lambda_slip: fit_slip_length over all steady runs. phi: constant φ instead of the column.
+    """
+    cal = calibrate_mu_of_I(runs)
+    mu0, dmu = cal.mu0.value, cal.dmu_over_I0.value
+    res = {"mu0": cal.mu0, "dmu_over_I0": cal.dmu_over_I0}
+    steady = _steady(runs)
+    coh = steady[steady["bog"] > 0]
+    bog = coh["bog"].to_numpy(float)
+    res["k_umax"] = fit_through_origin(bog, tau_c_star_per_run(coh, mu0, dmu, "u_max", phi))
+    for c in cutoffs:
+        res[f"k_Hc_{c:g}"] = fit_through_origin(bog, tau_c_star_per_run(coh, mu0, dmu, c, phi))
+    ph = coh["phi"].to_numpy(float) if phi is None else phi
+    ms = mu0 if mu_s is None else mu_s
+    res["k_rumpf_Z"] = rumpf_k(coh["Z"].to_numpy(float), ph, ms)
+    res["k_rumpf_Zc"] = rumpf_k(coh["Zc"].to_numpy(float), ph, ms)
+    res["lambda_slip"] = fit_slip_length(steady["gdot_b_star"], steady["u_slip_star"], gdot_max)
+    return res
+
+
+def comparison_table(measured: Mapping, paper: Mapping[str, float]) -> pd.DataFrame:
+    """Rows (quantity, paper, measured, uncertainty, n, agree) for every key of ``measured``.
+
+    measured: {quantity: Estimate or (value, err)}; paper: {quantity: paper's value}, passed
+    by the caller (e.g. PAPER_REFERENCE_VALUES). agree = |measured − paper| ≤ 2 uncertainty
+    (False when the paper value is missing, NaN).
+    """
+    rows = []
+    for q, m in measured.items():
+        v, e, n = (m.value, m.err, m.n) if isinstance(m, Estimate) else (m[0], m[1], np.nan)
+        p = float(paper.get(q, np.nan))
+        rows.append(dict(quantity=q, paper=p, measured=float(v), uncertainty=float(e), n=n,
+                         agree=bool(abs(v - p) <= 2 * e)))
+    return pd.DataFrame(rows, columns=["quantity", "paper", "measured", "uncertainty", "n", "agree"])

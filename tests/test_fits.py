@@ -1,0 +1,215 @@
+"""Tests of the global fits (chuteflow.fits) on synthetic inputs with known answers."""
+import inspect
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy import stats
+
+from chuteflow import fits, model
+
+# chosen truths, deliberately different from the paper's values
+MU0, S = 0.24, 0.9
+K_UMAX, K_HC, LAMBDA = 0.07, {0.01: 0.13, 0.007: 0.115, 0.005: 0.095}, 1.8
+
+
+def synthetic_runs():
+    """Per-run table built with model.py from known μ(I), k's and λ_slip."""
+    rows = []
+    for i, th in enumerate([16.0, 18.0, 20.0, 22.0, 23.0]):
+        mu = np.tan(np.radians(th))
+        rows.append(dict(theta_deg=th, bog=0.0, regime="steady", I_mid=(mu - MU0) / S, H_star=62.0,
+                         phi=0.82, gdot_b_star=0.3 + 0.2 * i, Z=3.0, Zc=0.0))
+    for j, bog in enumerate([5.0, 15.0, 30.0, 45.0]):
+        for i, th in enumerate([20.0, 22.0, 24.0, 26.0]):
+            H, phi, us = 55.0 + 2 * i + j, 0.80 + 0.01 * i, 0.2 + 0.15 * i
+            t = np.radians(th)
+            K1, K2 = model.K1_K2(t, MU0, S, phi, H, K_UMAX * bog)
+            row = dict(theta_deg=th, bog=bog, regime="steady", H_star=H, phi=phi, u_slip_star=us,
+                       u_max_star=float(model.u_max(K1, K2, us / np.sqrt(H))) * np.sqrt(H),
+                       Z=3.1 + 0.05 * j - 0.02 * i, Zc=0.9 + 0.1 * i, gdot_b_star=us / LAMBDA)
+            for c, k in K_HC.items():
+                row[f"Hc_star_{c:g}"] = float(model.plug_thickness(t, MU0, phi, k * bog))
+            rows.append(row)
+    runs = pd.DataFrame(rows)
+    runs.loc[runs.bog == 0, "u_slip_star"] = runs.loc[runs.bog == 0, "gdot_b_star"] * LAMBDA
+    # above the bound: not Navier-Robin
+    runs = pd.concat([runs, pd.DataFrame([dict(theta_deg=25.0, bog=0.0, regime="steady", I_mid=np.nan,
+                                               gdot_b_star=2.5, u_slip_star=9.0)])], ignore_index=True)
+    return runs
+
+
+def test_fits_recover_tau_c_and_k_exactly():
+    runs = synthetic_runs()
+    res = fits.global_fits(runs)
+    assert res["mu0"].value == pytest.approx(MU0, rel=1e-10)
+    assert res["dmu_over_I0"].value == pytest.approx(S, rel=1e-10)
+    coh = runs[runs.bog > 0]
+    tau = fits.tau_c_star_per_run(coh, MU0, S, "u_max")
+    np.testing.assert_allclose(tau, K_UMAX * coh.bog, rtol=1e-8)
+    assert res["k_umax"].value == pytest.approx(K_UMAX, rel=1e-8) and res["k_umax"].err < 1e-8
+    assert res["k_umax"].n == 16
+    for c, k in K_HC.items():
+        np.testing.assert_allclose(fits.tau_c_star_per_run(coh, MU0, S, c), k * coh.bog, rtol=1e-12)
+        assert res[f"k_Hc_{c:g}"].value == pytest.approx(k, rel=1e-10) and res[f"k_Hc_{c:g}"].n == 16
+    assert res["lambda_slip"].value == pytest.approx(LAMBDA, rel=1e-10) and res["lambda_slip"].n == 21
+    for z in ["Z", "Zc"]:  # μ_s = calibrated μ0, measured φ
+        assert res[f"k_rumpf_{z}"].value == pytest.approx(np.mean(MU0 * coh.phi * coh[z] / np.pi), rel=1e-10)
+    assert set(res) == set(fits.PAPER_REFERENCE_VALUES)
+
+
+def test_runs_without_a_solution_or_not_steady_are_skipped():
+    runs = synthetic_runs()
+    bad = runs[runs.bog == 30].iloc[[0]].copy()
+    bad["u_max_star"] *= 10.0           # faster than the cohesionless flow: no root
+    bad["Hc_star_0.01"] = np.nan          # no plug detected
+    acc = runs[runs.bog == 45].iloc[[0]].copy()
+    acc["regime"], acc["u_max_star"], acc["Hc_star_0.01"] = "accelerating", 1e3, 1e3
+    runs = pd.concat([runs, bad, acc], ignore_index=True)
+    assert np.isnan(fits.tau_c_star_per_run(bad, MU0, S, "u_max")).all()
+    res = fits.global_fits(runs)
+    assert res["k_umax"].value == pytest.approx(K_UMAX, rel=1e-8) and res["k_umax"].n == 16
+    assert res["k_Hc_0.01"].value == pytest.approx(K_HC[0.01], rel=1e-10) and res["k_Hc_0.01"].n == 16
+    assert res["k_Hc_0.007"].n == 17
+
+
+def _coverage(weighted, draws=1000, seed=7):
+    rng = np.random.default_rng(seed)
+    mu = np.tan(np.radians(np.linspace(16, 24, 25)))
+    I_true = (mu - MU0) / S
+    I_err = rng.uniform(0.002, 0.008, mu.size)
+    est, err = [], []
+    for _ in range(draws):
+        f = fits.fit_mu_of_I(I_true + rng.normal(0.0, I_err), mu, I_err if weighted else None)
+        est.append([f.mu0.value, f.dmu_over_I0.value])
+        err.append([f.mu0.err, f.dmu_over_I0.err])
+        assert f.n == mu.size
+    est, err = np.array(est), np.array(err)
+    return np.mean(np.abs(est - [MU0, S]) <= 2 * err, axis=0), est, err
+
+
+def test_mu_of_I_weighted_errors_have_nominal_size_and_coverage():
+    cover, est, err = _coverage(weighted=True)
+    assert np.all((cover > 0.93) & (cover < 0.97)), cover
+    # the stated error is the scatter of the estimate over draws
+    np.testing.assert_allclose(est.std(axis=0), err.mean(axis=0), rtol=0.1)
+    np.testing.assert_allclose(est.mean(axis=0), [MU0, S], atol=0.2 * err.mean(axis=0).max())
+
+
+def test_mu_of_I_unweighted_coverage_follows_student_t():
+    cover, _, _ = _coverage(weighted=False)
+    expected = 2 * stats.t.cdf(2.0, 25 - 2) - 1  # residual-scaled errors
+    np.testing.assert_allclose(cover, expected, atol=0.025)
+
+
+def test_mu_of_I_weights_suppress_an_uncertain_outlier():
+    mu = np.tan(np.radians(np.arange(16.0, 24.0)))
+    I = (mu - MU0) / S
+    I[3] += 0.05
+    err = np.full(I.size, 1e-3)
+    err[3] = 1.0
+    f = fits.fit_mu_of_I(I, mu, err)
+    assert f.mu0.value == pytest.approx(MU0, rel=1e-5) and f.dmu_over_I0.value == pytest.approx(S, rel=1e-5)
+    g = fits.fit_mu_of_I(I, mu)  # unweighted: the outlier biases the fit
+    assert abs(g.mu0.value - MU0) > 1e-3
+
+
+def test_mu_of_I_needs_three_runs():
+    with pytest.raises(ValueError, match=">= 3"):
+        fits.fit_mu_of_I([0.05, 0.1], [0.3, 0.35])
+
+
+def test_slip_length_bound_excludes_outliers():
+    g = np.linspace(0.3, 2.4, 15)
+    u = LAMBDA * g
+    u[g >= 1.6] = 0.5 * g[g >= 1.6] + 3.0  # beyond the Navier-Robin regime
+    f = fits.fit_slip_length(g, u)
+    assert f.value == pytest.approx(LAMBDA, rel=1e-12) and f.n == int(np.sum(g < 1.6))
+    assert abs(fits.fit_slip_length(g, u, gdot_max=3.0).value - LAMBDA) > 0.1
+
+
+def test_through_origin_error_matches_scatter():
+    rng = np.random.default_rng(3)
+    x = np.linspace(1, 50, 12)
+    ks = [fits.fit_through_origin(x, 0.1 * x + rng.normal(0, 0.2, x.size), np.full(x.size, 0.2)) for _ in range(500)]
+    v, e = np.array([k.value for k in ks]), np.array([k.err for k in ks])
+    np.testing.assert_allclose(e, 0.2 / np.sqrt(np.sum(x**2)), rtol=1e-6)  # analytic σ_k
+    assert 0.93 < np.mean(np.abs(v - 0.1) <= 2 * e) < 0.97
+    with pytest.raises(ValueError):
+        fits.fit_through_origin([1.0, np.nan], [0.1, 0.2])
+
+
+def test_rumpf_k_mean_and_standard_error():
+    Z = np.array([3.0, 3.2, 3.5, 2.9, 3.3])
+    phi = np.array([0.81, 0.82, 0.83, 0.80, 0.82])
+    k = 0.25 * phi * Z / np.pi
+    f = fits.rumpf_k(Z, phi, 0.25)
+    assert f.value == pytest.approx(k.mean(), rel=1e-14)
+    assert f.err == pytest.approx(k.std(ddof=1) / np.sqrt(k.size), rel=1e-12) and f.n == 5
+    const = fits.rumpf_k(np.full(4, 3.2), 0.82, 0.25)
+    assert round(const.value, 2) == 0.21 and const.err == pytest.approx(0.0, abs=1e-16)
+
+
+def eq23_profile(theta_deg, tau_c_rgd, depths):
+    """I(y), P(y), τ(y) of a run from eqs. (2), (3), (5): μ(I) = tan θ − τ_c/P, I ≥ 0 (plug)."""
+    t = np.radians(theta_deg)
+    P, tau = model.overburden(0.82, t, depths)
+    I = np.clip(model.I_of_mu(np.tan(t) - tau_c_rgd / P, MU0, S), 0.0, None)
+    return I, P, tau
+
+
+def test_local_coulomb_recovers_mu_and_tau_c_from_eq2_eq3_profiles():
+    tau_c_star = 3.0
+    tau_c = np.pi / 4 * tau_c_star  # in ρ g d
+    targets = np.array([0.03, 0.07, 0.1])
+    profiles, n_expected = [], np.zeros(targets.size, int)
+    for th in [19.0, 21.0, 23.0, 25.0, 27.0]:
+        t = np.radians(th)
+        # layers every d, plus the depths where I hits each target (eq. 3 solved for P)
+        excess = np.tan(t) - model.mu_of_I(targets, MU0, S)
+        hit = np.where(excess > 0, tau_c / excess / (0.82 * np.cos(t)), np.inf)
+        n_expected += hit < 60
+        depths = np.sort(np.concatenate([np.arange(0.5, 60.0), hit[hit < 60]]))[::-1]  # bottom first
+        profiles.append(eq23_profile(th, tau_c, depths))
+    res = fits.local_coulomb(profiles, targets)
+    for r, It in zip(res, targets):
+        assert r.reason == "" and r.n >= 3 and r.I == It
+        assert r.mu.value == pytest.approx(MU0 + S * It, rel=1e-10)
+        assert r.tau_c.value == pytest.approx(tau_c, rel=1e-10)  # units of ρ g d, i.e. (π/4) tau_c_star
+    assert [r.n for r in res] == n_expected.tolist() == [5, 4, 4]
+
+
+def test_local_coulomb_interpolates_between_layers():
+    mu, tau_c = 0.4, 2.0
+    y = np.arange(11.0)
+    profiles = []
+    for P_t, f, b, c in [(5.0, 0.2, 1.0, 0.7), (12.0, 0.5, 1.3, 0.2), (20.0, 0.7, 0.8, 0.9), (31.0, 0.9, 2.0, 1.1)]:
+        yc = 4.0 + f
+        profiles.append((0.2 + 0.01 * (yc - y), P_t + b * (yc - y), mu * P_t + tau_c + c * (yc - y)))
+    (r,) = fits.local_coulomb(profiles, 0.2)
+    assert r.n == 4 and r.mu.value == pytest.approx(mu, rel=1e-12) and r.tau_c.value == pytest.approx(tau_c, rel=1e-12)
+    assert r.mu.err == pytest.approx(0.0, abs=1e-12)
+
+
+def test_local_coulomb_too_few_points_reports_nan_and_reason():
+    profiles = [eq23_profile(th, 1.0, np.arange(59.5, 0, -1.0)) for th in [20.0, 22.0]]
+    (two, none) = fits.local_coulomb(profiles, [0.05, 5.0])
+    assert two.n == 2 and np.isnan(two.mu.value) and np.isnan(two.tau_c.err) and "need >= 3" in two.reason
+    assert none.n == 0 and np.isnan(none.tau_c.value) and none.reason
+
+
+def test_comparison_table_uses_the_callers_paper_values():
+    assert inspect.signature(fits.comparison_table).parameters["paper"].default is inspect.Parameter.empty
+    measured = {"k_umax": fits.Estimate(0.083, 0.002, 12, "x"), "mu0": (0.30, 0.01), "other": (1.0, 0.1)}
+    t = fits.comparison_table(measured, {"k_umax": 0.08, "mu0": 0.253})
+    assert list(t.columns) == ["quantity", "paper", "measured", "uncertainty", "n", "agree"]
+    assert t.agree.tolist() == [True, False, False]
+    assert t.paper.iloc[0] == 0.08 and np.isnan(t.paper.iloc[2]) and t.n.iloc[0] == 12
+    t2 = fits.comparison_table(measured, {"k_umax": 0.09, "mu0": 0.29})
+    assert t2.agree.tolist() == [False, True, False]
+
+
+def test_paper_reference_values():
+    assert fits.PAPER_REFERENCE_VALUES == {
+        "mu0": 0.253, "dmu_over_I0": 1.027, "k_umax": 0.08, "k_Hc_0.01": 0.12, "k_Hc_0.007": 0.11,
+        "k_Hc_0.005": 0.10, "k_rumpf_Z": 0.21, "k_rumpf_Zc": 0.067, "lambda_slip": 2.0}
