@@ -102,7 +102,8 @@ def fit_mu_of_I(I, mu, I_err=None):
                         [-lr.intercept / lr.slope, 1 / lr.slope], sigma)
     e = np.sqrt(np.diag(cov))
     how = "curve_fit covariance"
-    return MuOfIFit(Estimate(p[0], e[0], I.size, how), Estimate(p[1], e[1], I.size, how), cov, I.size)
+    return MuOfIFit(Estimate(float(p[0]), float(e[0]), I.size, how),
+                    Estimate(float(p[1]), float(e[1]), I.size, how), cov, I.size)
 
 
 def fit_through_origin(x, y, sigma=None):
@@ -119,7 +120,7 @@ def fit_through_origin(x, y, sigma=None):
     if x.size < 2:
         raise ValueError(f"fit through the origin needs >= 2 finite points, got {x.size}")
     p, cov = _curve_fit(lambda x_, k: k * x_, x, y, [np.dot(x, y) / np.dot(x, x)], sigma)
-    return Estimate(p[0], np.sqrt(cov[0, 0]), x.size, "curve_fit covariance")
+    return Estimate(float(p[0]), float(np.sqrt(cov[0, 0])), x.size, "curve_fit covariance")
 
 
 def fit_slip_length(gdot_b_star, u_slip_star, gdot_max=1.6):
@@ -179,8 +180,9 @@ def local_coulomb(profiles, I_targets):
             out.append(LocalCoulombFit(float(t), nan, nan, P.size, why))
             continue
         lr = stats.linregress(P, tau)
-        out.append(LocalCoulombFit(float(t), Estimate(lr.slope, lr.stderr, P.size, how),
-                                   Estimate(lr.intercept, lr.intercept_stderr, P.size, how), P.size))
+        out.append(LocalCoulombFit(float(t), Estimate(float(lr.slope), float(lr.stderr), P.size, how),
+                                   Estimate(float(lr.intercept), float(lr.intercept_stderr), P.size, how),
+                                   P.size))
     return out
 
 
