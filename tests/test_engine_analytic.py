@@ -1,0 +1,182 @@
+"""Analytic scenes, each against its closed-form answer (issue 2, Verification)."""
+import math
+
+import numpy as np
+import pytest
+
+from chuteflow.config import ContactLawConfig, SolverConfig
+from chuteflow.engine import ContactDynamics, Scene
+
+G = 9.8
+R = 2.5e-3
+DT = 2e-4
+TIGHT = SolverConfig(tol=1e-13, max_iterations=20000, overlap_tol_d=1e-12)
+
+
+def engine(scene, gravity=(0.0, -G), contact=None, solver=TIGHT, dt=DT):
+    return ContactDynamics(scene, gravity, dt, contact or ContactLawConfig(), solver,
+                           d_ref=2 * R, g_abs=G)
+
+
+@pytest.mark.parametrize("theta", [0.5, 1.0])
+def test_free_fall(theta):
+    sc = Scene([0.01], [0.2], [R], n_free=1, box_length=0.05, vx=[0.3], vy=[0.5])
+    eng = engine(sc, solver=SolverConfig(theta=theta))
+    n = 400
+    eng.step(n)
+    t = n * DT
+    if theta == 0.5:  # the midpoint rule is exact for a constant force
+        y_exact = 0.2 + 0.5 * t - 0.5 * G * t**2
+    else:  # symplectic Euler: y_n = y0 + v0 t − g Δt² n(n+1)/2
+        y_exact = 0.2 + 0.5 * t - G * DT**2 * n * (n + 1) / 2
+    assert sc.y[0] == pytest.approx(y_exact, rel=1e-12, abs=1e-14)
+    assert sc.vy[0] == pytest.approx(0.5 - G * t, rel=1e-12)
+    assert sc.x[0] == pytest.approx((0.01 + 0.3 * t) % 0.05, rel=1e-12)  # crossed x = L
+
+
+@pytest.mark.parametrize("r_free", [R, 0.7 * R])
+def test_disk_resting_on_glued_disk_carries_its_weight(r_free):
+    sc = Scene([0.02, 0.02], [R + R + r_free, R], [r_free, R], n_free=1, box_length=0.05)
+    eng = engine(sc)
+    eng.step(20)
+    ct = eng.contact_table()
+    assert len(ct["fn"]) == 1
+    assert ct["fn"][0] == pytest.approx(sc.mass[0] * G, rel=1e-10)
+    assert ct["ft"][0] == pytest.approx(0.0, abs=1e-12)
+    assert abs(sc.vy[0]) < 1e-12
+
+
+def test_vertical_column_contact_k_carries_k_weights():
+    rng = np.random.default_rng(3)
+    n = 7
+    radii = rng.uniform(0.8 * R, 1.2 * R, size=n)
+    ys, top = [], 2 * R  # glued disk of radius R centred at y = R
+    for r in radii:
+        ys.append(top + r)
+        top += 2 * r
+    sc = Scene([0.02] * (n + 1), ys + [R], list(radii) + [R], n_free=n, box_length=0.05)
+    eng = engine(sc)
+    eng.step(50)
+    ct = eng.contact_table()
+    m = sc.mass[:n]
+    # the contact below grain k carries the weight of grains k … n−1; the contact (k−1, k) is
+    # below grain k, and (0, n) (with the glued grain n) below grain 0
+    below = {int(j if j == i + 1 else 0): f for i, j, f in zip(ct["i"], ct["j"], ct["fn"])}
+    assert len(ct["fn"]) == n
+    for k in range(n):
+        assert below[k] == pytest.approx(m[k:].sum() * G, rel=1e-9), k
+
+
+def _hanging(bog, r_free):
+    """A free disk touching a glued disk from below; returns its displacement after 0.2 s."""
+    y_glued = 0.1
+    y0 = y_glued - R - r_free + 1e-12  # in actual contact (overlap 1e-12 m): the bond forms
+    sc = Scene([0.02, 0.02], [y0, y_glued], [r_free, R], n_free=1, box_length=0.05)
+    eng = engine(sc, contact=ContactLawConfig(bog=bog))
+    eng.step(1000)
+    return y0 - sc.y[0], eng, sc
+
+
+@pytest.mark.parametrize("r_free", [R, 0.8 * R])
+def test_hanging_disk_pull_off_threshold(r_free):
+    # F_c = Bo_g m_ij g holds the weight m_f g iff Bo_g ≥ m_f / m_ij = (m_f + m_g) / (2 m_g)
+    m_f, m_g = math.pi * r_free**2, math.pi * R**2
+    threshold = (m_f + m_g) / (2 * m_g)
+    drop, eng, sc = _hanging(1.01 * threshold, r_free)
+    assert drop < 1e-9
+    ct = eng.contact_table()
+    assert ct["bonded"][0] and ct["fn"][0] == pytest.approx(-sc.mass[0] * G, rel=1e-9)
+    drop, eng, sc = _hanging(0.99 * threshold, r_free)
+    assert drop > 0.5 * G * 0.1**2  # fell freely for most of the 0.2 s
+    assert len(eng.contact_table()["i"]) == 0  # the bond broke beyond ℓ_r
+
+
+def test_no_attraction_before_touching():
+    # a disk released 0.1 d below a strongly adhesive glued disk falls freely
+    y_glued = 0.1
+    y0 = y_glued - 2 * R - 0.1 * 2 * R
+    sc = Scene([0.02, 0.02], [y0, y_glued], [R, R], n_free=1, box_length=0.05)
+    engine(sc, contact=ContactLawConfig(bog=100.0)).step(100)
+    t = 100 * DT
+    assert sc.y[0] == pytest.approx(y0 - 0.5 * G * t**2, rel=1e-12)
+
+
+@pytest.mark.parametrize("e", [0.0, 0.3, 0.8, 1.0])
+@pytest.mark.parametrize("ratio", [1.0, 0.6])
+def test_binary_collision_restitution(e, ratio):
+    ang = 0.4  # line of centres tilted, so that the normal is not along an axis
+    n = np.array([math.cos(ang), math.sin(ang)])
+    r1, r2 = R, ratio * R
+    p1 = np.array([0.02, 0.02])
+    p2 = p1 + (r1 + r2) * n  # touching
+    v1, v2 = 0.4 * n, -0.2 * n  # head-on (a tangential slip would rotate n within the step)
+    sc = Scene([p1[0], p2[0]], [p1[1], p2[1]], [r1, r2], n_free=2, box_length=0.1,
+               vx=[v1[0], v2[0]], vy=[v1[1], v2[1]])
+    m = sc.mass.copy()
+    p_before = m[0] * v1 + m[1] * v2
+    before = (v2 - v1) @ n  # velocity of 2 relative to 1 along n (< 0: approaching)
+    engine(sc, gravity=(0.0, 0.0), contact=ContactLawConfig(e_n=e, mu=0.0)).step(1)
+    w1 = np.array([sc.vx[0], sc.vy[0]])
+    w2 = np.array([sc.vx[1], sc.vy[1]])
+    assert (w2 - w1) @ n == pytest.approx(-e * before, rel=1e-12, abs=1e-14)
+    np.testing.assert_allclose(m[0] * w1 + m[1] * w2, p_before, rtol=1e-12, atol=1e-18)
+
+
+def _on_flat_surface(theta_deg, mu):
+    big = 1e5 * R  # a glued disk so large that its top is locally flat
+    box = 10 * big
+    sc = Scene([box / 2, box / 2], [R, -big], [R, big], n_free=1, box_length=box)
+    th = math.radians(theta_deg)
+    eng = engine(sc, gravity=(G * math.sin(th), -G * math.cos(th)),
+                 contact=ContactLawConfig(mu=mu))
+    n = 250
+    eng.step(n)
+    t = n * DT
+    return sc.vx[0] / t, sc.omega[0], sc.vx[0], th
+
+
+@pytest.mark.parametrize("theta_deg", [10.0, 20.0, 30.0])
+def test_disk_rolls_without_slipping_below_tan_3mu(theta_deg):
+    a, omega, v, th = _on_flat_surface(theta_deg, mu=0.2)
+    assert math.tan(th) < 3 * 0.2
+    assert a == pytest.approx(2.0 / 3.0 * G * math.sin(th), rel=1e-4)
+    assert omega * R == pytest.approx(-v, rel=1e-6)  # no slip: v + ω r = 0
+
+
+@pytest.mark.parametrize("theta_deg", [35.0, 45.0])
+def test_disk_slides_above_tan_3mu(theta_deg):
+    a, omega, v, th = _on_flat_surface(theta_deg, mu=0.2)
+    assert math.tan(th) > 3 * 0.2
+    assert a == pytest.approx(G * (math.sin(th) - 0.2 * math.cos(th)), rel=1e-4)
+    assert abs(omega * R) < 0.99 * v  # slipping
+
+
+def test_contact_across_the_periodic_boundary():
+    box = 0.05
+    # glued disk just left of x = L, free disk on top of it just right of x = 0: they touch only
+    # through the periodic image
+    sc = Scene([1e-9, box - 1e-9], [3 * R, R], [R, R], n_free=1, box_length=box)
+    eng = engine(sc)
+    eng.step(20)
+    ct = eng.contact_table()
+    assert len(ct["i"]) == 1
+    assert ct["fn"][0] == pytest.approx(sc.mass[0] * G, rel=1e-9)
+    assert abs(ct["nx"][0]) < 1e-6 and ct["ny"][0] == pytest.approx(1.0)
+
+
+def test_bonded_pair_keeps_its_contact_while_crossing_the_boundary():
+    box = 0.05
+    sc = Scene([box - 3 * R, box - R], [0.02, 0.02], [R, R], n_free=2, box_length=box,
+               vx=[1.0, 1.0])
+    sc.x[1] -= 1e-12  # actually touching
+    eng = engine(sc, gravity=(0.0, 0.0), contact=ContactLawConfig(bog=5.0))
+    keys = set()
+    for _ in range(60):  # 60 steps × 2e-4 s × 1 m/s = 2.4 d: both grains cross x = L
+        eng.step(1)
+        ct = eng.contact_table()
+        assert len(ct["i"]) == 1 and ct["bonded"][0]
+        keys.add((int(ct["i"][0]), int(ct["j"][0])))
+        dx = (sc.x[1] - sc.x[0] + box / 2) % box - box / 2
+        assert dx == pytest.approx(2 * R, abs=1e-10)
+    assert keys == {(0, 1)}
+    assert sc.x[0] < 0.01  # it did cross
