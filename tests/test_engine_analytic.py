@@ -18,6 +18,16 @@ def engine(scene, gravity=(0.0, -G), contact=None, solver=TIGHT, dt=DT):
                            d_ref=2 * R, g_abs=G)
 
 
+def free_fall_y(y0, v0, n, theta):
+    """Height after n steps of free fall: exact for the midpoint rule (θ = 1/2); for θ = 1
+    (symplectic Euler) y_n = y0 + v0 t − g Δt² n(n+1)/2."""
+    t = n * DT
+    if theta == 0.5:
+        return y0 + v0 * t - 0.5 * G * t**2
+    assert theta == 1.0
+    return y0 + v0 * t - G * DT**2 * n * (n + 1) / 2
+
+
 @pytest.mark.parametrize("theta", [0.5, 1.0])
 def test_free_fall(theta):
     sc = Scene([0.01], [0.2], [R], n_free=1, box_length=0.05, vx=[0.3], vy=[0.5])
@@ -25,10 +35,7 @@ def test_free_fall(theta):
     n = 400
     eng.step(n)
     t = n * DT
-    if theta == 0.5:  # the midpoint rule is exact for a constant force
-        y_exact = 0.2 + 0.5 * t - 0.5 * G * t**2
-    else:  # symplectic Euler: y_n = y0 + v0 t − g Δt² n(n+1)/2
-        y_exact = 0.2 + 0.5 * t - G * DT**2 * n * (n + 1) / 2
+    y_exact = free_fall_y(0.2, 0.5, n, theta)
     assert sc.y[0] == pytest.approx(y_exact, rel=1e-12, abs=1e-14)
     assert sc.vy[0] == pytest.approx(0.5 - G * t, rel=1e-12)
     assert sc.x[0] == pytest.approx((0.01 + 0.3 * t) % 0.05, rel=1e-12)  # crossed x = L
@@ -96,9 +103,9 @@ def test_no_attraction_before_touching():
     y_glued = 0.1
     y0 = y_glued - 2 * R - 0.1 * 2 * R
     sc = Scene([0.02, 0.02], [y0, y_glued], [R, R], n_free=1, box_length=0.05)
-    engine(sc, contact=ContactLawConfig(bog=100.0)).step(100)
-    t = 100 * DT
-    assert sc.y[0] == pytest.approx(y0 - 0.5 * G * t**2, rel=1e-12)
+    eng = engine(sc, contact=ContactLawConfig(bog=100.0))
+    eng.step(100)
+    assert sc.y[0] == pytest.approx(free_fall_y(y0, 0.0, 100, eng.solver.theta), rel=1e-12)
 
 
 @pytest.mark.parametrize("e", [0.0, 0.3, 0.8, 1.0])

@@ -163,7 +163,11 @@ class ContactLawConfig:
 class SolverConfig:
     """Moreau–Jean time stepping and the nonlinear Gauss–Seidel (NLGS) contact solver.
 
-    theta           θ of the Moreau–Jean scheme, in [0.5, 1] (LMGC90's usual 0.5)
+    theta           θ of the Moreau–Jean scheme, in [0.5, 1]. Default 1: positions advance with
+                    the end-of-step velocity (as in Radjai & Richefeu 2009), so the anticipated-gap
+                    constraint keeps overlaps from growing at impacts; with θ = 0.5 (LMGC90's
+                    usual choice) every impact leaves an overlap ≈ (1 − θ) Δt |u_n|, and keeping
+                    the gap closed instead would bounce grains back (restitution 1)
     tol             tolerance on the Quad norm (rms change of local velocities per sweep over the
                     rms of W·r); LMGC90's usual value is 1.666e-4
     max_iterations  sweeps per step at most
@@ -174,7 +178,7 @@ class SolverConfig:
     verlet_skin_d   neighbour lists are rebuilt when a grain has moved more than half this skin
     """
 
-    theta: float = 0.5
+    theta: float = 1.0
     tol: float = 1.666e-4
     max_iterations: int = 1000
     min_iterations: int = 2

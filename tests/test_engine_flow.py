@@ -1,0 +1,85 @@
+"""Physics invariants of a dense flow, the packing, and the neighbour search."""
+import math
+
+import numpy as np
+import pytest
+
+from chuteflow.config import ContactLawConfig, SolverConfig
+from chuteflow.engine import ContactDynamics
+from chuteflow.engine.partition import brute_force_pairs, build_neighbor_list
+
+
+def test_neighbor_list_equals_brute_force():
+    rng = np.random.default_rng(0)
+    n, box = 400, 0.2
+    x = rng.uniform(0, box, n)
+    y = rng.uniform(0, 0.1, n)
+    r = rng.uniform(2e-3, 3e-3, n)
+    for extra in (0.0, 1e-3, 4e-3):
+        got = build_neighbor_list(x, y, r, 350, box, extra)
+        ref = brute_force_pairs(x, y, r, 350, box, extra)
+        np.testing.assert_array_equal(got[0], ref[0])
+        np.testing.assert_array_equal(got[1], ref[1])
+        assert np.any(np.abs(x[got[0]] - x[got[1]]) > box / 2)  # some pairs cross x = L
+
+
+def test_packing_is_a_valid_deposit(tiny_packing, tiny_geometry):
+    p, g = tiny_packing, tiny_geometry
+    d = 2 * p.radius
+    assert np.all((d >= g.d_min * (1 - 1e-12)) & (d <= g.d_max * (1 + 1e-12)))
+    # the box is exactly the glued grains side by side
+    assert p.box_length == pytest.approx(d[p.n_free:].sum(), rel=1e-12)
+    assert abs(p.box_length / g.d_mean - g.length_d) <= 1.0
+    assert np.all(p.x >= 0) and np.all(p.x < p.box_length)
+    pairs = brute_force_pairs(p.x, p.y, p.radius, p.n_free, p.box_length, 0.0)
+    dx = (p.x[pairs[0]] - p.x[pairs[1]] + p.box_length / 2) % p.box_length - p.box_length / 2
+    gap = np.hypot(dx, p.y[pairs[0]] - p.y[pairs[1]]) - p.radius[pairs[0]] - p.radius[pairs[1]]
+    assert gap.min(initial=0.0) > -1e-3 * g.d_mean  # overlaps below 0.1 % of d
+    assert np.all(p.y[:p.n_free] > p.radius[:p.n_free])  # every free grain above the base line
+    # area fraction of the deposit, φ = free area / (L H)
+    phi = np.sum(np.pi * p.radius[:p.n_free] ** 2) / (p.box_length * p.height)
+    assert 0.7 < phi < 0.9
+
+
+def test_packing_is_reproducible(tiny_geometry, tiny_packing):
+    from chuteflow.engine.packing import make_packing
+    again = make_packing(tiny_geometry)
+    np.testing.assert_array_equal(again.x, tiny_packing.x)
+    np.testing.assert_array_equal(again.y, tiny_packing.y)
+
+
+@pytest.mark.parametrize("bog", [0.0, 20.0])
+def test_dense_flow_invariants(tiny_packing, bog):
+    sc = tiny_packing.scene()
+    th = math.radians(24.0)
+    g = 9.8
+    dt = 2e-4
+    d = tiny_packing.geometry.d_mean
+    eng = ContactDynamics(sc, (g * math.sin(th), -g * math.cos(th)), dt,
+                          ContactLawConfig(bog=bog), SolverConfig(), d_ref=d, g_abs=g)
+    nf = sc.n_free
+    m = sc.mass[:nf]
+    total_bonded = 0
+    for _ in range(300):
+        p0 = np.array([m @ sc.vx[:nf], m @ sc.vy[:nf]])
+        diag = eng.step(1)[0]
+        p1 = np.array([m @ sc.vx[:nf], m @ sc.vy[:nf]])
+        # momentum balance: Δp = (M g + force of the glued bottom) Δt, to rounding
+        expected = np.array([m.sum() * g * math.sin(th) + diag[9],
+                             -m.sum() * g * math.cos(th) + diag[10]]) * dt
+        scale = m.sum() * g * dt
+        np.testing.assert_allclose(p1 - p0, expected, rtol=0, atol=1e-9 * scale)
+        assert np.all(np.isfinite(sc.x)) and np.all(np.isfinite(sc.vx))
+        assert diag[4] < 1e-2 * d  # largest overlap below 1 % of d
+        assert diag[3] < SolverConfig().overlap_tol_d * d * (1 + 1e-9) or diag[0] == 1000
+        total_bonded += diag[8]
+    assert (total_bonded > 0) == (bog > 0)
+    ct = eng.contact_table()
+    if bog == 0:
+        assert np.all(ct["fn"] >= 0)  # no tension without adhesion
+    # Coulomb: |T| ≤ μ max(N, 0) at every contact
+    assert np.all(np.abs(ct["ft"]) <= 0.2 * np.maximum(ct["fn"], 0) * (1 + 1e-9) + 1e-15)
+    # adhesion: N ≥ −F_c with F_c = Bo_g m_ij g
+    mass = sc.mass
+    mij = 2 / (1 / mass[ct["i"]] + 1 / mass[ct["j"]])
+    assert np.all(ct["fn"] >= -bog * mij * g * (1 + 1e-9) - 1e-15)
