@@ -36,9 +36,10 @@ def integrated_autocorr_time(x, c: float = 5.0) -> float:
     n = x.size
     if n < 4:
         return 0.5
+    scale = float(np.abs(x).max())
     x = x - x.mean()
     var = float(np.dot(x, x)) / n
-    if var <= 1e-300 * max(1.0, float(np.abs(x).max(initial=0.0)) ** 2) or var == 0.0:
+    if var == 0.0 or math.sqrt(var) <= 1e-9 * scale:  # constant up to rounding
         return 0.5
     nfft = 1 << (2 * n - 1).bit_length()
     fx = np.fft.rfft(x, nfft)

@@ -171,7 +171,10 @@ class RunAnalysis:
         p = normalise_profile({k: v for k, v in prof.items() if np.ndim(v) == 1}, u)
         with np.errstate(invalid="ignore", divide="ignore"):
             Vrep = np.where(C > 0, S / C, np.nan) / u.velocity
-        p["V_star_err"] = np.nanstd(Vrep, axis=0, ddof=1)
+        nfin = np.isfinite(Vrep).sum(0)
+        p["V_star_err"] = np.full(Vrep.shape[1], np.nan)
+        okc = nfin > 1
+        p["V_star_err"][okc] = np.nanstd(Vrep[:, okc], axis=0, ddof=1)
         p["phi_err"] = np.std(A / (frames.L * dl), axis=0, ddof=1)
         dvv = relative_velocity_step(prof["V"])
         p["dV_over_V"] = np.append(dvv, np.nan)
