@@ -1,0 +1,189 @@
+"""Runs: the HDF5 file, checkpoints and resume after SIGKILL, early stop, regime rule, CLI."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import h5py
+import numpy as np
+import pytest
+
+from chuteflow.config import RegimeConfig, run_from_dict
+from chuteflow.engine.regime import certain_regime, classify
+from chuteflow.engine.run import Simulation, simulate
+
+RUN = dict(theta_deg=24.0, dt=2e-4, n_steps=600, record_every=50, checkpoint_every=200,
+           contact={"bog": 10.0})
+
+
+def _read_all(path):
+    out = {}
+    with h5py.File(path, "r") as f:
+        def visit(name, obj):
+            if isinstance(obj, h5py.Dataset):
+                out[name] = obj[()]
+        f.visititems(visit)
+        out["attrs"] = {k: v for k, v in f.attrs.items()}
+    return out
+
+
+@pytest.fixture(scope="module")
+def reference_run(tiny_packing_file, tmp_path_factory):
+    out = tmp_path_factory.mktemp("ref") / "run.h5"
+    summary = simulate(tiny_packing_file, run_from_dict(RUN), out)
+    return out, summary
+
+
+def test_run_file_contents(reference_run, tiny_packing):
+    path, summary = reference_run
+    data = _read_all(path)
+    a = data["attrs"]
+    assert a["format"] == "chuteflow-run" and a["format_version"] == 1
+    cfg = json.loads(a["config_json"])
+    assert cfg["run"]["theta_deg"] == 24.0 and cfg["run"]["contact"]["bog"] == 10.0
+    assert len(a["config_hash"]) == 64
+    units = json.loads(a["units_json"])
+    assert units["fn"] == "N/m" and units["x"] == "m"
+    nf = tiny_packing.n_free
+    assert data["frames/x"].shape == (600 // 50 + 1, nf)
+    np.testing.assert_array_equal(data["frames/step"], np.arange(0, 601, 50))
+    np.testing.assert_allclose(data["frames/time"], np.arange(0, 601, 50) * 2e-4)
+    assert data["diagnostics/iterations"].shape == (600,)
+    off = data["contacts/offset"]
+    assert off[0] == 0 and off[-1] == len(data["contacts/i"]) and np.all(np.diff(off) >= 0)
+    # the recorded contacts of a frame are the active ones the diagnostics counted at that step
+    steps = data["frames/step"][1:]
+    np.testing.assert_array_equal(np.diff(off)[1:], data["diagnostics/n_contacts"][steps - 1])
+    assert np.all(data["contacts/i"] < data["contacts/j"])
+    assert np.any(data["contacts/bonded"]) and np.any(data["contacts/fn"] < 0)
+    np.testing.assert_allclose(np.hypot(data["contacts/nx"], data["contacts/ny"]), 1.0)
+    assert a["regime"] in ("no_flow", "steady", "accelerating", "undetermined")
+    assert not os.path.exists(str(path) + ".parts")  # cleaned up after success
+
+
+def test_resume_after_interruption_is_bitwise_identical(reference_run, tiny_packing_file,
+                                                        tmp_path):
+    ref = _read_all(reference_run[0])
+    out = tmp_path / "run.h5"
+    cfg = run_from_dict(RUN)
+    assert Simulation(tiny_packing_file, cfg, out).run(stop_after_steps=250) is None
+    assert not out.exists() and (tmp_path / "run.h5.parts" / "checkpoint.h5").exists()
+    Simulation(tiny_packing_file, cfg, out).run()
+    got = _read_all(out)
+    for k, v in ref.items():
+        if k != "attrs":
+            np.testing.assert_array_equal(got[k], v, err_msg=k)
+
+
+def test_sigkill_then_resume_gives_the_same_file(reference_run, tiny_packing_file, tmp_path):
+    ref = _read_all(reference_run[0])
+    out = tmp_path / "run.h5"
+    args = [sys.executable, "-m", "chuteflow.cli", "simulate", "--packing",
+            str(tiny_packing_file), "--out", str(out), "--theta", "24", "--bog", "10",
+            "--n-steps", "600", "--record-every", "50", "--checkpoint-every", "200", "--quiet"]
+    # a real kill in the middle of the run: wait for the first checkpoint, then SIGKILL
+    proc = subprocess.Popen(args)
+    ckpt = tmp_path / "run.h5.parts" / "checkpoint.h5"
+    t0 = time.time()
+    while not ckpt.exists() and proc.poll() is None and time.time() - t0 < 300:
+        time.sleep(0.01)
+    assert proc.poll() is None, "the run ended before it could be killed"
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert not out.exists()  # nothing that looks complete
+    assert subprocess.run(args).returncode == 0
+    got = _read_all(out)
+    for k, v in ref.items():
+        if k != "attrs":
+            np.testing.assert_array_equal(got[k], v, err_msg=k)
+
+
+def test_early_stop_of_a_scene_that_does_not_flow(tiny_packing_file, tmp_path):
+    cfg = run_from_dict(dict(theta_deg=5.0, n_steps=200000, record_every=100,
+                             checkpoint_every=10000,
+                             regime={"window_star": 2.0, "min_time_star": 4.0}))
+    s = simulate(tiny_packing_file, cfg, tmp_path / "r.h5")
+    assert s.regime == "no_flow" and s.stopped_early and s.steps_done < 200000
+    with h5py.File(tmp_path / "r.h5") as f:
+        assert f.attrs["regime"] == "no_flow" and f.attrs["stopped_early"]
+        assert "early stop" in f.attrs["stop_reason"]
+
+
+REG = RegimeConfig(window_star=10.0, no_flow_velocity_star=0.01, steady_rel_change=0.05,
+                   min_time_star=20.0, accelerating_velocity_star=100.0)
+
+
+def test_regime_rule_on_synthetic_velocities():
+    t = np.linspace(0, 60, 601)
+    assert classify(t, np.full_like(t, 5.0), REG)[0] == "steady"
+    assert classify(t, 1e-3 * np.ones_like(t), REG)[0] == "no_flow"
+    assert classify(t, 0.5 * t, REG)[0] == "accelerating"
+    assert classify(t, 10 * np.exp(-t / 5) + 0.02, REG)[0] == "undetermined"  # still slowing
+    assert classify(t[:50], np.ones(50), REG)[0] == "undetermined"  # shorter than two windows
+    # steady with noise: within the 5 % rule
+    rng = np.random.default_rng(1)
+    assert classify(t, 5 + 0.2 * rng.standard_normal(t.size), REG)[0] == "steady"
+
+
+def test_early_stop_rule_on_synthetic_velocities():
+    t = np.linspace(0, 60, 601)
+    assert certain_regime(t, np.zeros_like(t), REG)[0] == "no_flow"
+    assert certain_regime(t, 0.5 * t, REG)[0] == "accelerating"
+    assert certain_regime(t, np.full_like(t, 5.0), REG) is None  # steady: run to the end
+    assert certain_regime(t[:150], np.zeros(150), REG) is None  # before min_time_star
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "chuteflow.cli", *args], capture_output=True,
+                          text=True)
+
+
+@pytest.mark.parametrize("args,key", [
+    (["--bog", "-1"], "bog"),
+    (["--theta", "0"], "theta_deg"),
+    (["--theta", "95"], "theta_deg"),
+    (["--dt", "0"], "dt"),
+    (["--dt", "-1e-4"], "dt"),
+    (["--set", "run.solver.tolerance=1e-4"], "tolerance"),
+    (["--set", "run.colour=red"], "colour"),
+    (["--set", "run.contact.rupture_length_basis=radiuses"], "rupture_length_basis"),
+    (["--record-every", "7", "--checkpoint-every", "10"], "checkpoint_every"),
+])
+def test_simulate_refuses_bad_input_before_writing(tiny_packing_file, tmp_path, args, key):
+    out = tmp_path / "r.h5"
+    res = _cli("simulate", "--packing", str(tiny_packing_file), "--out", str(out), "--quiet",
+               *args)
+    assert res.returncode == 2
+    assert key in res.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_simulate_refuses_a_packing_of_another_geometry(tiny_packing_file, tmp_path):
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text("geometry:\n  n_free: 61\n  length_d: 8.0\n  seed: 7\n"
+                   "  deposit_max_steps: 4000\n")
+    out = tmp_path / "r.h5"
+    res = _cli("simulate", "--packing", str(tiny_packing_file), "--out", str(out), "--config",
+               str(cfg), "--quiet")
+    assert res.returncode == 2 and "n_free" in res.stderr and "another geometry" in res.stderr
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("args,key", [
+    (["--size-ratio", "0.8"], "size_ratio"),
+    (["--n-free", "0"], "n_free"),
+    (["--d-mean", "-0.005"], "d_mean"),
+])
+def test_pack_refuses_bad_input_before_writing(tmp_path, args, key):
+    res = _cli("pack", "--out", str(tmp_path / "p.h5"), "--quiet", *args)
+    assert res.returncode == 2 and key in res.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_help_explains_units():
+    res = _cli("simulate", "--help")
+    assert res.returncode == 0
+    for text in ("degrees", "Bo_g", "in s", "Δt"):
+        assert text in res.stdout
