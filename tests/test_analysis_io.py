@@ -98,6 +98,11 @@ def test_full_analysis_and_tables(tmp_path):
     assert np.allclose(prof["V_star"].to_numpy()[:20], p["V_star"][:20])
     assert "phi" in prof.columns and "I" in prof.columns and "n_samples" in prof.columns
     assert pside["units"]["V_star"] == "sqrt(g d)"
+    kdf, kside = read_table(paths["correlation_csv"])
+    assert kdf["r_star"].iloc[1] == 1.0 and kside["units"]["r_star"] == "d"
+    edf, eside = read_table(paths["eta_pdf_csv"])
+    assert eside["fit"]["sigma_star"] == pytest.approx(s["sigma_eta_star"])
+    assert np.trapezoid(edf["pdf"], edf["eta_star"]) == pytest.approx(1.0, abs=0.05)
 
 
 @pytest.mark.slow

@@ -257,11 +257,14 @@ class Frames:
             radius = f["grains/radius"][()]
             fixed = f["grains/fixed"][()].astype(bool)
             x0, y0 = f["grains/x0"][()], f["grains/y0"][()]
+            if fixed[:n_free].any() or not fixed[n_free:].all():
+                raise ValueError(f"{path}: grains/fixed must be False for the first n_free={n_free} "
+                                 "grains and True for the rest (run format v1)")
             kw = dict(
                 x=f["frames/x"][f0:f1], y=f["frames/y"][f0:f1],
                 vx=f["frames/vx"][f0:f1], vy=f["frames/vy"][f0:f1],
-                radius=radius[:n_free], x_fixed=x0[n_free:][fixed[n_free:]],
-                y_fixed=y0[n_free:][fixed[n_free:]], r_fixed=radius[n_free:][fixed[n_free:]],
+                radius=radius[:n_free], x_fixed=x0[n_free:], y_fixed=y0[n_free:],
+                r_fixed=radius[n_free:],
                 L=float(a["L"]), time=time[f0:f1], g=float(a["g"]), d_mean=float(a["d_mean"]),
                 theta=math.radians(float(a["theta_deg"])), rho=float(a.get("rho", 1.0)),
                 source=str(path),

@@ -11,8 +11,8 @@ point nearest x_i equals y_i. Only grains within ``depth`` (default 4 d) of the 
 their d-wide column take part (a speed-up: a surface grain at the bottom of a hole narrower
 than a grain and deeper than 4 d is missed).
 
-Detached grains: when contact arrays are present and ``require_contact`` is true (default),
-grains with no recorded contact in the frame (grains in flight above the surface) neither count
+Detached grains: when contact arrays with at least one contact are present and
+``require_contact`` is true (default), grains with no recorded contact in the frame (grains in flight above the surface) neither count
 as surface grains nor hide the grains below them.
 
 Measurements
@@ -58,7 +58,7 @@ def surface_grains(frames: Frames, require_contact: bool = True, depth: float = 
     d, L = frames.d_mean, frames.L
     r = frames.radius
     attached = np.ones((F, n), bool)
-    if require_contact and frames.has_contacts:
+    if require_contact and frames.has_contacts and frames.offset[-1] > 0:
         attached = _in_contact(frames)
     nb = max(1, int(round(L / d)))
     dx = L / max(1, int(math.ceil(L / (grid * d))))

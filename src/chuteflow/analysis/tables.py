@@ -128,8 +128,31 @@ def write_run_tables(analysis, frames: Frames, out_prefix, extra: dict | None = 
              "conventions": CONVENTIONS, "provenance": prov,
              "scalars": {k: analysis.scalars.get(k) for k in ("H_star", "phi_bulk")}}
     Path(str(pr_csv) + ".json").write_text(json.dumps(_clean(pmeta), indent=2))
-    return {"scalars_csv": sc_csv, "scalars_json": Path(str(sc_csv) + ".json"),
-            "profiles_csv": pr_csv, "profiles_json": Path(str(pr_csv) + ".json")}
+    paths = {"scalars_csv": sc_csv, "scalars_json": Path(str(sc_csv) + ".json"),
+             "profiles_csv": pr_csv, "profiles_json": Path(str(pr_csv) + ".json")}
+    surf = getattr(analysis, "surface", None)
+    if surf is not None:
+        k_csv = out_prefix.with_name(out_prefix.name + "_correlation.csv")
+        pd.DataFrame({"r_star": surf.r_star, "K_over_d2": surf.K_star2,
+                      "K_over_K1d": surf.K_norm,
+                      "n_pairs": surf.frame_sums["KN"].sum(0)}).to_csv(k_csv, index=False)
+        Path(str(k_csv) + ".json").write_text(json.dumps(_clean({
+            "table": "surface two-point correlation K(r), eq. (16)",
+            "units": {"r_star": "d", "K_over_d2": "d^2", "K_over_K1d": "1", "n_pairs": "count"},
+            "conventions": {k: CONVENTIONS[k] for k in ("surface", "K(r)", "l_x")},
+            "l_x_star": analysis.scalars.get("l_x_star"), "provenance": prov}), indent=2))
+        c, dens, gfit = surf.pdf
+        e_csv = out_prefix.with_name(out_prefix.name + "_eta_pdf.csv")
+        pd.DataFrame({"eta_star": c, "pdf": dens, "gaussian_fit": gfit}).to_csv(e_csv, index=False)
+        Path(str(e_csv) + ".json").write_text(json.dumps(_clean({
+            "table": "PDF of the surface fluctuation eta, eq. (15), with its Gaussian fit",
+            "units": {"eta_star": "d", "pdf": "1/d", "gaussian_fit": "1/d"},
+            "fit": {"eta_mean_star": surf.eta_mean_star, "sigma_star": surf.sigma_star,
+                    "method": "scipy.stats.norm.fit (maximum likelihood)",
+                    "n_samples": int(surf.eta_star.size)},
+            "provenance": prov}), indent=2))
+        paths.update(correlation_csv=k_csv, eta_pdf_csv=e_csv)
+    return paths
 
 
 def read_table(csv_path):
