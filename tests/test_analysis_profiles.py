@@ -185,3 +185,27 @@ def test_flow_height_rule():
     assert pb == pytest.approx(0.8)
     # crossing of 0.4 between centres 30.5 (0.6) and 31.5 (0.2)
     assert H == pytest.approx(30.5 + 0.5)
+
+
+def test_pooled_mean_and_grains_below_origin():
+    """V is the pooled mean over (grain, frame) samples; centres below y0 count in layer 0."""
+    x = np.array([[0.5, 1.5, 2.5], [0.5, 1.5, 2.5]]) * D
+    y = np.array([[0.8, 1.2, 1.6], [1.4, 2.6, 1.3]]) * D   # y0 = D
+    vx = np.array([[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]])
+    fr = Frames(x=x, y=y, vx=vx, vy=0 * vx, radius=np.full(3, 0.3 * D),
+                x_fixed=[0.0, D], y_fixed=[D / 2, D / 2], r_fixed=[D / 2, D / 2], L=3 * D,
+                time=[0.0, 1.0], g=G, d_mean=D, theta=0.3)
+    p = LayerProfiles().compute(fr)
+    # layer 0 samples: (f0: 1, 2, 3), (f1: 4, 6) -> 5 samples, mean 16/5; layer 1: 5
+    assert p.n_samples[0] == 5 and p.n_samples[1] == 1
+    assert p.V_star[0] * fr.units.velocity == pytest.approx(16 / 5)
+    assert p.V_star[1] * fr.units.velocity == pytest.approx(5.0)
+
+
+def test_whole_bed_plug_and_short_profile():
+    from chuteflow.analysis.plug import plug_scalars
+    V = np.full(12, 2.0)
+    s = plug_scalars(V, 12.0, 1.0, (0.01,))
+    assert s["Y_c_0.01"] == 1.0 and s["H_c_0.01"] == 11.0  # clamped to the first difference
+    s2 = plug_scalars(np.array([1.0, 2.0]), 2.0, 1.0, (0.01,))
+    assert math.isnan(s2["Y_c_0.01"])  # too few layers: NaN, never a made-up number
