@@ -37,8 +37,10 @@ CONVENTIONS = {
     "I": "d gdot / sqrt(P_over / rho)",
     "H": "height where phi (interpolated between layer centres) last drops below phi_bulk/2; "
          "phi_bulk = mean phi over layer centres in [0.25 H, 0.75 H]",
-    "Y_c": "start of the uppermost run of |dV/V| < cutoff reaching the layer below u_max's layer "
-           "... see chuteflow.analysis.plug; linear interpolation; H_c = H - Y_c",
+    "Y_c": "dV/V_l = (V_{l+1}-V_l)/V_l placed at y=(l+1)d for l <= l_s-2 (l_s = ceil(H/d)-1, the "
+           "sparse surface layer); Y_c = start of the uppermost run of |dV/V| < cutoff that reaches "
+           "l_s-2, linearly interpolated from the last difference above the cutoff; no such run: "
+           "H_c = 0; every difference below: Y_c = d; H_c = H - Y_c (chuteflow.analysis.plug)",
     "u_max": "V of the second-to-last layer below the surface layer ceil(H/d)-1",
     "surface": "grains visible from above (no higher grain covers their centre line), grains "
                "without contact excluded; eta = y - mean y of the frame's surface grains",
