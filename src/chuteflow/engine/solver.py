@@ -68,12 +68,12 @@ from .space import minimum_image, wrap
 # columns of the per-step diagnostics array
 DIAGNOSTICS = (
     "iterations", "residual", "quad", "max_violation", "largest_overlap", "kinetic_energy",
-    "mean_vx", "n_contacts", "n_bonded", "wall_fx", "wall_fy",
+    "mean_vx", "n_contacts", "n_bonded", "wall_fx", "wall_fy", "n_solver_contacts",
 )
 DIAGNOSTIC_UNITS = {
     "iterations": "1", "residual": "1", "quad": "1", "max_violation": "m",
     "largest_overlap": "m", "kinetic_energy": "J/m", "mean_vx": "m/s", "n_contacts": "1",
-    "n_bonded": "1", "wall_fx": "N/m", "wall_fy": "N/m",
+    "n_bonded": "1", "wall_fx": "N/m", "wall_fy": "N/m", "n_solver_contacts": "1",
 }
 N_DIAG = len(DIAGNOSTICS)
 
@@ -372,6 +372,7 @@ def advance(
         diag[row, 8] = n_bond
         diag[row, 9] = wfx / dt
         diag[row, 10] = wfy / dt
+        diag[row, 11] = nc
         c_key = keys
         c_pn = pn
         c_pt = pt
