@@ -55,13 +55,15 @@ class RunSummary:
     mean_iterations: float
     max_quad: float
     max_violation: float
+    unconverged_steps: int
     wall_seconds: float
 
     def line(self) -> str:
         return (f"{self.path}: {self.steps_done} steps (t = {self.time_star:.1f} √(H/g)), "
                 f"regime {self.regime}{' (stopped early)' if self.stopped_early else ''}; "
                 f"mean sweeps {self.mean_iterations:.1f}, max Quad {self.max_quad:.2e}, "
-                f"max violation {self.max_violation:.2e} m; {self.wall_seconds:.1f} s")
+                f"max violation {self.max_violation:.2e} m, {self.unconverged_steps} steps at "
+                f"the iteration limit; {self.wall_seconds:.1f} s")
 
 
 def _atomic_h5(path: str):
@@ -271,6 +273,7 @@ class Simulation:
             a["stopped_early"] = bool(early)
             a["stop_reason"] = stop_reason
             a["n_steps_done"] = step
+            a["unconverged_steps"] = int(np.sum(diag[:, 0] >= cfg.solver.max_iterations))
             g = f.create_group("grains")
             g["radius"] = p.radius
             g["mass"] = self.scene.mass
@@ -299,7 +302,8 @@ class Simulation:
         return RunSummary(self.out_path, step, step * cfg.dt / self.t_unit, regime, reason,
                           bool(early), float(diag[:, 0].mean()) if len(diag) else 0.0,
                           float(diag[:, 2].max()) if len(diag) else 0.0,
-                          float(diag[:, 3].max()) if len(diag) else 0.0, wall)
+                          float(diag[:, 3].max()) if len(diag) else 0.0,
+                          int(np.sum(diag[:, 0] >= cfg.solver.max_iterations)), wall)
 
 
 def simulate(packing_path, cfg: RunConfig, out_path, expect_geometry=None, progress=False,
