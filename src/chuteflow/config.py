@@ -36,9 +36,12 @@ def _check(cond: bool, key: str, msg: str) -> None:
         raise ConfigError(f"invalid parameter '{key}': {msg}")
 
 
-def _from_dict(cls, data: Mapping[str, Any] | None, where: str):
+def _from_dict(cls, data: Mapping[str, Any] | None, where: str, sections=None):
+    """Build ``cls`` from a mapping of scalars (type-checked against the field defaults);
+    ``sections`` are already-built sub-configurations passed through."""
     data = dict(data or {})
-    known = {f.name: f for f in fields(cls)}
+    sections = sections or {}
+    known = {f.name: f for f in fields(cls) if f.name not in sections}
     unknown = sorted(set(data) - set(known))
     if unknown:
         raise ConfigError(
@@ -63,7 +66,7 @@ def _from_dict(cls, data: Mapping[str, Any] | None, where: str):
             if not isinstance(value, str):
                 raise ConfigError(f"invalid parameter '{name}': expected a string, got {value!r}")
         kwargs[name] = value
-    obj = cls(**kwargs)
+    obj = cls(**kwargs, **sections)
     obj.validate()
     return obj
 
@@ -283,22 +286,7 @@ def run_from_dict(data: Mapping[str, Any] | None) -> RunConfig:
         if value is not None and not isinstance(value, Mapping):
             raise ConfigError(f"invalid parameter '{name}': expected a mapping")
         sections[name] = _from_dict(cls, value, name)
-    top = _from_dict(_RunTop, data, "run")
-    cfg = RunConfig(**dataclasses.asdict(top), **sections)
-    cfg.validate()
-    return cfg
-
-
-@dataclass(frozen=True)
-class _RunTop:
-    theta_deg: float = 20.0
-    dt: float = 2.0e-4
-    n_steps: int = 500000
-    record_every: int = 500
-    checkpoint_every: int = 50000
-
-    def validate(self) -> None:  # validated as part of RunConfig
-        pass
+    return _from_dict(RunConfig, data, "run", sections)
 
 
 def config_hash(data: Mapping[str, Any]) -> str:
