@@ -1,0 +1,29 @@
+# chuteflow: the Snakemake workflow reproducing Ma, Deboeuf, Lagrée, Staron, Phys. Rev. Fluids (2026).
+#
+# config -> packing (one per geometry) -> one simulation per (theta, Bo_g[, e]) -> per-run tables
+#        -> global fits -> figures.   See config.yaml for the presets and workflow/rules/ for the stages.
+#
+#   snakemake --cores 2                         # default preset (quick), every figure and table
+#   snakemake --cores 2 --config preset=smoke   # seconds
+#   snakemake --cores 2 fig03                   # one figure; also `figures`, `tables`
+from snakemake.utils import min_version
+
+min_version("8.0")
+
+
+configfile: "config.yaml"
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/packing.smk"
+include: "workflow/rules/simulate.smk"
+include: "workflow/rules/analyse.smk"
+include: "workflow/rules/fits.smk"
+include: "workflow/rules/figures.smk"
+
+
+rule all:
+    input:
+        rules.figures.input,
+        rules.tables.input,
+    default_target: True

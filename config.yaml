@@ -1,0 +1,138 @@
+# chuteflow workflow configuration (validated against workflow/schemas/config.schema.yaml).
+#
+#   snakemake --cores 2                          # the default preset (quick)
+#   snakemake --cores 2 --config preset=paper    # the paper's campaign (75 simulations)
+#   snakemake --cores 2 --config preset=smoke results_dir=/tmp/cf   # seconds; the test's DAG
+#
+# Outputs: <results_dir>/<preset>/{packings,runs,fits,tables,figures}.
+#
+# Every preset holds
+#   geometries      name -> chuteflow GeometryConfig keys (one packing per geometry)
+#   run             chuteflow RunConfig keys shared by all runs of the preset (dt, n_steps,
+#                   record_every, checkpoint_every, contact / solver / regime sections);
+#                   theta_deg, contact.bog, contact.e_n and contact.e_t come from the campaign
+#   campaign        list of blocks; each block is the Cartesian product theta_deg x bog x e on one
+#                   geometry (e sets e_n = e_t). Run id: theta<θ:.1f>_bog<Bo_g:g>_e<e:.2f>, with
+#                   _<geometry> appended when the geometry is not `main`
+#   steady_window_start_star   start of the analysed steady window, in sqrt(H/g) (H of the packing)
+#   analysis        chuteflow.analysis.RunAnalysis settings, and which regimes are analysed
+#   fits            settings of the global fits (chuteflow.fits)
+#   resources       per-simulation cluster resources (runtime in minutes, mem_mb)
+
+preset: quick
+results_dir: results
+
+presets:
+  # ------------------------------------------------------------------------------------------
+  # smoke: the whole DAG in seconds. 60 grains, 2000 steps; the regime rule is loosened so that
+  # the short flowing runs count as steady and the analysis path is exercised. Not physics.
+  smoke:
+    description: "60 grains, 2000 steps, 4 runs: exercises every rule in seconds (not physics)"
+    geometries:
+      main: {n_free: 60, length_d: 8.0, seed: 7, deposit_max_steps: 4000}
+      restitution: {n_free: 50, length_d: 8.0, seed: 8, deposit_max_steps: 4000}
+    run:
+      dt: 2.0e-4
+      n_steps: 2000
+      record_every: 20
+      checkpoint_every: 1000
+      contact: {mu: 0.2, k_r: 5.0e-4}
+      solver: {threads: 1}
+      regime: {window_star: 2.0, min_time_star: 4.0, steady_rel_change: 0.5}
+    campaign:
+      - {geometry: main, theta_deg: [24.0, 28.0], bog: [0], e: [0.0]}
+      - {geometry: main, theta_deg: [22.0], bog: [5], e: [0.0]}
+      - {geometry: restitution, theta_deg: [24.5], bog: [30], e: [0.2]}
+    steady_window_start_star: 2.0
+    analysis:
+      regimes: [steady]
+      cutoffs: [0.01, 0.007, 0.005]
+      min_frames: 10
+      min_blocks: 3
+      n_boot: 50
+      seed: 12345
+      block_factor: 1.0
+    fits: {gdot_max: 1.6, I_targets: [0.05, 0.1, 0.15], phi: null, mu_s: null}
+    resources: {runtime: 5, mem_mb: 1000}
+
+  # ------------------------------------------------------------------------------------------
+  # quick (default): TODO-tuning. Placeholder sized from the engine speed (~10 ms/step at 330
+  # grains): 10 runs x 12000 steps ~ 20 min of CPU, ~10 min on 2 cores. The grid, the duration and
+  # the window must still be tuned so that every trend of NOTES.md shows with the right sign
+  # within the 15-minute budget of issue 4.
+  quick:
+    description: "330 grains (H ~ 16 d), 12000 steps, 10 runs (TODO-tuning)"
+    geometries:
+      main: {n_free: 330, length_d: 20.0, seed: 1}
+      restitution: {n_free: 280, length_d: 20.0, seed: 2}
+    run:
+      dt: 2.0e-4
+      n_steps: 12000
+      record_every: 50
+      checkpoint_every: 2000
+      contact: {mu: 0.2, k_r: 5.0e-4}
+      solver: {threads: 1}
+      regime: {window_star: 10.0, min_time_star: 20.0}
+    campaign:
+      - {geometry: main, theta_deg: [18.0, 20.0, 22.0, 24.0], bog: [0], e: [0.0]}
+      - {geometry: main, theta_deg: [20.0, 24.0], bog: [15], e: [0.0]}
+      - {geometry: main, theta_deg: [24.0, 26.0], bog: [30], e: [0.0]}
+      - {geometry: restitution, theta_deg: [24.5], bog: [30], e: [0.0, 0.5]}
+    steady_window_start_star: 20.0
+    analysis:
+      regimes: [steady]
+      cutoffs: [0.01, 0.007, 0.005]
+      min_frames: 20
+      min_blocks: 3
+      n_boot: 200
+      seed: 12345
+      block_factor: 5.0
+    fits: {gdot_max: 1.6, I_targets: [0.05, 0.1, 0.15], phi: null, mu_s: null}
+    resources: {runtime: 30, mem_mb: 2000}
+
+  # ------------------------------------------------------------------------------------------
+  # paper: Ma et al. (2026), Sec. II. 5280 grains, L ~ 80 d, H ~ 64 d; 5e5 steps of 2e-4 s
+  # (~555 sqrt(H/g)), a frame every 500 steps; steady window = the last ~300 sqrt(H/g).
+  #
+  # The 69-run grid is not published (NOTES.md). Chosen here: Bo_g in {0, 5, 15, 20, 25, 30, 35,
+  # 45, 50} (the values in the paper's figures) x theta in 2-degree steps over [12, 28], minus the
+  # points that cannot flow: theta = 12 (tan 12 = 0.21 < mu0 ~ 0.25, no flow even without
+  # cohesion) is kept only at Bo_g = 0, and theta = 14 (tan 14 ~ mu0, the onset) only for
+  # Bo_g <= 25. 9 + 4 x 8 + 4 x 7 = 69 runs. Every (Bo_g, theta) the figures name is in it:
+  # (0,16) (15,20) (30,24) (50,26) of Figs. 5-6, theta = 20 at Bo_g = 0 and 20 (Fig. 3b),
+  # Bo_g = 0 at 16-22 (Fig. 9), Bo_g = 5, 15, 25, 35, 45 (Fig. 14), Bo_g = 25 (Fig. 17).
+  # Appendix: six restitution runs on a thinner layer (H ~ 54 d: 5280 x 54/64 = 4455 grains on the
+  # same L), Bo_g = 30, theta = 24.5, e = e_n = e_t in {0, 0.05, 0.1, 0.2, 0.5, 0.8}.
+  paper:
+    description: "the paper's campaign: 5280 grains, 5e5 steps, 69 + 6 runs"
+    geometries:
+      main: {n_free: 5280, length_d: 80.0, seed: 1}
+      restitution: {n_free: 4455, length_d: 80.0, seed: 2}
+    run:
+      dt: 2.0e-4
+      n_steps: 500000
+      record_every: 500
+      checkpoint_every: 50000
+      contact: {mu: 0.2, k_r: 5.0e-4}
+      solver: {threads: 2}
+      regime: {window_star: 20.0, min_time_star: 200.0}
+    campaign:
+      - {geometry: main, bog: [0], e: [0.0],
+         theta_deg: [12.0, 14.0, 16.0, 18.0, 20.0, 22.0, 24.0, 26.0, 28.0]}
+      - {geometry: main, bog: [5, 15, 20, 25], e: [0.0],
+         theta_deg: [14.0, 16.0, 18.0, 20.0, 22.0, 24.0, 26.0, 28.0]}
+      - {geometry: main, bog: [30, 35, 45, 50], e: [0.0],
+         theta_deg: [16.0, 18.0, 20.0, 22.0, 24.0, 26.0, 28.0]}
+      - {geometry: restitution, theta_deg: [24.5], bog: [30],
+         e: [0.0, 0.05, 0.1, 0.2, 0.5, 0.8]}
+    steady_window_start_star: 255.0
+    analysis:
+      regimes: [steady]
+      cutoffs: [0.01, 0.007, 0.005]
+      min_frames: 20
+      min_blocks: 3
+      n_boot: 400
+      seed: 12345
+      block_factor: 5.0
+    fits: {gdot_max: 1.6, I_targets: [0.05, 0.1, 0.15], phi: null, mu_s: null}
+    resources: {runtime: 2880, mem_mb: 8000}

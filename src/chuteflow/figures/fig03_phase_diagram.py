@@ -1,0 +1,45 @@
+"""Fig. 3: (a) phase diagram θ × Bo_g of the campaign; (b) V(y) for Bo_g = 20 and 0 at θ = 20°,
+inset φ(y)."""
+import numpy as np
+import pandas as pd
+
+from . import data, style
+
+
+def plot(inputs, theta_b=20.0, bogs_b=(20.0, 0.0), **_):
+    fig, (a, b) = style.figure("double", 2.8, ncols=2)
+    ph = data.campaign(pd.read_csv(inputs["phase"]))
+    for reg, st in style.REGIME_STYLE.items():
+        s = ph[ph["regime"] == reg]
+        if len(s):
+            a.plot(s["theta_deg"], s["Bo_g"], ls="none", **st)
+    a.set(xlabel=r"$\theta$ (°)", ylabel=r"$\mathrm{Bo}_g$")
+    a.legend(loc="upper left", fontsize=6)
+    a.set_title(f"{len(ph)} runs")
+    style.panel_label(a, "a")
+
+    runs = data.campaign(pd.read_csv(inputs["runs"]))
+    prof = data.by_run_id(inputs["profiles"])
+    ins = b.inset_axes([0.62, 0.12, 0.34, 0.4])
+    missing = []
+    for k, bog in enumerate(bogs_b):
+        rid = data.find_run(runs, theta_b, bog)
+        p = data.read(prof[rid]) if rid in prof else pd.DataFrame()
+        if p.empty:
+            missing.append(f"Bo_g = {bog:g}, θ = {theta_b:g}°"
+                           + ("" if rid else " (not in campaign)") )
+            continue
+        c = style.bog_color(bog)
+        b.plot(p["V_star"], p["y_star"], "-o", color=c, ms=2.5,
+               label=rf"$\mathrm{{Bo}}_g={bog:g}$, $\theta={theta_b:g}°$")
+        ins.plot(p["phi"], p["y_star"], color=c)
+    if missing:
+        style.no_data(b, "no steady analysed run:\n" + "\n".join(missing))
+    b.set(xlabel=r"$V/\sqrt{gd}$", ylabel=r"$y/d$")
+    ins.set_xlabel(r"$\phi$", fontsize=6, labelpad=1)
+    ins.tick_params(labelsize=5)
+    ins.set_xlim(0.5, 0.9)
+    if len(b.get_legend_handles_labels()[0]):
+        b.legend(loc="upper left")
+    style.panel_label(b, "b")
+    return fig

@@ -1,0 +1,44 @@
+"""Fig. 9: (a) I(y) at Bo_g = 0, θ = 16°–22°; (b) μ = tan θ vs I(y/H = 0.5) with the affine fit
+(and the paper's law as a labelled reference)."""
+import numpy as np
+import pandas as pd
+
+from . import data, style
+
+
+def plot(inputs, theta_range=(16.0, 22.0), **_):
+    fig, (a, b) = style.figure("double", 2.6, ncols=2)
+    runs = data.steady(data.campaign(pd.read_csv(inputs["runs"])))
+    r0 = runs[runs["Bo_g"] == 0].sort_values("theta_deg")
+    prof = data.by_run_id(inputs["profiles"])
+    sel = r0[(r0["theta_deg"] >= theta_range[0]) & (r0["theta_deg"] <= theta_range[1])]
+    for rid, th in zip(sel["run_id"], sel["theta_deg"]):
+        p = data.read(prof[rid])
+        a.plot(p["I"], p["y_over_H"], "-o", ms=2, color=style.theta_color(th),
+               label=rf"$\theta={th:g}°$")
+    if sel.empty:
+        style.no_data(a, f"no steady Bo_g = 0 run with θ in [{theta_range[0]:g}°, {theta_range[1]:g}°]")
+    else:
+        a.legend(title=r"$\mathrm{Bo}_g=0$")
+    a.set(xlabel="$I$", ylabel="$y/H$", ylim=(0, 1.05))
+    style.panel_label(a, "a")
+
+    fits = data.fits_table(inputs["fits"])
+    PAPER = data.paper_values(inputs["fits"])
+    ok = np.isfinite(r0["I_mid"])
+    if ok.sum():
+        b.errorbar(r0["I_mid"][ok], np.tan(np.radians(r0["theta_deg"][ok])),
+                   xerr=r0["I_mid_err"][ok], fmt="o", color="tab:blue", label="runs, Bo_g = 0")
+    I = np.linspace(0, max(0.3, float(r0["I_mid"][ok].max()) * 1.1 if ok.sum() else 0.3), 50)
+    mu0, dmu = fits["mu0"].value, fits["dmu_over_I0"].value
+    if np.isfinite(mu0):
+        b.plot(I, mu0 + dmu * I, "tab:blue",
+               label=rf"fit $\mu={dmu:.3f}\,I+{mu0:.3f}$")
+    else:
+        style.no_data(b, "mu(I) not fitted: " + str(fits["mu0"].note))
+    b.plot(I, PAPER["mu0"] + PAPER["dmu_over_I0"] * I, **style.PAPER_MARK,
+           label=rf"paper: $\mu={PAPER['dmu_over_I0']}\,I+{PAPER['mu0']}$")
+    b.set(xlabel=r"$I(y/H=0.5)$", ylabel=r"$\mu=\tan\theta$")
+    b.legend(loc="lower right")
+    style.panel_label(b, "b")
+    return fig

@@ -1,0 +1,74 @@
+"""Common style of every figure: journal sizes, fonts, colours per Bo_g, markers per θ, saving."""
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+SINGLE = 3.4   # in, single column
+DOUBLE = 7.0   # in, double column
+
+RC = {
+    "font.size": 8, "axes.labelsize": 8, "axes.titlesize": 8, "legend.fontsize": 6.5,
+    "xtick.labelsize": 7, "ytick.labelsize": 7, "lines.linewidth": 1.0, "lines.markersize": 3.5,
+    "axes.linewidth": 0.6, "xtick.direction": "in", "ytick.direction": "in",
+    "xtick.top": True, "ytick.right": True, "legend.frameon": False, "savefig.dpi": 300,
+    "pdf.fonttype": 42, "figure.constrained_layout.use": True, "mathtext.fontset": "dejavusans",
+}
+plt.rcParams.update(RC)
+
+BOG_MAX = 50.0
+CMAP = plt.get_cmap("viridis")
+REGIME_STYLE = {
+    "no_flow": dict(marker="x", color="0.3", label="no flow"),
+    "steady": dict(marker="o", color="tab:blue", label="steady"),
+    "accelerating": dict(marker="^", color="tab:red", label="accelerating"),
+    "undetermined": dict(marker="s", color="tab:orange", label="undetermined", mfc="none"),
+}
+PAPER_MARK = dict(color="k", ls="--", lw=0.8)
+MARKERS = "osD^vP*Xh<>"
+
+
+def bog_color(bog):
+    return CMAP(min(float(bog), BOG_MAX) / BOG_MAX * 0.9)
+
+
+def theta_color(theta, lo=12.0, hi=28.0):
+    return plt.get_cmap("plasma")((float(theta) - lo) / (hi - lo) * 0.85)
+
+
+def figure(width="single", height=2.6, ncols=1, nrows=1, **kw):
+    w = SINGLE if width == "single" else DOUBLE
+    fig, axes = plt.subplots(nrows, ncols, figsize=(w, height), squeeze=False, **kw)
+    return fig, axes.ravel()
+
+
+def panel_label(ax, text):
+    ax.text(0.02, 0.97, f"({text})", transform=ax.transAxes, va="top", ha="left",
+            fontweight="bold")
+
+
+def no_data(ax, message):
+    """Mark a panel whose data are missing, saying what is missing."""
+    ax.text(0.5, 0.5, "NO DATA\n" + message, transform=ax.transAxes, ha="center", va="center",
+            fontsize=7, color="tab:red", wrap=True,
+            bbox=dict(boxstyle="round", fc="w", ec="tab:red", lw=0.6))
+
+
+def paper_hline(ax, y, label):
+    ax.axhline(y, **PAPER_MARK, label=label)
+
+
+def save(fig, pdf, png):
+    fig.savefig(pdf)
+    fig.savefig(png, dpi=200)
+    plt.close(fig)
+
+
+def finite(*cols):
+    ok = np.ones(len(cols[0]), bool)
+    for c in cols:
+        ok &= np.isfinite(np.asarray(c, float))
+    return ok

@@ -1,0 +1,180 @@
+"""The Snakemake workflow: smoke preset end to end, paper preset DAG, config validation, reruns.
+
+The workflow files are copied into a temporary directory and run there, so the tests neither
+write into the repository's results/ nor touch its files (the touch test touches the copy).
+"""
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+import yaml
+
+REPO = Path(__file__).resolve().parents[1]
+SNAKEMAKE = str(Path(sys.executable).with_name("snakemake"))
+if not os.path.exists(SNAKEMAKE):
+    SNAKEMAKE = shutil.which("snakemake") or "snakemake"
+
+pytestmark = pytest.mark.slow
+
+
+def _env(tmp):
+    """The SLURM executor plugin runs `scontrol show config` (10 s timeout) when snakemake loads
+    its plugins; with the SLURM client installed and no controller up, every snakemake call would
+    wait for it. A stub `scontrol` that fails at once avoids that (local runs never use SLURM)."""
+    fake = tmp / "fakebin"
+    fake.mkdir(exist_ok=True)
+    stub = fake / "scontrol"
+    stub.write_text("#!/bin/sh\nexit 1\n")
+    stub.chmod(0o755)
+    env = dict(os.environ, PATH=f"{fake}{os.pathsep}{os.environ.get('PATH', '')}")
+    return env
+
+
+def _copy_workflow(dest: Path) -> Path:
+    dest.mkdir(parents=True, exist_ok=True)
+    shutil.copy2(REPO / "Snakefile", dest / "Snakefile")
+    shutil.copy2(REPO / "config.yaml", dest / "config.yaml")
+    for sub in ("rules", "schemas", "scripts", "report", "profiles"):
+        if (REPO / "workflow" / sub).exists():
+            shutil.copytree(REPO / "workflow" / sub, dest / "workflow" / sub,
+                            ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copytree(REPO / "src" / "chuteflow" / "figures", dest / "src" / "chuteflow" / "figures",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    return dest
+
+
+def _smk(wd: Path, *args, env=None, check=True, timeout=300):
+    p = subprocess.run([SNAKEMAKE, *args], cwd=wd, env=env, capture_output=True, text=True,
+                       timeout=timeout)
+    if check and p.returncode != 0:
+        raise AssertionError(f"snakemake {' '.join(args)} failed ({p.returncode}):\n"
+                             f"{p.stdout[-4000:]}\n{p.stderr[-4000:]}")
+    return p
+
+
+def _job_counts(text: str) -> dict:
+    """{rule: count} from the 'Job stats' table of a dry run."""
+    counts, on = {}, False
+    for line in text.splitlines():
+        if line.startswith("Job stats"):
+            on = True
+            continue
+        if on:
+            m = re.match(r"^(\S+)\s+(\d+)\s*$", line)
+            if m:
+                counts[m.group(1)] = int(m.group(2))
+            elif counts and not line.strip():
+                break
+    return counts
+
+
+@pytest.fixture(scope="module")
+def smoke(tmp_path_factory):
+    """The smoke preset run once with --cores 2 in a copy of the workflow."""
+    tmp = tmp_path_factory.mktemp("wf")
+    wd = _copy_workflow(tmp / "wf")
+    env = _env(tmp)
+    _smk(wd, "--cores", "2", "--config", "preset=smoke", env=env)
+    return wd, env
+
+
+def test_smoke_outputs_exist_and_are_not_empty(smoke):
+    wd, _ = smoke
+    root = wd / "results" / "smoke"
+    cfg = yaml.safe_load((wd / "config.yaml").read_text())["presets"]["smoke"]
+    n_runs = sum(len(b["theta_deg"]) * len(b["bog"]) * len(b.get("e", [0])) for b in cfg["campaign"])
+    runs = sorted(p.name for p in (root / "runs").iterdir())
+    assert len(runs) == n_runs
+    for rid in runs:
+        for name in ("run.h5", "run_scalars.csv", "run_profiles.csv", "run_correlation.csv",
+                     "run_eta_pdf.csv", "run_timeseries.csv", "run_snapshot.csv"):
+            f = root / "runs" / rid / name
+            assert f.is_file() and f.stat().st_size > 0, f
+    for geo in cfg["geometries"]:
+        assert (root / "packings" / f"{geo}.h5").stat().st_size > 0
+        assert (root / "tables" / f"packing_{geo}.csv").stat().st_size > 0
+    for name in ("runs.csv", "phase_diagram.csv", "paper_comparison.csv", "paper_comparison.md"):
+        assert (root / "tables" / name).stat().st_size > 0, name
+    for name in ("global_fits.csv", "tau_c_per_run.csv", "local_coulomb.csv",
+                 "local_coulomb_points.csv"):
+        assert (root / "fits" / name).stat().st_size > 0, name
+    figs = sorted((root / "figures").iterdir())
+    pdfs = [f for f in figs if f.suffix == ".pdf"]
+    pngs = [f for f in figs if f.suffix == ".png"]
+    assert len(pdfs) == len(pngs) >= 8
+    for f in figs:
+        assert re.match(r"fig\d\d_[A-Za-z0-9_]+\.(pdf|png)$", f.name), f.name
+        assert f.stat().st_size > 1000, f
+    phase = pd.read_csv(root / "tables" / "phase_diagram.csv")
+    assert len(phase) == n_runs
+    assert set(phase["regime"]) <= {"no_flow", "steady", "accelerating", "undetermined"}
+    comp = pd.read_csv(root / "tables" / "paper_comparison.csv")
+    assert {"quantity", "paper_reported", "measured", "uncertainty"} <= set(comp.columns)
+
+
+def test_touching_a_figure_module_reruns_only_that_figure(smoke):
+    wd, env = smoke
+    p = _smk(wd, "-n", "--config", "preset=smoke", env=env)
+    assert "Nothing to be done" in p.stdout + p.stderr
+    module = wd / "src" / "chuteflow" / "figures" / "fig14_coordination.py"
+    # Snakemake 9 skips an input that is newer but has the checksum it had at the last run, so a
+    # bare `touch` reruns nothing; an edit of the module (here a comment) reruns its figure only.
+    with module.open("a") as fh:
+        fh.write("# edited by test_workflow\n")
+    p = _smk(wd, "-n", "--config", "preset=smoke", env=env)
+    counts = _job_counts(p.stdout)
+    counts.pop("all", None)
+    counts.pop("total", None)
+    assert counts == {"figure_14": 1}, p.stdout
+
+
+def test_paper_preset_lists_75_simulations(tmp_path):
+    wd = _copy_workflow(tmp_path / "wf")
+    p = _smk(wd, "-n", "--config", "preset=paper", env=_env(tmp_path))
+    counts = _job_counts(p.stdout)
+    assert counts["simulate"] == 75, counts
+    assert counts["packing"] == 2
+    restitution = re.findall(r"runs/(theta24\.5_bog30_e[0-9.]+_restitution)/run\.h5", p.stdout)
+    assert len(set(restitution)) == 6
+
+
+@pytest.mark.parametrize("key, value, expect", [
+    ("n_steps", -5, "presets.smoke.run.n_steps"),
+    ("mu_string", None, "presets.smoke.run.contact.mu"),
+])
+def test_bad_config_value_is_refused_naming_the_key(tmp_path, key, value, expect):
+    wd = _copy_workflow(tmp_path / "wf")
+    cfg = yaml.safe_load((wd / "config.yaml").read_text())
+    if key == "n_steps":
+        cfg["presets"]["smoke"]["run"]["n_steps"] = value
+    else:
+        cfg["presets"]["smoke"]["run"]["contact"]["mu"] = "lots"
+    (wd / "config.yaml").write_text(yaml.safe_dump(cfg))
+    p = _smk(wd, "-n", "--config", "preset=smoke", env=_env(tmp_path), check=False)
+    assert p.returncode != 0
+    out = p.stdout + p.stderr
+    assert expect in out, out[-3000:]
+    assert not (wd / "results").exists()
+
+
+def test_unknown_preset_is_refused(tmp_path):
+    wd = _copy_workflow(tmp_path / "wf")
+    p = _smk(wd, "-n", "--config", "preset=huge", env=_env(tmp_path), check=False)
+    assert p.returncode != 0
+    assert "'preset'" in p.stdout + p.stderr
+
+
+def test_chuteflow_checks_what_the_schema_cannot(tmp_path):
+    """checkpoint_every must be a multiple of record_every: chuteflow.config names it."""
+    wd = _copy_workflow(tmp_path / "wf")
+    cfg = yaml.safe_load((wd / "config.yaml").read_text())
+    cfg["presets"]["smoke"]["run"]["checkpoint_every"] = 1001
+    (wd / "config.yaml").write_text(yaml.safe_dump(cfg))
+    p = _smk(wd, "-n", "--config", "preset=smoke", env=_env(tmp_path), check=False)
+    assert p.returncode != 0
+    assert "checkpoint_every" in p.stdout + p.stderr

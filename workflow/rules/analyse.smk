@@ -1,0 +1,42 @@
+# Per-run tables (chuteflow.analysis) and the tables of all runs.
+#
+# Decision: every run gets the same set of tables, so the DAG does not depend on the outcome of a
+# simulation. Runs whose regime is in analysis.regimes (default: steady) are measured over the
+# steady window [steady_window_start_star sqrt(H/g), end]. Any other run, or a steady run whose
+# window is too short for a block-bootstrap error, gets its scalar row with the regime, the reason
+# (column analysis_note) and NaN measurements, and header-only profile, correlation and PDF tables.
+# The time series V(t) and the last-frame snapshot are written for every run.
+
+
+rule analyse:
+    input:
+        f"{RESULTS}/runs/{{rid}}/run.h5",
+    output:
+        **{name: f"{RESULTS}/runs/{{rid}}/run_{name}.csv" for name in RUN_TABLES},
+    params:
+        meta=lambda wc: {k: RUNS[wc.rid][k] for k in ("run_id", "geometry", "theta_deg", "bog", "e")},
+        analysis=ANALYSIS,
+        window_start_star=P["steady_window_start_star"],
+    log:
+        f"{RESULTS}/logs/analyse/{{rid}}.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/analyse/{{rid}}.tsv"
+    resources:
+        mem_mb=4000,
+    script:
+        "../scripts/analyse.py"
+
+
+rule collect_runs:
+    """All runs' scalar rows in one table, and the phase diagram (the regime of every run)."""
+    input:
+        expand(f"{RESULTS}/runs/{{rid}}/run_scalars.csv", rid=RUN_IDS),
+    output:
+        runs=f"{RESULTS}/tables/runs.csv",
+        phase=f"{RESULTS}/tables/phase_diagram.csv",
+    log:
+        f"{RESULTS}/logs/collect_runs.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/collect_runs.tsv"
+    script:
+        "../scripts/collect_runs.py"

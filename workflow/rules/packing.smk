@@ -1,0 +1,31 @@
+# One packing per geometry: free grains deposited under reduced gravity on a glued rough bottom.
+
+
+rule packing:
+    output:
+        f"{RESULTS}/packings/{{geometry}}.h5",
+    params:
+        geometry=lambda wc: GEOMETRIES[wc.geometry],
+    log:
+        f"{RESULTS}/logs/packing/{{geometry}}.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/packing/{{geometry}}.tsv"
+    resources:
+        runtime=60,
+        mem_mb=2000,
+    script:
+        "../scripts/packing.py"
+
+
+rule packing_table:
+    """Grain positions of a packing as a CSV (the input of Fig. 2)."""
+    input:
+        f"{RESULTS}/packings/{{geometry}}.h5",
+    output:
+        f"{RESULTS}/tables/packing_{{geometry}}.csv",
+    log:
+        f"{RESULTS}/logs/packing_table/{{geometry}}.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/packing_table/{{geometry}}.tsv"
+    script:
+        "../scripts/packing_table.py"

@@ -1,0 +1,155 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+description: >
+  chuteflow workflow configuration (config.yaml). The schema checks structure, types and ranges;
+  the selected preset is then validated again by chuteflow.config (geometry_from_dict,
+  run_from_dict), which refuses unknown keys and out-of-range values naming the key.
+type: object
+additionalProperties: false
+required: [preset, presets]
+properties:
+  preset:
+    type: string
+    description: name of the preset to run (a key of presets)
+  results_dir:
+    type: string
+    minLength: 1
+    default: results
+    description: root of every output; results go to <results_dir>/<preset>/
+  presets:
+    type: object
+    minProperties: 1
+    additionalProperties: {$ref: "#/$defs/preset"}
+
+$defs:
+  positive: {type: number, exclusiveMinimum: 0}
+  nonneg: {type: number, minimum: 0}
+
+  geometry:
+    type: object
+    additionalProperties: false
+    properties:
+      n_free: {type: integer, minimum: 1}
+      length_d: {type: number, minimum: 4}
+      d_mean: {$ref: "#/$defs/positive"}
+      size_ratio: {type: number, minimum: 1}
+      rho: {$ref: "#/$defs/positive"}
+      g: {$ref: "#/$defs/positive"}
+      seed: {type: integer, minimum: 0}
+      deposit_gravity_factor: {type: number, exclusiveMinimum: 0, maximum: 1}
+      deposit_dt: {$ref: "#/$defs/positive"}
+      deposit_max_steps: {type: integer, minimum: 1}
+      deposit_rest_velocity_star: {$ref: "#/$defs/positive"}
+      lattice_spacing_factor: {type: number, minimum: 1}
+
+  run:
+    type: object
+    additionalProperties: false
+    required: [dt, n_steps, record_every, checkpoint_every]
+    properties:
+      dt: {$ref: "#/$defs/positive"}
+      n_steps: {type: integer, minimum: 1}
+      record_every: {type: integer, minimum: 1}
+      checkpoint_every: {type: integer, minimum: 1}
+      contact:
+        type: object
+        additionalProperties: false
+        description: theta, bog, e_n, e_t are set per run by the campaign
+        properties:
+          mu: {$ref: "#/$defs/nonneg"}
+          k_r: {$ref: "#/$defs/nonneg"}
+          rupture_length_basis: {enum: [diameter, radius]}
+          friction_threshold: {enum: [normal, shifted]}
+      solver:
+        type: object
+        additionalProperties: false
+        properties:
+          theta: {type: number, minimum: 0.5, maximum: 1}
+          tol: {$ref: "#/$defs/positive"}
+          max_iterations: {type: integer, minimum: 1}
+          min_iterations: {type: integer, minimum: 1}
+          overlap_tol_d: {$ref: "#/$defs/positive"}
+          relaxation: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 2}
+          alert_d: {$ref: "#/$defs/positive"}
+          verlet_skin_d: {$ref: "#/$defs/positive"}
+          threads: {type: integer, minimum: 1}
+      regime:
+        type: object
+        additionalProperties: false
+        properties:
+          window_star: {$ref: "#/$defs/positive"}
+          no_flow_velocity_star: {$ref: "#/$defs/positive"}
+          steady_rel_change: {$ref: "#/$defs/positive"}
+          min_time_star: {$ref: "#/$defs/positive"}
+          accelerating_velocity_star: {$ref: "#/$defs/positive"}
+          early_stop: {type: boolean}
+
+  block:
+    type: object
+    additionalProperties: false
+    required: [geometry, theta_deg, bog]
+    properties:
+      geometry: {type: string, pattern: "^[A-Za-z0-9]+$"}
+      theta_deg:
+        type: array
+        minItems: 1
+        items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 90}
+      bog:
+        type: array
+        minItems: 1
+        items: {type: number, minimum: 0}
+      e:
+        type: array
+        minItems: 1
+        default: [0.0]
+        items: {type: number, minimum: 0, maximum: 1}
+
+  preset:
+    type: object
+    additionalProperties: false
+    required: [geometries, run, campaign, steady_window_start_star, analysis, fits, resources]
+    properties:
+      description: {type: string}
+      geometries:
+        type: object
+        minProperties: 1
+        propertyNames: {pattern: "^[A-Za-z0-9]+$"}
+        additionalProperties: {$ref: "#/$defs/geometry"}
+      run: {$ref: "#/$defs/run"}
+      campaign:
+        type: array
+        minItems: 1
+        items: {$ref: "#/$defs/block"}
+      steady_window_start_star: {$ref: "#/$defs/nonneg"}
+      analysis:
+        type: object
+        additionalProperties: false
+        properties:
+          regimes:
+            type: array
+            items: {enum: [no_flow, steady, accelerating, undetermined]}
+          cutoffs:
+            type: array
+            minItems: 1
+            items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+          min_frames: {type: integer, minimum: 2}
+          min_blocks: {type: integer, minimum: 1}
+          n_boot: {type: integer, minimum: 2}
+          seed: {type: integer, minimum: 0}
+          block_factor: {$ref: "#/$defs/positive"}
+      fits:
+        type: object
+        additionalProperties: false
+        properties:
+          gdot_max: {$ref: "#/$defs/positive"}
+          I_targets:
+            type: array
+            items: {$ref: "#/$defs/positive"}
+          phi: {type: [number, "null"], exclusiveMinimum: 0, exclusiveMaximum: 1}
+          mu_s: {type: [number, "null"], exclusiveMinimum: 0}
+      resources:
+        type: object
+        additionalProperties: false
+        required: [runtime, mem_mb]
+        properties:
+          runtime: {type: integer, minimum: 1, description: minutes per simulation}
+          mem_mb: {type: integer, minimum: 1}

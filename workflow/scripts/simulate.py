@@ -1,0 +1,19 @@
+"""Snakemake adapter: one run (chuteflow.engine.run.simulate) on the packing of its geometry.
+
+The run configuration comes validated from the workflow (params.run); the packing must have been
+built for params.geometry (expect_geometry). The numba thread count is the job's thread count.
+"""
+import sys
+
+sys.stdout = sys.stderr = open(snakemake.log[0], "a", buffering=1)  # noqa: F821
+
+from chuteflow.config import geometry_from_dict, run_from_dict  # noqa: E402
+from chuteflow.engine.run import simulate  # noqa: E402
+
+sm = snakemake  # noqa: F821
+cfg = dict(sm.params.run)
+cfg["solver"] = dict(cfg["solver"], threads=int(sm.threads))
+run_cfg = run_from_dict(cfg)
+geom = geometry_from_dict(sm.params.geometry)
+summary = simulate(sm.input.packing, run_cfg, sm.output[0], expect_geometry=geom)
+print(summary.line())
