@@ -53,7 +53,8 @@ def test_disk_resting_on_glued_disk_carries_its_weight(r_free):
     assert abs(sc.vy[0]) < 1e-12
 
 
-def test_vertical_column_contact_k_carries_k_weights():
+@pytest.mark.parametrize("order", ["top_down", "bottom_up", "key"])
+def test_vertical_column_contact_k_carries_k_weights(order):
     rng = np.random.default_rng(3)
     n = 7
     radii = rng.uniform(0.8 * R, 1.2 * R, size=n)
@@ -62,7 +63,8 @@ def test_vertical_column_contact_k_carries_k_weights():
         ys.append(top + r)
         top += 2 * r
     sc = Scene([0.02] * (n + 1), ys + [R], list(radii) + [R], n_free=n, box_length=0.05)
-    eng = engine(sc)
+    eng = engine(sc, solver=SolverConfig(tol=1e-13, max_iterations=20000, overlap_tol_d=1e-12,
+                                         sweep_order=order))
     eng.step(50)
     ct = eng.contact_table()
     m = sc.mass[:n]

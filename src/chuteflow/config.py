@@ -27,6 +27,9 @@ from dataclasses import dataclass, field, fields
 from typing import Any, Mapping
 
 
+SWEEP_ORDERS = ("top_down", "bottom_up", "key")
+
+
 class ConfigError(ValueError):
     """A parameter is missing, unknown, or out of range. The message names it."""
 
@@ -179,6 +182,9 @@ class SolverConfig:
     relaxation      over/under-relaxation ω of the local impulse update, in (0, 2)
     alert_d         contacts are built for pairs with a gap below alert_d · d_mean
     verlet_skin_d   neighbour lists are rebuilt when a grain has moved more than half this skin
+    sweep_order     order of the Gauss–Seidel sweep: "top_down" (by height of the contact point),
+                    "bottom_up", or "key" (pair order); the direction alternates every sweep
+    threads         numba threads for the run (the kernels are serial today)
     """
 
     theta: float = 1.0
@@ -189,6 +195,7 @@ class SolverConfig:
     relaxation: float = 1.0
     alert_d: float = 0.05
     verlet_skin_d: float = 0.5
+    sweep_order: str = "top_down"
     threads: int = 1
 
     def validate(self) -> None:
@@ -202,6 +209,8 @@ class SolverConfig:
         _check(self.alert_d > 0, "alert_d", "must be > 0")
         _check(self.verlet_skin_d > 0, "verlet_skin_d", "must be > 0")
         _check(self.threads >= 1, "threads", "must be ≥ 1")
+        _check(self.sweep_order in SWEEP_ORDERS, "sweep_order",
+               f"must be one of {', '.join(SWEEP_ORDERS)}, got {self.sweep_order!r}")
 
 
 @dataclass(frozen=True)

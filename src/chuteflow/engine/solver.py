@@ -41,8 +41,9 @@ touch.
 Gauss–Seidel and its convergence norms
 --------------------------------------
 Warm start: every persisting contact starts from its impulse of the previous step (bonded or not,
-clamped to its admissible set). Contacts are swept from the top of the pile to the bottom (the
-order in which weight is transmitted), alternating the direction at each sweep (symmetric GS).
+clamped to its admissible set). Contacts are swept in the order ``sweep_order`` (by height of the
+contact point from the top down — the default —, from the bottom up, or in pair-key order),
+alternating the direction at each sweep (symmetric GS).
 After each sweep, with ΔU_c = W ΔP_c the change of the local velocity of contact c in that sweep:
 
 * Quad norm (LMGC90):  quad = √(Σ_c |ΔU_c|² / n_c) / √(Σ_c |W P_c|² / n_c)
@@ -100,6 +101,7 @@ def advance(
     gx, gy, dt, n_steps,
     mu, e_n, e_t, bog, g_abs, rupture_factor, shifted_friction,
     theta, tol, max_iterations, min_iterations, overlap_tol, relaxation, alert, skin,
+    sweep_order,                         # 0 top-down, 1 bottom-up, 2 detection (key) order
     c_key, c_pn, c_pt, c_bond,           # persistent contact state, sorted by key
     nb_i, nb_j, ref_x, ref_y,            # Verlet list and the positions it was built at
     diag, diag_row,                      # (rows, N_DIAG) float64 output, first row to fill
@@ -237,7 +239,12 @@ def advance(
             wtt[c] = (wnn[c] + radius[i] * radius[i] * inv_inertia[i]
                       + radius[j] * radius[j] * inv_inertia[j])
             height[c] = y[j] + radius[j] * nyc
-        order = np.argsort(-height)
+        if sweep_order == 0:
+            order = np.argsort(-height)
+        elif sweep_order == 1:
+            order = np.argsort(height)
+        else:
+            order = np.arange(nc)
         # ---- free velocities and warm start ----
         for a in range(n):
             vx0[a] = vx[a]
