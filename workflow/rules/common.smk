@@ -127,6 +127,8 @@ FIGURES = {
     "02": ("fig02_packing", {"packing": f"{T}/packing_main.csv"}, {}),
     "03": ("fig03_phase_diagram",
            {"phase": f"{T}/phase_diagram.csv", "runs": f"{T}/runs.csv", "profiles": PROFILES}, {}),
+    "04": ("fig04_plug", {"runs": f"{T}/runs.csv", "profiles": PROFILES},
+           dict(cutoff=CUTOFFS[0])),
     "09": ("fig09_mu_of_I",
            {"runs": f"{T}/runs.csv", "profiles": PROFILES, "fits": f"{F}/global_fits.csv"}, {}),
     "10": ("fig10_bog0_profiles",
@@ -135,6 +137,11 @@ FIGURES = {
     "15": ("fig15_slip", {"runs": f"{T}/runs.csv"}, {}),
     "16": ("fig16_slip_length", {"runs": f"{T}/runs.csv", "fits": f"{F}/global_fits.csv"},
            dict(gdot_max=FITS.get("gdot_max", 1.6))),
+    "19": ("fig19_restitution",
+           {"runs": f"{T}/runs.csv",
+            "timeseries": expand(f"{RESULTS}/runs/{{rid}}/run_timeseries.csv", rid=RESTITUTION_IDS),
+            "profiles": expand(f"{RESULTS}/runs/{{rid}}/run_profiles.csv", rid=RESTITUTION_IDS)},
+           {}),
 }
 FIGURE_CODE = [src_file(f"src/chuteflow/figures/{m}.py") for m in ("style", "data")]
 

@@ -23,7 +23,7 @@ def plot(inputs, mu=0.2, k_r=5e-4, bog=30.0, **_):
     a.annotate(r"$\ell_r = k_r d$", (lr, -0.05), (0.45, 0.6), arrowprops=dict(arrowstyle="->", lw=0.6))
     a.set(xlabel="gap $g$", ylabel="normal force $N$", xlim=(-0.3, 1.0), ylim=(-1.5, 2.0),
           xticks=[], yticks=[])
-    a.set_title(f"adhesive Signorini (k_r = {k_r:g}, e.g. Bo_g = {bog:g})")
+    a.set_title(f"adhesive Signorini, k_r = {k_r:g}", loc="right")
     style.panel_label(a, "a")
     N = 1.0
     b.plot([-1, 0], [mu * N, mu * N], "k", lw=1.6)
@@ -35,6 +35,6 @@ def plot(inputs, mu=0.2, k_r=5e-4, bog=30.0, **_):
     b.text(0.35, -mu * N - 0.02, r"$-\mu N$", va="top")
     b.set(xlabel="sliding velocity $u_t$", ylabel="tangential force $T$", xlim=(-1, 1),
           ylim=(-0.4, 0.4), xticks=[], yticks=[])
-    b.set_title(f"Coulomb friction (μ = {mu:g})")
+    b.set_title(f"Coulomb friction, μ = {mu:g}", loc="right")
     style.panel_label(b, "b")
     return fig

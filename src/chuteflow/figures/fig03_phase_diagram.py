@@ -14,8 +14,8 @@ def plot(inputs, theta_b=20.0, bogs_b=(20.0, 0.0), **_):
         if len(s):
             a.plot(s["theta_deg"], s["Bo_g"], ls="none", **st)
     a.set(xlabel=r"$\theta$ (°)", ylabel=r"$\mathrm{Bo}_g$")
-    a.legend(loc="upper left", fontsize=6)
-    a.set_title(f"{len(ph)} runs")
+    a.legend(loc="best", fontsize=6)
+    a.set_title(f"{len(ph)} runs", loc="right")
     style.panel_label(a, "a")
 
     runs = data.campaign(pd.read_csv(inputs["runs"]))
@@ -34,7 +34,9 @@ def plot(inputs, theta_b=20.0, bogs_b=(20.0, 0.0), **_):
                label=rf"$\mathrm{{Bo}}_g={bog:g}$, $\theta={theta_b:g}°$")
         ins.plot(p["phi"], p["y_star"], color=c)
     if missing:
-        style.no_data(b, "no steady analysed run:\n" + "\n".join(missing))
+        style.no_data(b, "no steady analysed run:\n" + "\n".join(missing), y=0.75)
+    if len(missing) == len(bogs_b):
+        ins.set_visible(False)
     b.set(xlabel=r"$V/\sqrt{gd}$", ylabel=r"$y/d$")
     ins.set_xlabel(r"$\phi$", fontsize=6, labelpad=1)
     ins.tick_params(labelsize=5)

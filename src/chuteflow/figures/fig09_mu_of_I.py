@@ -35,7 +35,7 @@ def plot(inputs, theta_range=(16.0, 22.0), **_):
         b.plot(I, mu0 + dmu * I, "tab:blue",
                label=rf"fit $\mu={dmu:.3f}\,I+{mu0:.3f}$")
     else:
-        style.no_data(b, "mu(I) not fitted: " + str(fits["mu0"].note))
+        style.no_data(b, "μ(I): " + str(fits["mu0"].note), y=0.85)
     b.plot(I, PAPER["mu0"] + PAPER["dmu_over_I0"] * I, **style.PAPER_MARK,
            label=rf"paper: $\mu={PAPER['dmu_over_I0']}\,I+{PAPER['mu0']}$")
     b.set(xlabel=r"$I(y/H=0.5)$", ylabel=r"$\mu=\tan\theta$")

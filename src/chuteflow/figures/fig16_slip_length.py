@@ -24,7 +24,7 @@ def plot(inputs, gdot_max=1.6, **_):
     if runs.empty:
         style.no_data(ax, "no steady analysed run in this preset")
     elif not np.isfinite(lam):
-        style.no_data(ax, "λ_slip not fitted: " + str(fits["lambda_slip"].note))
+        style.no_data(ax, "λ_slip: " + str(fits["lambda_slip"].note), y=0.85)
     ax.set(xlabel=r"$\dot\gamma_b/\sqrt{g/d}$", ylabel=r"$u_\mathrm{slip}/\sqrt{gd}$")
     ax.legend(loc="upper left")
     return fig

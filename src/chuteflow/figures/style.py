@@ -46,13 +46,12 @@ def figure(width="single", height=2.6, ncols=1, nrows=1, **kw):
 
 
 def panel_label(ax, text):
-    ax.text(0.02, 0.97, f"({text})", transform=ax.transAxes, va="top", ha="left",
-            fontweight="bold")
+    ax.set_title(f"({text})", loc="left", fontweight="bold")
 
 
-def no_data(ax, message):
+def no_data(ax, message, y=0.5):
     """Mark a panel whose data are missing, saying what is missing."""
-    ax.text(0.5, 0.5, "NO DATA\n" + message, transform=ax.transAxes, ha="center", va="center",
+    ax.text(0.5, y, "NO DATA\n" + message, transform=ax.transAxes, ha="center", va="center",
             fontsize=7, color="tab:red", wrap=True,
             bbox=dict(boxstyle="round", fc="w", ec="tab:red", lw=0.6))
 
