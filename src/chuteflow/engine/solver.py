@@ -95,6 +95,99 @@ def _match_previous(new_keys, old_keys):
 
 
 @njit(cache=True)
+def _nlgs(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_iterations,
+          min_iterations, viol_tol):
+    """Gauss–Seidel sweeps over contacts packed in sweep order (see the module docstring).
+
+    vel: (N, 3) velocities (vx, vy, ω), updated in place; s_i, s_j: (nc,) grain indices;
+    s_f: (nc, 14) per contact nx, ny, b_n, b_t, W_nn, W_tt, A, r_i, r_j, 1/m_i, 1/m_j,
+    r_i/I_i, r_j/I_j; s_p: (nc, 2) impulses (P_n, P_t), updated in place. viol_tol: the overlap
+    guard as a velocity (m/s). Returns (sweeps, quad, residual, max violation (m/s)).
+    """
+    nc = s_i.shape[0]
+    quad = 0.0
+    residual = 0.0
+    max_viol = 0.0
+    it = 0
+    while it < max_iterations and nc > 0:
+        sum_dv2 = 0.0
+        sum_wr2 = 0.0
+        max_dv = 0.0
+        max_viol = 0.0
+        forward = it % 2 == 0
+        for kk in range(nc):
+            c = kk if forward else nc - 1 - kk
+            i = s_i[c]
+            j = s_j[c]
+            f = s_f[c]
+            nxc = f[0]
+            nyc = f[1]
+            dvx = vel[i, 0] - vel[j, 0]
+            dvy = vel[i, 1] - vel[j, 1]
+            un = dvx * nxc + dvy * nyc
+            ut = -dvx * nyc + dvy * nxc - (f[7] * vel[i, 2] + f[8] * vel[j, 2])
+            viol = f[2] - un
+            if viol > max_viol:
+                max_viol = viol
+            a_imp = f[6]
+            pn_old = s_p[c, 0]
+            pt_old = s_p[c, 1]
+            pn_new = pn_old + viol / f[4]
+            if pn_new < -a_imp:
+                pn_new = -a_imp
+            if relaxation != 1.0:
+                pn_new = relaxation * pn_new + (1.0 - relaxation) * pn_old
+                if pn_new < -a_imp:
+                    pn_new = -a_imp
+            if shifted_friction:
+                s = mu * (pn_new + a_imp)
+            else:
+                s = mu * max(pn_new, 0.0)
+            pt_new = pt_old + (f[3] - ut) / f[5]
+            if relaxation != 1.0:
+                pt_new = relaxation * pt_new + (1.0 - relaxation) * pt_old
+            if pt_new > s:
+                pt_new = s
+            elif pt_new < -s:
+                pt_new = -s
+            dpn = pn_new - pn_old
+            dpt = pt_new - pt_old
+            if dpn != 0.0 or dpt != 0.0:
+                px = dpn * nxc - dpt * nyc
+                py = dpn * nyc + dpt * nxc
+                vel[i, 0] += f[9] * px
+                vel[i, 1] += f[9] * py
+                vel[i, 2] -= f[11] * dpt
+                vel[j, 0] -= f[10] * px
+                vel[j, 1] -= f[10] * py
+                vel[j, 2] -= f[12] * dpt
+                s_p[c, 0] = pn_new
+                s_p[c, 1] = pt_new
+            dvn = f[4] * dpn
+            dvt = f[5] * dpt
+            dv2 = dvn * dvn + dvt * dvt
+            sum_dv2 += dv2
+            if dv2 > max_dv:
+                max_dv = dv2
+            wrn = f[4] * pn_new
+            wrt = f[5] * pt_new
+            sum_wr2 += wrn * wrn + wrt * wrt
+        it += 1
+        if sum_wr2 > 0.0:
+            quad = math.sqrt(sum_dv2 / sum_wr2)
+            residual = math.sqrt(max_dv) / math.sqrt(sum_wr2 / nc)
+        elif sum_dv2 == 0.0:
+            quad = 0.0
+            residual = 0.0
+        else:
+            quad = np.inf
+            residual = np.inf
+        if it >= min_iterations and quad < tol and max_viol < viol_tol:
+            break
+    return it, quad, residual, max_viol
+
+
+@njit(cache=True)
 def advance(
     x, y, angle, vx, vy, omega,          # state (N,) — modified in place
     radius, mass, inv_mass, inv_inertia, n_free, box_length,
@@ -115,6 +208,7 @@ def advance(
     ``rupture_factor`` gives ℓ_r = rupture_factor · (r_i + r_j).
     """
     n = x.shape[0]
+    vel = np.empty((n, 3))
     vx0 = np.empty(n)
     vy0 = np.empty(n)
     om0 = np.empty(n)
@@ -245,104 +339,64 @@ def advance(
             order = np.argsort(height)
         else:
             order = np.arange(nc)
-        # ---- free velocities and warm start ----
+        # ---- free velocities, warm start, and the contacts packed in sweep order ----
         for a in range(n):
             vx0[a] = vx[a]
             vy0[a] = vy[a]
             om0[a] = omega[a]
+            vel[a, 0] = vx[a]
+            vel[a, 1] = vy[a]
+            vel[a, 2] = omega[a]
         for a in range(n_free):
-            vx[a] += dt * gx
-            vy[a] += dt * gy
-        for c in range(nc):
+            vel[a, 0] += dt * gx
+            vel[a, 1] += dt * gy
+        s_i = np.empty(nc, dtype=np.int64)
+        s_j = np.empty(nc, dtype=np.int64)
+        s_f = np.empty((nc, 14))  # nx ny bn bt wnn wtt amax ri rj mi mj ki kj (pad)
+        s_p = np.empty((nc, 2))   # pn pt
+        for kk in range(nc):
+            c = order[kk]
             i = ci[c]
             j = cj[c]
-            px = pn[c] * cnx[c] - pt[c] * cny[c]
-            py = pn[c] * cny[c] + pt[c] * cnx[c]
-            vx[i] += inv_mass[i] * px
-            vy[i] += inv_mass[i] * py
-            omega[i] -= radius[i] * inv_inertia[i] * pt[c]
-            vx[j] -= inv_mass[j] * px
-            vy[j] -= inv_mass[j] * py
-            omega[j] -= radius[j] * inv_inertia[j] * pt[c]
+            s_i[kk] = i
+            s_j[kk] = j
+            f = s_f[kk]
+            f[0] = cnx[c]
+            f[1] = cny[c]
+            f[2] = bn[c]
+            f[3] = bt[c]
+            f[4] = wnn[c]
+            f[5] = wtt[c]
+            f[6] = amax[c]
+            f[7] = radius[i]
+            f[8] = radius[j]
+            f[9] = inv_mass[i]
+            f[10] = inv_mass[j]
+            f[11] = radius[i] * inv_inertia[i]
+            f[12] = radius[j] * inv_inertia[j]
+            f[13] = 0.0
+            s_p[kk, 0] = pn[c]
+            s_p[kk, 1] = pt[c]
+            px = pn[c] * f[0] - pt[c] * f[1]
+            py = pn[c] * f[1] + pt[c] * f[0]
+            vel[i, 0] += f[9] * px
+            vel[i, 1] += f[9] * py
+            vel[i, 2] -= f[11] * pt[c]
+            vel[j, 0] -= f[10] * px
+            vel[j, 1] -= f[10] * py
+            vel[j, 2] -= f[12] * pt[c]
         # ---- nonlinear Gauss–Seidel ----
-        quad = 0.0
-        residual = 0.0
-        max_viol = 0.0
-        it = 0
-        while it < max_iterations:
-            sum_dv2 = 0.0
-            sum_wr2 = 0.0
-            max_dv = 0.0
-            max_viol = 0.0
-            forward = it % 2 == 0
-            for kk in range(nc):
-                c = order[kk] if forward else order[nc - 1 - kk]
-                i = ci[c]
-                j = cj[c]
-                nxc = cnx[c]
-                nyc = cny[c]
-                dvx = vx[i] - vx[j]
-                dvy = vy[i] - vy[j]
-                un = dvx * nxc + dvy * nyc
-                ut = -dvx * nyc + dvy * nxc - (radius[i] * omega[i] + radius[j] * omega[j])
-                viol = bn[c] - un
-                if viol > max_viol:
-                    max_viol = viol
-                a_imp = amax[c]
-                pn_old = pn[c]
-                pt_old = pt[c]
-                pn_new = pn_old + (bn[c] - un) / wnn[c]
-                if pn_new < -a_imp:
-                    pn_new = -a_imp
-                pn_new = relaxation * pn_new + (1.0 - relaxation) * pn_old
-                if pn_new < -a_imp:
-                    pn_new = -a_imp
-                if shifted_friction:
-                    s = mu * (pn_new + a_imp)
-                else:
-                    s = mu * max(pn_new, 0.0)
-                pt_new = pt_old + (bt[c] - ut) / wtt[c]
-                pt_new = relaxation * pt_new + (1.0 - relaxation) * pt_old
-                if pt_new > s:
-                    pt_new = s
-                elif pt_new < -s:
-                    pt_new = -s
-                dpn = pn_new - pn_old
-                dpt = pt_new - pt_old
-                if dpn != 0.0 or dpt != 0.0:
-                    px = dpn * nxc - dpt * nyc
-                    py = dpn * nyc + dpt * nxc
-                    vx[i] += inv_mass[i] * px
-                    vy[i] += inv_mass[i] * py
-                    omega[i] -= radius[i] * inv_inertia[i] * dpt
-                    vx[j] -= inv_mass[j] * px
-                    vy[j] -= inv_mass[j] * py
-                    omega[j] -= radius[j] * inv_inertia[j] * dpt
-                pn[c] = pn_new
-                pt[c] = pt_new
-                dvn = wnn[c] * dpn
-                dvt = wtt[c] * dpt
-                dv2 = dvn * dvn + dvt * dvt
-                sum_dv2 += dv2
-                if dv2 > max_dv:
-                    max_dv = dv2
-                wrn = wnn[c] * pn_new
-                wrt = wtt[c] * pt_new
-                sum_wr2 += wrn * wrn + wrt * wrt
-            it += 1
-            if sum_wr2 > 0.0:
-                quad = math.sqrt(sum_dv2 / sum_wr2)
-                residual = math.sqrt(max_dv) / math.sqrt(sum_wr2 / nc)
-            elif sum_dv2 == 0.0:
-                quad = 0.0
-                residual = 0.0
-            else:
-                quad = np.inf
-                residual = np.inf
-            if it >= min_iterations and quad < tol and theta * dt * max_viol < overlap_tol:
-                break
-            if nc == 0:
-                break
+        it, quad, residual, max_viol = _nlgs(
+            vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_iterations,
+            min_iterations, overlap_tol / (theta * dt))
+        for kk in range(nc):
+            c = order[kk]
+            pn[c] = s_p[kk, 0]
+            pt[c] = s_p[kk, 1]
+        for a in range(n):
+            vx[a] = vel[a, 0]
+            vy[a] = vel[a, 1]
+            omega[a] = vel[a, 2]
         # ---- positions ----
         ke = 0.0
         sum_vx = 0.0
