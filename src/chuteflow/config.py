@@ -88,6 +88,10 @@ class GeometryConfig:
     deposit_gravity_factor  gravity during deposition, as a fraction of g (reduced gravity)
     deposit_max_steps, deposit_rest_velocity_star  deposition stops when the largest grain
                   speed is below deposit_rest_velocity_star · √(g d) or after the step limit
+    deposit_solver_tol  Quad tolerance of the solver during deposition (only the final, resting
+                  packing matters). Measured on 330 grains (L = 20 d): 1e-3 deposits 4.6× faster
+                  than 1.666e-4, with φ 0.821 instead of 0.819 and the largest overlap 1.1e-4 d
+                  instead of 3.3e-5 d
     """
 
     n_free: int = 5280
@@ -101,6 +105,7 @@ class GeometryConfig:
     deposit_dt: float = 2.0e-4
     deposit_max_steps: int = 200000
     deposit_rest_velocity_star: float = 1.0e-3
+    deposit_solver_tol: float = 1.0e-3
     lattice_spacing_factor: float = 1.02
 
     @property
@@ -125,6 +130,7 @@ class GeometryConfig:
         _check(self.deposit_dt > 0, "deposit_dt", f"must be > 0 s, got {self.deposit_dt}")
         _check(self.deposit_max_steps >= 1, "deposit_max_steps", "must be ≥ 1")
         _check(self.deposit_rest_velocity_star > 0, "deposit_rest_velocity_star", "must be > 0")
+        _check(self.deposit_solver_tol > 0, "deposit_solver_tol", "must be > 0")
         _check(self.lattice_spacing_factor >= 1.0, "lattice_spacing_factor", "must be ≥ 1")
 
     def to_dict(self) -> dict:
