@@ -4,7 +4,45 @@
 # inputs, so editing (or touching) one figure's module reruns that figure only; editing the style
 # reruns the figures only. Targets: `figNN`, `figures`, `tables`.
 
-for _num, (_module, _inputs, _options) in FIGURES.items():
+
+
+def _run_tables(name, ids=None):
+    return expand(f"{RESULTS}/runs/{{rid}}/run_{name}.csv", rid=CAMPAIGN_IDS if ids is None else ids)
+
+
+_RUNS_CSV = f"{T}/runs.csv"
+_FITS_CSV = f"{F}/global_fits.csv"
+FIGURES.update({
+    "05": ("fig05_surface_snapshots", {"runs": _RUNS_CSV, "snapshots": _run_tables("snapshot")}, {}),
+    "06": ("fig06_surface_pdf", {"runs": _RUNS_CSV, "eta_pdf": _run_tables("eta_pdf")}, {}),
+    "07": ("fig07_correlation_bog0", {"runs": _RUNS_CSV, "correlation": _run_tables("correlation")},
+           {}),
+    "08": ("fig08_correlation_cohesive",
+           {"runs": _RUNS_CSV, "correlation": _run_tables("correlation")}, {}),
+    "11": ("fig11_cohesive_profiles",
+           {"runs": _RUNS_CSV, "profiles": PROFILES, "fits": _FITS_CSV,
+            "tau_c": f"{F}/tau_c_per_run.csv"},
+           dict(phi=FITS.get("phi"))),
+    "12": ("fig12_tau_c",
+           {"tau_c": f"{F}/tau_c_per_run.csv", "local": f"{F}/local_coulomb.csv", "fits": _FITS_CSV},
+           dict(cutoffs=CUTOFFS)),
+    "13": ("fig13_plug_prediction", {"runs": _RUNS_CSV, "fits": _FITS_CSV},
+           dict(cutoff=CUTOFFS[0], phi=FITS.get("phi"))),
+    "17": ("fig17_local_coulomb",
+           {"runs": _RUNS_CSV, "profiles": PROFILES, "local": f"{F}/local_coulomb.csv",
+            "local_points": f"{F}/local_coulomb_points.csv"},
+           dict(bog=25.0, I_targets=[float(t) for t in FITS.get("I_targets", [0.05, 0.1, 0.15])])),
+    "18": ("fig18_local_rheology", {"local": f"{F}/local_coulomb.csv", "fits": _FITS_CSV}, {}),
+})
+FIGURE_NUMBERS = sorted(FIGURES)
+
+# The report (`snakemake --report results/<preset>/report.html`): every figure's PNG with its
+# caption (workflow/report/figNN.rst) and the comparison table with the paper.
+report: "../report/workflow.rst"
+
+
+for _num in FIGURE_NUMBERS:
+    _module, _inputs, _options = FIGURES[_num]
 
     rule:
         name:
@@ -14,7 +52,12 @@ for _num, (_module, _inputs, _options) in FIGURES.items():
             code=[src_file(f"src/chuteflow/figures/{_module}.py")] + FIGURE_CODE,
         output:
             pdf=figure_outputs(_num)[0],
-            png=figure_outputs(_num)[1],
+            png=report(
+                figure_outputs(_num)[1],
+                caption=f"../report/fig{_num}.rst",
+                category="Figures",
+                labels={"figure": f"Fig. {int(_num)}", "file": Path(figure_outputs(_num)[1]).name},
+            ),
         params:
             module=_module,
             options=_options,
@@ -34,7 +77,29 @@ for _num, (_module, _inputs, _options) in FIGURES.items():
 
 rule figures:
     input:
-        [f for num in FIGURES for f in figure_outputs(num)],
+        [f for num in FIGURE_NUMBERS for f in figure_outputs(num)],
+
+
+rule report_comparison:
+    """The comparison table with the paper as an HTML table, for the report."""
+    input:
+        csv=f"{T}/paper_comparison.csv",
+        code=src_file("workflow/scripts/figure_comparison_html.py"),
+    output:
+        report(
+            f"{T}/paper_comparison.html",
+            caption="../report/paper_comparison.rst",
+            category="Comparison with the paper",
+            labels={"table": "paper comparison"},
+        ),
+    params:
+        preset=PRESET,
+    log:
+        f"{RESULTS}/logs/figures/paper_comparison_html.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/figures/paper_comparison_html.tsv"
+    script:
+        "../scripts/figure_comparison_html.py"
 
 
 rule tables:
@@ -43,6 +108,7 @@ rule tables:
         f"{T}/phase_diagram.csv",
         f"{T}/paper_comparison.csv",
         f"{T}/paper_comparison.md",
+        f"{T}/paper_comparison.html",
         expand(f"{T}/packing_{{geometry}}.csv", geometry=sorted(GEOMETRIES)),
         expand(f"{RESULTS}/runs/{{rid}}/run_{{name}}.csv", rid=RUN_IDS, name=RUN_TABLES),
         rules.fits.output,

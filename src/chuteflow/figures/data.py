@@ -47,3 +47,65 @@ def paper_values(path):
     fits/global_fits.csv (chuteflow.fits.PAPER_REFERENCE_VALUES, written by the fits rule)."""
     f = pd.read_csv(path)
     return dict(zip(f["quantity"], f["paper_reported"]))
+
+
+def sidecar(path):
+    """The JSON sidecar ``<csv>.json`` of a per-run table, {} if absent or unreadable."""
+    import json
+
+    try:
+        return json.loads(Path(str(path) + ".json").read_text())
+    except (OSError, ValueError):
+        return {}
+
+
+def nonempty(paths):
+    """{run_id: DataFrame} of the per-run tables (from ``by_run_id`` paths) that have rows."""
+    out = {}
+    for rid, p in paths.items():
+        try:
+            t = read(p)
+        except (OSError, pd.errors.EmptyDataError):
+            continue
+        if len(t):
+            out[rid] = t
+    return out
+
+
+def nearest_run(runs, theta, bog):
+    """The row of ``runs`` nearest to (θ, Bo_g): nearest Bo_g first, then nearest θ; None if empty."""
+    if runs.empty:
+        return None
+    key = pd.DataFrame({"b": (runs["Bo_g"] - bog).abs(), "t": (runs["theta_deg"] - theta).abs()},
+                       index=runs.index)
+    return runs.loc[key.sort_values(["b", "t"], kind="stable").index[0]]
+
+
+def nearest_runs(runs, targets):
+    """[(row, [targets it stands for])] for the targets (Bo_g, θ), without repeating a run, in the
+    order of the targets; [] if ``runs`` is empty."""
+    picked = {}
+    for bog, theta in targets:
+        r = nearest_run(runs, theta, bog)
+        if r is None:
+            return []
+        picked.setdefault(r["run_id"], (r, []))[1].append((bog, theta))
+    return list(picked.values())
+
+
+def pick_values(available, wanted, n=None):
+    """Up to ``n`` (default len(wanted)) distinct values of ``available``, each the nearest unused
+    one to the next of ``wanted``; sorted."""
+    avail = sorted({float(a) for a in available})
+    n = len(wanted) if n is None else n
+    out = []
+    for w in wanted:
+        rest = [a for a in avail if a not in out]
+        if not rest or len(out) >= n:
+            break
+        out.append(min(rest, key=lambda a: (abs(a - w), a)))
+    return sorted(out)
+
+
+def tuples_label(targets):
+    return ", ".join(f"({b:g}, {t:g}°)" for b, t in targets)

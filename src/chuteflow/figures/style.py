@@ -49,10 +49,10 @@ def panel_label(ax, text):
     ax.set_title(f"({text})", loc="left", fontweight="bold")
 
 
-def no_data(ax, message, y=0.5):
+def no_data(ax, message, y=0.5, x=0.5, fontsize=7):
     """Mark a panel whose data are missing, saying what is missing."""
-    ax.text(0.5, y, "NO DATA\n" + message, transform=ax.transAxes, ha="center", va="center",
-            fontsize=7, color="tab:red", wrap=True,
+    ax.text(x, y, "NO DATA\n" + message, transform=ax.transAxes, ha="center", va="center",
+            fontsize=fontsize, color="tab:red", wrap=True,
             bbox=dict(boxstyle="round", fc="w", ec="tab:red", lw=0.6))
 
 
