@@ -108,6 +108,66 @@ def threads_of(rid):
     return int(RUNS[rid]["run"]["solver"]["threads"])
 
 
+# --- cluster resources (rules simulate and packing) ---------------------------------------------
+# What a job asks a cluster for scales with the preset: the estimate below, times the attempt (a
+# retried job asks for more), never more than the preset's `resources` (runtime in minutes,
+# mem_mb), which act as the per-job limits (a partition's wall-time limit, say). A simulation that
+# hits its time limit is not lost: the retry resumes from its last checkpoint (<run.h5>.parts/).
+#
+# Time: t_step(N) = 7.1 ms x (N / 330)^1.7 per step, one thread, from benchmarks/engine_benchmark.py
+# on this project's machine (7.1 ms/step at 330 grains, 74.6 ms at 1320: more contacts, and more
+# solver sweeps in a deeper layer). runtime = 3 x n_steps x t_step(N) + 5 min (start-up, numba
+# cache); no credit is taken for threads. Packing: deposit_max_steps x t_step(N) + 5 min, without
+# the safety factor (deposition mostly stops early, at rest, and its looser solver tolerance makes
+# a step ~4.6x cheaper); packings are not resumable, so their cap is a hard limit.
+# Memory: the run holds its frames (6 float64 per grain) and contacts (~2 per grain, 8 fields)
+# twice while it assembles run.h5, plus 12 diagnostics per step:
+# mem_mb = 1.5 x (500 + 2 x n_frames x 176 N / 1e6 + 2 x n_steps x 96 / 1e6).
+# Simulations ask for: smoke 5 min (cap) / 755 MB; quick 10 min / 796 MB; paper 2880 min (the cap;
+# the raw estimate is ~4.6 days of one core per run, so a paper run needs several attempts, each
+# resuming from its checkpoint: raise `retries`, or the cap where partitions allow) / 3686 MB.
+SIM_MS_PER_STEP_330 = 7.1
+SIM_COST_EXPONENT = 1.7
+SIM_TIME_SAFETY = 3.0
+SIM_STARTUP_MIN = 5
+
+
+def _step_ms(n_grains):
+    return SIM_MS_PER_STEP_330 * (n_grains / 330.0) ** SIM_COST_EXPONENT
+
+
+def _capped(estimate, cap, attempt):
+    return int(min(int(cap), math.ceil(estimate) * max(int(attempt), 1)))
+
+
+def sim_runtime(wildcards, attempt):
+    """Minutes for one simulation."""
+    run = RUNS[wildcards.rid]
+    n = GEOMETRIES[run["geometry"]]["n_free"]
+    est = SIM_TIME_SAFETY * run["run"]["n_steps"] * _step_ms(n) / 60e3 + SIM_STARTUP_MIN
+    return _capped(est, P["resources"]["runtime"], attempt)
+
+
+def sim_mem_mb(wildcards, attempt):
+    """Megabytes for one simulation."""
+    run = RUNS[wildcards.rid]["run"]
+    n = GEOMETRIES[RUNS[wildcards.rid]["geometry"]]["n_free"]
+    n_frames = run["n_steps"] // run["record_every"] + 1
+    est = 1.5 * (500 + 2 * n_frames * 176 * n / 1e6 + 2 * run["n_steps"] * 96 / 1e6)
+    return _capped(est, P["resources"]["mem_mb"], attempt)
+
+
+def packing_runtime(wildcards, attempt):
+    """Minutes for one packing: deposit_max_steps at the cost of a step."""
+    g = GEOMETRIES[wildcards.geometry]
+    est = g["deposit_max_steps"] * _step_ms(g["n_free"]) / 60e3 + SIM_STARTUP_MIN
+    return _capped(est, P["resources"]["runtime"], attempt)
+
+
+def packing_mem_mb(wildcards, attempt):
+    return _capped(1000, P["resources"]["mem_mb"], attempt)
+
+
 def src_file(rel):
     """Absolute path of a file of the repository next to the Snakefile (code inputs)."""
     return str(Path(workflow.basedir) / rel)

@@ -11,8 +11,8 @@ rule packing:
     benchmark:
         f"{RESULTS}/benchmarks/packing/{{geometry}}.tsv"
     resources:
-        runtime=60,
-        mem_mb=2000,
+        runtime=packing_runtime,  # minutes; estimate from deposit_max_steps and N, see common.smk
+        mem_mb=packing_mem_mb,
     script:
         "../scripts/packing.py"
 

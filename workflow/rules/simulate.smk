@@ -16,7 +16,7 @@ rule simulate:
         f"{RESULTS}/benchmarks/simulate/{{rid}}.tsv"
     threads: lambda wc: threads_of(wc.rid)
     resources:
-        runtime=P["resources"]["runtime"],
-        mem_mb=P["resources"]["mem_mb"],
+        runtime=sim_runtime,  # minutes; estimate from n_steps and N, see common.smk
+        mem_mb=sim_mem_mb,
     script:
         "../scripts/simulate.py"
