@@ -94,10 +94,12 @@ def nearest_runs(runs, targets):
 
 
 def pick_values(available, wanted, n=None):
-    """Up to ``n`` (default len(wanted)) distinct values of ``available``, each the nearest unused
-    one to the next of ``wanted``; sorted."""
+    """Up to ``n`` (default len(wanted)) distinct values of ``available``, sorted: all of them if
+    there are no more than ``n``, else for each of ``wanted`` in turn the nearest unused one."""
     avail = sorted({float(a) for a in available})
     n = len(wanted) if n is None else n
+    if len(avail) <= n:
+        return avail
     out = []
     for w in wanted:
         rest = [a for a in avail if a not in out]

@@ -44,6 +44,7 @@ def plot(inputs, cutoffs=(0.01, 0.007, 0.005), **_):
         kv = float(est.value) if est is not None else np.nan
         if np.isfinite(kv):
             ax.plot(B, kv * B, color=c, ls=ls, lw=0.9, marker=mk, markevery=[],
+                    mfc="none" if mk in "os^" else c,
                     label=f"{label}: $k={kv:.3g}\\pm{float(est.err):.2g}$")
         else:
             ax.plot([], [], color=c, ls=ls, marker=mk, mfc="none",
@@ -52,7 +53,8 @@ def plot(inputs, cutoffs=(0.01, 0.007, 0.005), **_):
         if np.isfinite(p):
             ax.plot(B, p * B, color="0.65", ls=":" if ls == "-" else "--", lw=0.7, zorder=0)
             ax.text(0.98 * B[-1], p * 0.98 * B[-1], f"paper, {label}: $k={p:g}$", fontsize=5,
-                    color="0.45", ha="right", va="bottom")
+                    color="0.45", ha="right", va="bottom",
+                    bbox=dict(fc="w", ec="none", alpha=0.6, pad=0.2))
     if len(local) and "tau_c_star" in local:
         ok = np.isfinite(local["tau_c_star"].to_numpy(float)) & (local["Bo_g"] > 0)
         n_points += int(ok.sum())

@@ -1,0 +1,330 @@
+"""Figure functions on small synthetic tables: every figure draws (returns a Figure, saves PDF + PNG),
+says NO DATA when its tables are missing or empty, and with data draws the expected artists.
+
+The synthetic tables have the columns the workflow writes (tables/runs.csv, the per-run CSVs of
+chuteflow.analysis.tables, the fits of workflow/scripts/fits.py); their values are made up.
+"""
+import importlib
+import json
+from pathlib import Path
+
+import matplotlib
+import numpy as np
+import pandas as pd
+import pytest
+
+matplotlib.use("Agg")
+
+from chuteflow.figures import style  # noqa: E402
+
+BOGS = (0.0, 15.0, 30.0)
+THETAS = (20.0, 22.0, 24.0)
+CUTOFFS = (0.01, 0.007, 0.005)
+I_TARGETS = (0.05, 0.1, 0.15)
+PAPER = {"mu0": 0.253, "dmu_over_I0": 1.027, "k_umax": 0.08, "k_Hc_0.01": 0.12, "k_Hc_0.007": 0.11,
+         "k_Hc_0.005": 0.10, "k_rumpf_Z": 0.21, "k_rumpf_Zc": 0.067, "lambda_slip": 2.0}
+
+
+def rid(theta, bog, e=0.0, geometry="main"):
+    r = f"theta{theta:.1f}_bog{bog:g}_e{e:.2f}"
+    return r if geometry == "main" else f"{r}_{geometry}"
+
+
+def _run_row(theta, bog, rng):
+    H = 20.0
+    row = dict(theta_deg=theta, Bo_g=bog, run_id=rid(theta, bog), geometry="main", e=0.0,
+               regime="steady", analysed=True, analysis_note="", H_star=H, phi_bulk=0.8,
+               u_max_star=2.0 + theta / 10 - bog / 20, u_slip_star=0.3, gdot_b_star=0.5,
+               I_mid=0.05 + (theta - 20) / 40, sigma_eta_star=0.5 + bog / 40, l_x_star=2.0 + theta / 20,
+               Z=3.0 + bog / 50, Zc=0.5 + bog / 40, Z_std=0.1, Zc_std=0.1)
+    for k in list(row):
+        if isinstance(row[k], float) and k not in ("theta_deg", "Bo_g", "e"):
+            row[k + "_err"] = 0.05 * abs(row[k])
+    for c in CUTOFFS:
+        hc = 0.0 if bog == 0 else 0.12 * bog * np.pi / 4 / ((np.tan(np.radians(theta)) - 0.25)
+                                                          * 0.8 * np.cos(np.radians(theta)))
+        row[f"Hc_star_{c:g}"] = min(hc, H) * (1 + rng.normal(0, 0.05))
+        row[f"Hc_star_{c:g}_err"] = 0.3
+        row[f"Hc_over_H_{c:g}"] = row[f"Hc_star_{c:g}"] / H
+        row[f"Hc_over_H_{c:g}_err"] = 0.3 / H
+    return row
+
+
+def _profile(theta, bog, H=20.0):
+    y = np.arange(H) + 0.5
+    z = 1 - y / H
+    V = 0.3 + 2 * (1 - z ** 1.5)
+    I = 0.02 + 0.2 * (y / H) * (1 + (theta - 20) / 10)
+    P = 0.8 * (H - y) * np.cos(np.radians(theta)) * 4 / np.pi
+    tau = 0.8 * (H - y) * np.sin(np.radians(theta)) * 4 / np.pi
+    return pd.DataFrame({"y_star": y, "y_over_H": y / H, "n_samples": 100, "V_star": V,
+                         "V_star_err": 0.02, "phi": 0.8, "phi_err": 0.01, "gdot_star": 0.1, "I": I,
+                         "dV_over_V": 0.1 * z, "P_over_star": P, "tau_over_star": tau})
+
+
+def _snapshot(L=12.0, H=10.0, rng=None):
+    xs, ys, rs, surf = [], [], [], []
+    for j in range(int(H)):
+        for i in range(int(L)):
+            xs.append(i + 0.5 + 0.2 * rng.random())
+            ys.append(j + 1.5)
+            rs.append(0.45)
+            surf.append(j == int(H) - 1)
+    snap = pd.DataFrame({"x_star": xs, "y_star": ys, "r_star": rs, "glued": False, "surface": surf,
+                         "vx_star": 1.0})
+    glued = pd.DataFrame({"x_star": np.arange(L) + 0.5, "y_star": 0.5, "r_star": 0.5, "glued": True,
+                          "surface": False, "vx_star": 0.0})
+    return pd.concat([snap, glued], ignore_index=True)
+
+
+@pytest.fixture(scope="module")
+def tables(tmp_path_factory):
+    """A small synthetic results tree; returns the figure inputs as the workflow passes them."""
+    root = tmp_path_factory.mktemp("tables")
+    rng = np.random.default_rng(1)
+    rows = [_run_row(t, b, rng) for b in BOGS for t in THETAS]
+    runs = pd.DataFrame(rows)
+    (root / "tables").mkdir()
+    runs.to_csv(root / "tables" / "runs.csv", index=False)
+    files = {n: [] for n in ("profiles", "correlation", "eta_pdf", "snapshot")}
+    for r in rows:
+        d = root / "runs" / r["run_id"]
+        d.mkdir(parents=True)
+        _profile(r["theta_deg"], r["Bo_g"]).to_csv(d / "run_profiles.csv", index=False)
+        rr = np.arange(0, 8.0)
+        pd.DataFrame({"r_star": rr, "K_over_d2": np.exp(-rr / 2), "K_over_K1d": np.exp(-(rr - 1) / 2),
+                      "n_pairs": 100}).to_csv(d / "run_correlation.csv", index=False)
+        eta = np.linspace(-3, 3, 31)
+        s = r["sigma_eta_star"]
+        g = np.exp(-eta ** 2 / (2 * s * s)) / (s * np.sqrt(2 * np.pi))
+        pd.DataFrame({"eta_star": eta, "pdf": g * (1 + rng.normal(0, 0.1, eta.size)),
+                      "gaussian_fit": g}).to_csv(d / "run_eta_pdf.csv", index=False)
+        _snapshot(rng=rng).to_csv(d / "run_snapshot.csv", index=False)
+        (d / "run_snapshot.csv.json").write_text(json.dumps({"L_star": 12.0, "H_star": 10.0}))
+        for n in files:
+            files[n].append(str(d / f"run_{n}.csv"))
+    fits_dir = root / "fits"
+    fits_dir.mkdir()
+    fit_rows = [dict(quantity=q, value=v * 1.1, err=0.01, n=6, method="synthetic", note="",
+                     paper_reported=v) for q, v in PAPER.items()]
+    pd.DataFrame(fit_rows).to_csv(fits_dir / "global_fits.csv", index=False)
+    coh = runs[runs["Bo_g"] > 0]
+    tau = pd.DataFrame({"run_id": coh["run_id"], "theta_deg": coh["theta_deg"], "Bo_g": coh["Bo_g"],
+                        "tau_c_star_umax": 0.08 * coh["Bo_g"]})
+    for c in CUTOFFS:
+        tau[f"tau_c_star_Hc_{c:g}"] = 0.12 * coh["Bo_g"]
+    tau["k_rumpf_Z"] = 0.2
+    tau["k_rumpf_Zc"] = 0.07
+    tau.to_csv(fits_dir / "tau_c_per_run.csv", index=False)
+    local = pd.DataFrame([dict(Bo_g=b, I=i, mu=0.25 + i, mu_err=0.01, tau_c_star=0.1 * b,
+                               tau_c_star_err=0.1, n=4, note="") for b in BOGS for i in I_TARGETS])
+    local.to_csv(fits_dir / "local_coulomb.csv", index=False)
+    pts = pd.DataFrame([dict(Bo_g=b, run_id=rid(t, b), I=i, P_star=P, tau_star=(0.25 + i) * P + 0.1 * b)
+                        for b in BOGS for t in THETAS for i in I_TARGETS for P in (2.0 + t / 10,)])
+    pts.to_csv(fits_dir / "local_coulomb_points.csv", index=False)
+    T, F = str(root / "tables" / "runs.csv"), str(fits_dir)
+    return {
+        "root": root, "runs": T, **files,
+        "fits": f"{F}/global_fits.csv", "tau_c": f"{F}/tau_c_per_run.csv",
+        "local": f"{F}/local_coulomb.csv", "local_points": f"{F}/local_coulomb_points.csv",
+    }
+
+
+INPUTS = {  # figure -> (module, input names) as in workflow/rules/figures.smk
+    "05": ("fig05_surface_snapshots", ("runs", "snapshot:snapshots")),
+    "06": ("fig06_surface_pdf", ("runs", "eta_pdf")),
+    "07": ("fig07_correlation_bog0", ("runs", "correlation")),
+    "08": ("fig08_correlation_cohesive", ("runs", "correlation")),
+    "11": ("fig11_cohesive_profiles", ("runs", "profiles", "fits", "tau_c")),
+    "12": ("fig12_tau_c", ("tau_c", "local", "fits")),
+    "13": ("fig13_plug_prediction", ("runs", "fits")),
+    "17": ("fig17_local_coulomb", ("runs", "profiles", "local", "local_points")),
+    "18": ("fig18_local_rheology", ("local", "fits")),
+}
+
+
+def _inputs(tables, num):
+    out = {}
+    for spec in INPUTS[num][1]:
+        src, _, dst = spec.partition(":")
+        out[dst or src] = tables[src]
+    return out
+
+
+def _plot(num, inputs, **opt):
+    return importlib.import_module(f"chuteflow.figures.{INPUTS[num][0]}").plot(inputs, **opt)
+
+
+def _no_data(fig):
+    return [t.get_text() for ax in fig.axes for t in ax.texts if t.get_text().startswith("NO DATA")]
+
+
+def _lines(ax, marker=None, linestyle=None, min_points=1):
+    """Data lines of ax (not legend proxies, not axhline/axvline)."""
+    out = []
+    for ln in ax.get_lines():
+        x = np.asarray(ln.get_xdata(), float)
+        if x.size < min_points or ln.get_transform() is not ax.transData:
+            continue
+        if ln.get_marker() in ("_", "|"):  # error-bar caps
+            continue
+        if marker is not None and ln.get_marker() != marker:
+            continue
+        if linestyle is not None and ln.get_linestyle() != linestyle:
+            continue
+        out.append(ln)
+    return out
+
+
+def _empty_like(tables, tmp_path, names):
+    """A copy of the inputs where the named per-run tables are header-only and runs are no_flow."""
+    out = dict(tables)
+    runs = pd.read_csv(tables["runs"])
+    runs["regime"] = "no_flow"
+    runs["analysed"] = False
+    p = tmp_path / "runs.csv"
+    runs.to_csv(p, index=False)
+    out["runs"] = str(p)
+    for name in names:
+        if isinstance(tables[name], list):
+            new = []
+            for f in tables[name]:
+                dest = tmp_path / Path(f).parent.name / Path(f).name
+                dest.parent.mkdir(exist_ok=True)
+                pd.read_csv(f).iloc[:0].to_csv(dest, index=False)
+                new.append(str(dest))
+            out[name] = new
+        else:
+            dest = tmp_path / Path(tables[name]).name
+            pd.read_csv(tables[name]).iloc[:0].to_csv(dest, index=False)
+            out[name] = str(dest)
+    return out
+
+
+@pytest.mark.parametrize("num", sorted(INPUTS))
+def test_every_figure_draws_and_saves(tables, tmp_path, num):
+    fig = _plot(num, _inputs(tables, num))
+    # figs 8 and 11 have four Bo_g panels; the synthetic tables have two cohesive Bo_g
+    assert len(_no_data(fig)) == (2 if num in ("08", "11") else 0), _no_data(fig)
+    w, _ = fig.get_size_inches()
+    assert w in (style.SINGLE, style.DOUBLE)
+    pdf, png = tmp_path / f"fig{num}.pdf", tmp_path / f"fig{num}.png"
+    style.save(fig, pdf, png)
+    assert pdf.stat().st_size > 1000 and png.stat().st_size > 1000
+
+
+@pytest.mark.parametrize("num, empty", [
+    ("05", ["snapshot"]), ("06", ["eta_pdf"]), ("07", ["correlation"]), ("08", ["correlation"]),
+    ("11", ["profiles", "tau_c"]), ("12", ["tau_c", "local"]), ("13", []),
+    ("17", ["profiles", "local", "local_points"]), ("18", ["local"]),
+])
+def test_missing_data_gives_a_no_data_box(tables, tmp_path, num, empty):
+    fig = _plot(num, _inputs(_empty_like(tables, tmp_path, empty), num))
+    assert _no_data(fig), f"fig{num}: no NO DATA mark without data"
+    style.plt.close(fig)
+
+
+def test_fig05_one_panel_per_distinct_nearest_run_and_black_surface_grains(tables):
+    fig = _plot("05", _inputs(tables, "05"))
+    shown = [ax for ax in fig.axes if ax.get_visible()]
+    # targets (0,16) (15,20) (30,24) (50,26) -> runs (0,20) (15,20) (30,24) (30,24): three panels
+    assert len(shown) == 3
+    titles = [ax.get_title(loc="left") for ax in shown]
+    assert "Bo$_g" not in titles[0] and r"\theta=20°" in titles[0] and "(0, 16°)" in titles[0]
+    assert "(30, 24°), (50, 26°)" in titles[2]
+    coll = shown[0].collections[0]
+    black = sum(np.allclose(fc[:3], 0) for fc in coll.get_facecolors())
+    n_surface_per_image = 12  # one surface row of 12 grains, drawn once plus periodic images
+    assert black >= n_surface_per_image
+
+
+def test_fig06_pdf_points_and_fits_and_sigma_series(tables):
+    fig = _plot("06", _inputs(tables, "06"))
+    a, b = fig.axes[:2]
+    fits = _lines(a, linestyle="-", min_points=2)
+    assert len(fits) == 3  # three distinct nearest runs, one Gaussian each
+    assert len(_lines(b, min_points=3)) == len(BOGS)  # one σ(θ) series per Bo_g
+    assert "Bo" in a.get_legend().get_texts()[0].get_text()
+
+
+def test_fig07_one_curve_per_theta_at_bog0_from_r_1d(tables):
+    fig = _plot("07", _inputs(tables, "07"))
+    a, b = fig.axes[:2]
+    curves = _lines(a, marker="o", min_points=2)
+    assert len(curves) == len(THETAS)
+    assert min(np.min(c.get_xdata()) for c in curves) >= 1.0
+    assert len(_lines(b, min_points=len(THETAS))) == 1
+
+
+def test_fig08_panels_are_the_nearest_cohesive_bog(tables):
+    fig = _plot("08", _inputs(tables, "08"))
+    titles = [ax.get_title(loc="left") for ax in fig.axes]
+    assert "15" in titles[0] and "30" in titles[1]
+    assert len(_lines(fig.axes[0], marker="o", min_points=2)) == len(THETAS)
+    assert _no_data(fig)  # only two cohesive Bo_g: panels (c), (d) say so
+    assert len(_no_data(fig)) == 2
+
+
+def test_fig11_prediction_and_measurement_per_run(tables):
+    fig = _plot("11", _inputs(tables, "11"))
+    ax = fig.axes[0]
+    assert len(_lines(ax, marker="o", min_points=5)) == len(THETAS)
+    preds = _lines(ax, marker="None", linestyle="-", min_points=10)
+    assert len(preds) == len(THETAS)
+    # the prediction reaches the plug: constant u above H - H_c
+    u = np.asarray(preds[0].get_ydata())
+    assert np.all(np.diff(np.asarray(preds[0].get_xdata())) >= -1e-12) and u[-1] == pytest.approx(1.0)
+
+
+def test_fig12_every_route_has_points_and_a_fitted_line_with_k_in_the_legend(tables):
+    fig = _plot("12", _inputs(tables, "12"))
+    ax = fig.axes[0]
+    n_coh = sum(b > 0 for b in BOGS) * len(THETAS)
+    markers = [ln for ln in _lines(ax) if ln.get_linestyle() == "None" and ln.get_marker() != "D"]
+    assert len(markers) == 1 + len(CUTOFFS) + 2  # u_max, three H_c, Rumpf Z and Z_c
+    assert all(len(ln.get_xdata()) == n_coh for ln in markers)
+    local = [ln for ln in _lines(ax) if ln.get_marker() == "D"]  # one diamond per (Bo_g > 0, I)
+    assert len(local) == 1 and len(local[0].get_xdata()) == sum(b > 0 for b in BOGS) * len(I_TARGETS)
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert sum("$k=" in s for s in labels) == 1 + len(CUTOFFS) + 2
+    assert any("0.088" in s for s in labels)  # k_umax = 1.1 * 0.08
+    grey = [t.get_text() for t in ax.texts if t.get_text().startswith("paper")]
+    assert len(grey) == 6 and any("0.067" in s for s in grey)
+
+
+def test_fig13_measured_and_eq17(tables):
+    fig = _plot("13", _inputs(tables, "13"))
+    a, b = fig.axes[:2]
+    curves = _lines(a, linestyle="-", min_points=10)
+    assert len(curves) == sum(b_ > 0 for b_ in BOGS)
+    open_pred = [ln for ln in _lines(b) if ln.get_markerfacecolor() == "none"]
+    assert len(open_pred) == sum(b_ > 0 for b_ in BOGS) * len(THETAS)
+
+
+def test_fig17_points_and_affine_fits_at_the_targets(tables):
+    fig = _plot("17", _inputs(tables, "17"), bog=25.0, I_targets=I_TARGETS)
+    a, b = fig.axes[:2]
+    assert len(_lines(a, min_points=5)) == len(THETAS)  # the nearest Bo_g (15 or 30) for every θ
+    assert "paper: 25" in a.get_legend().get_title().get_text()
+    assert len(_lines(b, marker="None", linestyle="-", min_points=2)) == len(I_TARGETS)
+
+
+def test_fig18_series_per_bog_and_calibrated_law(tables):
+    fig = _plot("18", _inputs(tables, "18"))
+    a, b = fig.axes[:2]
+    assert len(_lines(b, min_points=len(I_TARGETS))) == len(BOGS)
+    labels = [t.get_text() for t in a.get_legend().get_texts()]
+    assert any(s.startswith("calibrated") for s in labels) and any(s.startswith("paper") for s in labels)
+
+
+def test_nearest_run_and_pick_values():
+    from chuteflow.figures import data
+
+    runs = pd.DataFrame({"run_id": ["a", "b", "c"], "Bo_g": [0, 15, 30], "theta_deg": [20, 22, 24]})
+    picked = data.nearest_runs(runs, [(0, 16), (50, 26), (30, 20)])
+    assert [r["run_id"] for r, _ in picked] == ["a", "c"]
+    assert picked[1][1] == [(50, 26), (30, 20)]
+    assert data.pick_values([0, 5, 15, 20, 25, 40], (5, 15, 30, 45)) == [5, 15, 25, 40]
+    assert data.pick_values([15, 5], (5, 15, 30, 45)) == [5, 15]
+    assert data.pick_values([0, 5, 15, 20], (25,), 1) == [20]
+    assert data.pick_values([], (5,)) == []
