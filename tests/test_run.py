@@ -133,6 +133,12 @@ def test_early_stop_rule_on_synthetic_velocities():
     assert certain_regime(t, 0.5 * t, REG)[0] == "accelerating"
     assert certain_regime(t, np.full_like(t, 5.0), REG) is None  # steady: run to the end
     assert certain_regime(t[:150], np.zeros(150), REG) is None  # before min_time_star
+    # a flow starting up towards a steady state is not stopped as accelerating, even while
+    # it still rises by more than 5 % per window
+    start_up = 5.0 * (1.0 - np.exp(-t / 40.0))
+    assert (start_up[-1] - start_up[-101]) / start_up[-1] > REG.steady_rel_change
+    assert certain_regime(t, start_up, REG) is None
+    assert certain_regime(t, 0.05 * t**2, REG)[0] == "accelerating"
 
 
 def _cli(*args):

@@ -11,8 +11,10 @@ V* = V/√(g d) (V the mean x-velocity of the free grains at each recorded frame
    ``undetermined`` if c < −``steady_rel_change`` (still slowing down).
 
 Early stop (the regime is certain; only if ``early_stop``), checked after ``min_time_star``:
-``no_flow`` over both w₀ and w₁; or ``accelerating`` with c > ``steady_rel_change`` between w₀/w₁
-and w₁/w₂; or V* above ``accelerating_velocity_star`` while rising.
+``no_flow`` over both w₀ and w₁; or ``accelerating``: the relative rise exceeds
+``steady_rel_change`` between w₁ and w₀ and between w₂ and w₁, AND the rise is not slowing down
+(⟨V⟩_w₀ − ⟨V⟩_w₁ ≥ 0.9 (⟨V⟩_w₁ − ⟨V⟩_w₂), as under a constant acceleration; a flow starting up towards
+a steady state rises by less and less); or V* above ``accelerating_velocity_star`` while rising.
 """
 from __future__ import annotations
 
@@ -74,7 +76,8 @@ def certain_regime(t_star, v_star, cfg: RegimeConfig) -> tuple[str, str] | None:
     if len(m) == 3 and m[0] > 0 and m[1] > 0:
         c0 = (m[0] - m[1]) / m[0]
         c1 = (m[1] - m[2]) / m[1]
-        if c0 > cfg.steady_rel_change and c1 > cfg.steady_rel_change:
+        not_slowing = (m[0] - m[1]) >= 0.9 * (m[1] - m[2])
+        if c0 > cfg.steady_rel_change and c1 > cfg.steady_rel_change and not_slowing:
             return "accelerating", (f"early stop: V rose by {c1:+.3f} then {c0:+.3f} over "
                                     f"successive windows of {cfg.window_star:g} √(H/g)")
     return None
