@@ -7,6 +7,10 @@
 # (column analysis_note) and NaN measurements, and header-only profile, correlation and PDF tables.
 # The time series V(t) and the last-frame snapshot are written for every run.
 
+# Concatenating the per-run rows takes a second: on a cluster it runs on the submitting host.
+localrules:
+    collect_runs,
+
 
 rule analyse:
     input:
@@ -23,6 +27,8 @@ rule analyse:
         f"{RESULTS}/benchmarks/analyse/{{rid}}.tsv"
     resources:
         mem_mb=4000,
+    conda:
+        "../envs/chuteflow.yaml"
     script:
         "../scripts/analyse.py"
 
@@ -38,5 +44,7 @@ rule collect_runs:
         f"{RESULTS}/logs/collect_runs.log",
     benchmark:
         f"{RESULTS}/benchmarks/collect_runs.tsv"
+    conda:
+        "../envs/chuteflow.yaml"
     script:
         "../scripts/collect_runs.py"

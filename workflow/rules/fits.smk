@@ -21,5 +21,7 @@ rule fits:
         f"{RESULTS}/logs/fits.log",
     benchmark:
         f"{RESULTS}/benchmarks/fits.tsv"
+    conda:
+        "../envs/chuteflow.yaml"
     script:
         "../scripts/fits.py"

@@ -1,5 +1,9 @@
 # One packing per geometry: free grains deposited under reduced gravity on a glued rough bottom.
 
+# A CSV of a packing takes a second: on a cluster it runs on the submitting host, not as a job.
+localrules:
+    packing_table,
+
 
 rule packing:
     output:
@@ -13,6 +17,8 @@ rule packing:
     resources:
         runtime=packing_runtime,  # minutes; estimate from deposit_max_steps and N, see common.smk
         mem_mb=packing_mem_mb,
+    conda:
+        "../envs/chuteflow.yaml"
     script:
         "../scripts/packing.py"
 
@@ -27,5 +33,7 @@ rule packing_table:
         f"{RESULTS}/logs/packing_table/{{geometry}}.log",
     benchmark:
         f"{RESULTS}/benchmarks/packing_table/{{geometry}}.tsv"
+    conda:
+        "../envs/chuteflow.yaml"
     script:
         "../scripts/packing_table.py"

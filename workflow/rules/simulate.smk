@@ -18,5 +18,7 @@ rule simulate:
     resources:
         runtime=sim_runtime,  # minutes; estimate from n_steps and N, see common.smk
         mem_mb=sim_mem_mb,
+    conda:
+        "../envs/chuteflow.yaml"
     script:
         "../scripts/simulate.py"
