@@ -123,7 +123,7 @@ def threads_of(rid):
 # Memory: the run holds its frames (6 float64 per grain) and contacts (~2 per grain, 8 fields)
 # twice while it assembles run.h5, plus 12 diagnostics per step:
 # mem_mb = 1.5 x (500 + 2 x n_frames x 176 N / 1e6 + 2 x n_steps x 96 / 1e6).
-# Simulations ask for: smoke 5 min (cap) / 755 MB; quick 10 min / 796 MB; paper 2880 min (the cap;
+# Simulations ask for: smoke 5 min (cap) / 754 MB; quick 13 min / 791 MB; paper 2880 min (the cap;
 # the raw estimate is ~4.6 days of one core per run, so a paper run needs several attempts, each
 # resuming from its checkpoint: raise `retries`, or the cap where partitions allow) / 3686 MB.
 SIM_MS_PER_STEP_330 = 7.1
