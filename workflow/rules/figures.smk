@@ -2,23 +2,27 @@
 #
 # Each rule lists its figure module and the shared style/data modules of src/chuteflow/figures/ as
 # inputs, so editing (or touching) one figure's module reruns that figure only; editing the style
-# reruns the figures only. Targets: `figNN`, `figures`, `tables`.
+# reruns the figures only. Targets: `figNN`, `figures`, `tables`. A figure takes seconds: on a
+# cluster it runs on the submitting host (localrule).
+#
+# FIGURES (common.smk) holds figures 01-04, 09, 10, 14-16, 19; the others are added here. A figure
+# whose tables lack the runs it needs draws a NO DATA box naming what is missing.
 
 
 
-def _run_tables(name, ids=None):
-    return expand(f"{RESULTS}/runs/{{rid}}/run_{name}.csv", rid=CAMPAIGN_IDS if ids is None else ids)
+_RT = {name: expand(f"{RESULTS}/runs/{{rid}}/run_{name}.csv", rid=CAMPAIGN_IDS)
+       for name in ("snapshot", "eta_pdf", "correlation")}
 
 
 _RUNS_CSV = f"{T}/runs.csv"
 _FITS_CSV = f"{F}/global_fits.csv"
 FIGURES.update({
-    "05": ("fig05_surface_snapshots", {"runs": _RUNS_CSV, "snapshots": _run_tables("snapshot")}, {}),
-    "06": ("fig06_surface_pdf", {"runs": _RUNS_CSV, "eta_pdf": _run_tables("eta_pdf")}, {}),
-    "07": ("fig07_correlation_bog0", {"runs": _RUNS_CSV, "correlation": _run_tables("correlation")},
+    "05": ("fig05_surface_snapshots", {"runs": _RUNS_CSV, "snapshots": _RT["snapshot"]}, {}),
+    "06": ("fig06_surface_pdf", {"runs": _RUNS_CSV, "eta_pdf": _RT["eta_pdf"]}, {}),
+    "07": ("fig07_correlation_bog0", {"runs": _RUNS_CSV, "correlation": _RT["correlation"]},
            {}),
     "08": ("fig08_correlation_cohesive",
-           {"runs": _RUNS_CSV, "correlation": _run_tables("correlation")}, {}),
+           {"runs": _RUNS_CSV, "correlation": _RT["correlation"]}, {}),
     "11": ("fig11_cohesive_profiles",
            {"runs": _RUNS_CSV, "profiles": PROFILES, "fits": _FITS_CSV,
             "tau_c": f"{F}/tau_c_per_run.csv"},
@@ -65,6 +69,9 @@ for _num in FIGURE_NUMBERS:
             f"{RESULTS}/logs/figures/fig{_num}.log",
         benchmark:
             f"{RESULTS}/benchmarks/figures/fig{_num}.tsv"
+        localrule: True
+        conda:
+            "../envs/chuteflow.yaml"
         script:
             "../scripts/figure.py"
 
@@ -98,6 +105,9 @@ rule report_comparison:
         f"{RESULTS}/logs/figures/paper_comparison_html.log",
     benchmark:
         f"{RESULTS}/benchmarks/figures/paper_comparison_html.tsv"
+    localrule: True
+    conda:
+        "../envs/chuteflow.yaml"
     script:
         "../scripts/figure_comparison_html.py"
 
