@@ -39,7 +39,7 @@ def _copy_workflow(dest: Path) -> Path:
     dest.mkdir(parents=True, exist_ok=True)
     shutil.copy2(REPO / "Snakefile", dest / "Snakefile")
     shutil.copy2(REPO / "config.yaml", dest / "config.yaml")
-    for sub in ("rules", "schemas", "scripts", "report", "profiles"):
+    for sub in ("rules", "schemas", "scripts", "report", "profiles", "envs"):
         if (REPO / "workflow" / sub).exists():
             shutil.copytree(REPO / "workflow" / sub, dest / "workflow" / sub,
                             ignore=shutil.ignore_patterns("__pycache__"))
