@@ -1,5 +1,6 @@
-# Local runs on this machine: `snakemake` picks this profile up via --workflow-profile
-# (snakemake uses workflow/profiles/default automatically).
+# Local runs on a workstation: `snakemake --workflow-profile workflow/profiles/default`.
+# (Snakemake loads a workflow profile automatically only from profiles/default next to the
+# Snakefile; this one is opt-in so that it never overrides --profile workflow/profiles/slurm.)
 cores: 2
 printshellcmds: true
 rerun-incomplete: true
