@@ -57,31 +57,34 @@ presets:
 
   # ------------------------------------------------------------------------------------------
   # quick (default): the paper's physics on a 4x smaller layer, in <= 15 minutes on 2 cores.
-  # 330 grains, L = 20 d, H = 16 d (the paper: 5280, 80 d, 64 d); 20000 steps of 2e-4 s
-  # (~44 sqrt(H/g); the paper ~555), steady window from 20 sqrt(H/g) (a 330-grain flow at
+  # 330 grains, L = 20 d, H = 16 d (the paper: 5280, 80 d, 64 d); 18000 steps of 2e-4 s
+  # (~40 sqrt(H/g); the paper ~555), steady window from 18 sqrt(H/g) (a 330-grain flow at
   # theta = 22, Bo_g = 0 levels off after ~30 sqrt(H/g), measured). Bootstrap blocks of
-  # 2 (not 5) integrated correlation times, so that the short window holds >= 3 blocks. Eq. (17) with the paper's
-  # k = 0.12 puts the plug at H_c ~ 0.115 Bo_g d / ((tan theta - mu0) cos theta): on H = 16 d
-  # Bo_g = 30 would plug the whole layer, so the cohesion range is Bo_g in {0, 5, 15}; the
+  # 2 (not 5) integrated correlation times, so that the short window holds >= 3 blocks.
+  # Eq. (17) with the paper's k = 0.12 puts the plug at H_c ~ 0.115 Bo_g d / ((tan theta - mu0)
+  # cos theta): on H = 16 d, Bo_g = 15 plugs the whole layer at theta = 20 (measured: no flow)
+  # and Bo_g = 30 at every angle, so the cohesion range is Bo_g in {0, 5, 10} x theta in
+  # {20, 22, 24}, plus Bo_g = 15 at 20 (the no-flow side of the phase diagram) and 24. The
   # restitution study (paper: H ~ 54 d, Bo_g = 30, theta = 24.5) is scaled the same way
-  # (H ~ 13.5 d, Bo_g = 15, e in {0, 0.5}).
+  # (H ~ 13.7 d, Bo_g = 10, e in {0, 0.5}).
   quick:
-    description: "330 grains (H ~ 16 d), 20000 steps, 9 + 2 runs"
+    description: "330 grains (H ~ 16 d), 18000 steps, 11 + 2 runs"
     geometries:
       main: {n_free: 330, length_d: 20.0, seed: 1}
       restitution: {n_free: 280, length_d: 20.0, seed: 2}
     run:
       dt: 2.0e-4
-      n_steps: 20000
+      n_steps: 18000
       record_every: 100
-      checkpoint_every: 5000
+      checkpoint_every: 4500
       contact: {mu: 0.2, k_r: 5.0e-4}
       solver: {threads: 1}
       regime: {window_star: 8.0, min_time_star: 30.0, steady_rel_change: 0.1}
     campaign:
-      - {geometry: main, theta_deg: [20.0, 22.0, 24.0], bog: [0, 5, 15], e: [0.0]}
-      - {geometry: restitution, theta_deg: [24.5], bog: [15], e: [0.0, 0.5]}
-    steady_window_start_star: 20.0
+      - {geometry: main, theta_deg: [20.0, 22.0, 24.0], bog: [0, 5, 10], e: [0.0]}
+      - {geometry: main, theta_deg: [20.0, 24.0], bog: [15], e: [0.0]}
+      - {geometry: restitution, theta_deg: [24.5], bog: [10], e: [0.0, 0.5]}
+    steady_window_start_star: 18.0
     analysis:
       regimes: [steady]
       cutoffs: [0.01, 0.007, 0.005]

@@ -77,9 +77,11 @@ def test_dense_flow_invariants(tiny_packing, bog):
     ct = eng.contact_table()
     if bog == 0:
         assert np.all(ct["fn"] >= 0)  # no tension without adhesion
-    # Coulomb: |T| ≤ μ max(N, 0) at every contact
-    assert np.all(np.abs(ct["ft"]) <= 0.2 * np.maximum(ct["fn"], 0) * (1 + 1e-9) + 1e-15)
-    # adhesion: N ≥ −F_c with F_c = Bo_g m_ij g
+    # adhesion: N ≥ −F_c with F_c = Bo_g m_ij g on bonded contacts, N ≥ 0 on the others
     mass = sc.mass
-    mij = 2 / (1 / mass[ct["i"]] + 1 / mass[ct["j"]])
-    assert np.all(ct["fn"] >= -bog * mij * g * (1 + 1e-9) - 1e-15)
+    fc = bog * 2 / (1 / mass[ct["i"]] + 1 / mass[ct["j"]]) * g * ct["bonded"]
+    assert np.all(ct["fn"] >= -fc * (1 + 1e-9) - 1e-15)
+    # Coulomb with the shifted cone (the default): |T| ≤ μ (N + F_c)
+    assert np.all(np.abs(ct["ft"]) <= 0.2 * (ct["fn"] + fc) * (1 + 1e-9) + 1e-15)
+    if bog > 0:
+        assert np.any(np.abs(ct["ft"]) > 0.2 * np.maximum(ct["fn"], 0) * (1 + 1e-6))

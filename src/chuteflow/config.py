@@ -13,9 +13,15 @@ Two choices the paper leaves open (NOTES.md, errata 2 and 4) are parameters here
     consistent with d meaning the mean diameter everywhere else in the paper;
     ``"radius"``: ℓ_r = k_r (r_i + r_j)/2, the literal reading of Sec. II.
 ``friction_threshold``
-    ``"normal"`` (default): |T| ≤ μ max(N, 0), the plain Coulomb graph of Fig. 1(b): a contact
-    under tension (N < 0, possible only while bonded) carries no friction;
-    ``"shifted"``: |T| ≤ μ (N + F_c), the Coulomb cone shifted with the Signorini graph.
+    ``"shifted"`` (default): |T| ≤ μ (N + F_c) for a bonded contact (μ N otherwise), the Coulomb
+    cone shifted with the Signorini graph;
+    ``"normal"``: |T| ≤ μ max(N, 0), the plain Coulomb graph of Fig. 1(b) read literally: a
+    contact under tension (N < 0, possible only while bonded) carries no friction.
+    Measured (330 grains, H = 16 d, θ = 20°, Bo_g = 15, 20000 steps): with ``normal`` the layer
+    flows almost as without adhesion (V = 3.0 against 3.2 √(gd) at Bo_g = 0) and no plug forms
+    (ΔV/V > 0.015 everywhere); with ``shifted`` it does not flow at all, as eq. (17) with the
+    paper's τ_c = 0.12 F_c/d predicts (H_c ≈ 16 d, the whole layer). Only the shifted cone gives
+    the macroscopic cohesion the paper reports, so it is the default.
 """
 from __future__ import annotations
 
@@ -157,7 +163,7 @@ class ContactLawConfig:
     bog: float = 0.0
     k_r: float = 5.0e-4
     rupture_length_basis: str = "diameter"
-    friction_threshold: str = "normal"
+    friction_threshold: str = "shifted"
 
     def validate(self) -> None:
         _check(self.mu >= 0, "mu", f"must be ≥ 0, got {self.mu}")

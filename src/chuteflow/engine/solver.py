@@ -29,8 +29,8 @@ Signorini, velocity form with gap anticipation, and Newton restitution:
 
 i.e. the Signorini graph shifted by the adhesion F_c = Bo_g m_ij g (eq. 1). Coulomb friction with
 tangential restitution: |P_t| ≤ s, and P_t = clip((b_t − u_t^free)/W_tt, −s, s) with
-b_t = −e_t u_t⁻; s = μ max(P_n, 0) (``friction_threshold = normal``) or s = μ (P_n + A)
-(``shifted``). Here u⁻ is the relative velocity at the start of the step (so resting contacts do
+b_t = −e_t u_t⁻; s = μ (P_n + A) (``friction_threshold = shifted``, the default) or
+s = μ max(P_n, 0) (``normal``). Here u⁻ is the relative velocity at the start of the step (so resting contacts do
 not chatter) and u_t^free the relative velocity without the contact's own impulse.
 
 Adhesive bond (hysteresis of Fig. 1a): a bond forms only at actual contact — the gap at the start
