@@ -61,12 +61,12 @@ presets:
   # (~40 sqrt(H/g); the paper ~555), steady window from 18 sqrt(H/g) (a 330-grain flow at
   # theta = 22, Bo_g = 0 levels off after ~30 sqrt(H/g), measured). Bootstrap blocks of
   # 2 (not 5) integrated correlation times, so that the short window holds >= 3 blocks.
-  # Eq. (17) with the paper's k = 0.12 puts the plug at H_c ~ 0.115 Bo_g d / ((tan theta - mu0)
-  # cos theta): on H = 16 d, Bo_g = 15 plugs the whole layer at theta = 20 (measured: no flow)
-  # and Bo_g = 30 at every angle, so the cohesion range is Bo_g in {0, 5, 10} x theta in
-  # {20, 22, 24}, plus Bo_g = 15 at 20 (the no-flow side of the phase diagram) and 24. The
-  # restitution study (paper: H ~ 54 d, Bo_g = 30, theta = 24.5) is scaled the same way
-  # (H ~ 13.7 d, Bo_g = 10, e in {0, 0.5}).
+  # Cohesion: a layer 4x thinner than the paper's yields under a 4x smaller cohesion (at the
+  # bottom, tan(theta) - mu_s must exceed tau_c / (phi rho g H cos theta)). Measured on this
+  # layer: Bo_g = 5 does not start to flow at theta = 20 or 22, Bo_g = 10 and 15 nowhere in
+  # [20, 24]. So the cohesion range is the paper's divided by ~4: Bo_g in {0, 1.25, 2.5} x theta
+  # in {20, 22, 24}, plus Bo_g = 5 at 24 and 26. The restitution study (paper: H ~ 54 d,
+  # Bo_g = 30, theta = 24.5) is scaled the same way (H ~ 13.7 d, Bo_g = 2.5, e in {0, 0.5}).
   quick:
     description: "330 grains (H ~ 16 d), 18000 steps, 11 + 2 runs"
     geometries:
@@ -81,9 +81,9 @@ presets:
       solver: {threads: 1}
       regime: {window_star: 8.0, min_time_star: 30.0, steady_rel_change: 0.1}
     campaign:
-      - {geometry: main, theta_deg: [20.0, 22.0, 24.0], bog: [0, 5, 10], e: [0.0]}
-      - {geometry: main, theta_deg: [20.0, 24.0], bog: [15], e: [0.0]}
-      - {geometry: restitution, theta_deg: [24.5], bog: [10], e: [0.0, 0.5]}
+      - {geometry: main, theta_deg: [20.0, 22.0, 24.0], bog: [0, 1.25, 2.5], e: [0.0]}
+      - {geometry: main, theta_deg: [24.0, 26.0], bog: [5], e: [0.0]}
+      - {geometry: restitution, theta_deg: [24.5], bog: [2.5], e: [0.0, 0.5]}
     steady_window_start_star: 18.0
     analysis:
       regimes: [steady]

@@ -14,7 +14,7 @@ def plot(inputs, theta_b=20.0, bogs_b=(20.0, 0.0), **_):
         if len(s):
             a.plot(s["theta_deg"], s["Bo_g"], ls="none", **st)
     a.set(xlabel=r"$\theta$ (°)", ylabel=r"$\mathrm{Bo}_g$")
-    a.legend(loc="best", fontsize=6)
+    a.legend(loc="upper left", fontsize=6)
     a.set_title(f"{len(ph)} runs", loc="right")
     style.panel_label(a, "a")
 
@@ -22,17 +22,21 @@ def plot(inputs, theta_b=20.0, bogs_b=(20.0, 0.0), **_):
     prof = data.by_run_id(inputs["profiles"])
     ins = b.inset_axes([0.62, 0.12, 0.34, 0.4])
     missing = []
+    analysed = runs[runs["run_id"].isin([r for r in prof if not data.read(prof[r]).empty])]
     for k, bog in enumerate(bogs_b):
-        rid = data.find_run(runs, theta_b, bog)
-        p = data.read(prof[rid]) if rid in prof else pd.DataFrame()
-        if p.empty:
-            missing.append(f"Bo_g = {bog:g}, θ = {theta_b:g}°"
-                           + ("" if rid else " (not in campaign)") )
+        # the paper's run, or the nearest analysed run on the same side of Bo_g = 0
+        same_side = analysed[(analysed["Bo_g"] > 0) == (bog > 0)]
+        row = data.nearest_run(same_side, theta_b, bog)
+        if row is None:
+            missing.append(f"Bo_g = {bog:g}, θ = {theta_b:g}°")
             continue
-        c = style.bog_color(bog)
-        b.plot(p["V_star"], p["y_star"], "-o", color=c, ms=2.5,
-               label=rf"$\mathrm{{Bo}}_g={bog:g}$, $\theta={theta_b:g}°$")
-        ins.plot(p["phi"], p["y_star"], color=c)
+        p = data.read(prof[row["run_id"]])
+        rb, rt = float(row["Bo_g"]), float(row["theta_deg"])
+        note = "" if (rb, rt) == (bog, theta_b) else f" (paper: {bog:g}, {theta_b:g}°)"
+        c = style.bog_color(rb)
+        b.plot(p["V_star"], p["y_star"], "-o" if bog else "--o", color=c, ms=2.5,
+               label=rf"$\mathrm{{Bo}}_g={rb:g}$, $\theta={rt:g}°${note}")
+        ins.plot(p["phi"], p["y_star"], "-" if bog else "--", color=c)
     if missing:
         style.no_data(b, "no steady analysed run:\n" + "\n".join(missing), y=0.75)
     if len(missing) == len(bogs_b):
