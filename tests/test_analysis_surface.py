@@ -23,11 +23,12 @@ def test_surface_rule_columns_overhang_and_flying_grain():
     xs = np.array([0.5, 0.5, 1.5, 1.5, 2.5, 2.5, 1.9, 6.0]) * D
     ys = np.array([1.0, 2.0, 1.0, 2.0, 1.0, 2.0, 2.87, 1.0]) * D
     r = np.full(8, D / 2)
-    m = surface_grains(_frames(xs, ys, r, 8 * D), require_contact=False)[0]
+    m = surface_grains(_frames(xs, ys, r, 8 * D), detach_gap=None)[0]
     # col 0 top (1) visible; grain 6 (footprint 1.4 d < x < 2.4 d) hides col 1's top (3) but
     # not col 2's top (5); the lone grain 7 is visible
     assert m.tolist() == [False, True, False, False, False, True, True, True]
-    # a grain in flight above column 0 hides grain 1 unless detached grains are dropped
+    # a grain in flight above column 0 (2 d above the pile) hides grain 1 unless detached grains
+    # are dropped; the rule uses positions only (the contact list below plays no part)
     xs2 = np.r_[xs, 0.5 * D]
     ys2 = np.r_[ys, 5.0 * D]
     r2 = np.full(9, D / 2)
@@ -37,17 +38,21 @@ def test_surface_rule_columns_overhang_and_flying_grain():
     c = dict(offset=[0, len(pairs)], i=i, j=j, fn=np.ones(len(pairs)), ft=np.zeros(len(pairs)),
              nx=np.zeros(len(pairs)), ny=np.ones(len(pairs)), bonded=np.zeros(len(pairs), bool))
     fr = _frames(xs2, ys2, r2, 8 * D, c)
-    m_all = surface_grains(fr, require_contact=False)[0]
-    m_att = surface_grains(fr, require_contact=True)[0]
+    m_all = surface_grains(fr, detach_gap=None)[0]
+    m_att = surface_grains(fr)[0]
     assert m_all[8] and not m_all[1]
     assert not m_att[8] and m_att[1]
+    # a grain 0.1 d above the pile (closer than detach_gap = 0.25 d) is not in flight
+    ys3 = np.r_[ys, 2.0 * D + D + 0.1 * D]
+    m_near = surface_grains(_frames(xs2, ys3, r2, 8 * D))[0]
+    assert m_near[8] and not m_near[1]
 
 
 def test_surface_rule_periodic_wrap():
     # a grain at x = L - 0.2 d covers x = 0.1 d across the periodic boundary
     xs = np.array([0.1, 7.8]) * D
     ys = np.array([1.0, 1.6]) * D
-    m = surface_grains(_frames(xs, ys, np.full(2, D / 2), 8 * D), require_contact=False)[0]
+    m = surface_grains(_frames(xs, ys, np.full(2, D / 2), 8 * D), detach_gap=None)[0]
     assert m.tolist() == [False, True]
 
 

@@ -123,7 +123,7 @@ class RunAnalysis:
             coord = Coordination(**self.coordination_kw).compute(frames)
             drivers += [coord.Z_t, coord.Zc_t]
         if self.do_surface:
-            surf = SurfaceRoughness(require_contact=self.do_contacts).compute(frames)
+            surf = SurfaceRoughness().compute(frames)
             with np.errstate(invalid="ignore", divide="ignore"):
                 drivers.append(surf.frame_sums["S2"] / surf.frame_sums["N"])
         if self.block_length is None:

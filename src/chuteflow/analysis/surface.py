@@ -11,9 +11,12 @@ point nearest x_i equals y_i. Only grains within ``depth`` (default 4 d) of the 
 their d-wide column take part (a speed-up: a surface grain at the bottom of a hole narrower
 than a grain and deeper than 4 d is missed).
 
-Detached grains: when contact arrays with at least one contact are present and
-``require_contact`` is true (default), grains with no recorded contact in the frame (grains in flight above the surface) neither count
-as surface grains nor hide the grains below them.
+Detached grains (in flight): a free grain whose surface is farther than ``detach_gap``
+(default 0.25 d) from every other free grain in the frame neither counts as a surface grain nor
+hides the grains below it. The rule uses positions, not the contact list: in contact dynamics a
+grain of a fast collisional layer often carries no force at the instant of a frame (Z ≈ 1.2 at
+Bo_g = 0, θ = 24° on the quick preset), and a contact-based rule then let grains deep in the
+layer pass for surface grains. ``detach_gap=None`` keeps every grain.
 
 Measurements
 ------------
@@ -39,27 +42,42 @@ from .frames import Frames
 __all__ = ["surface_grains", "SurfaceRoughness", "correlation_length"]
 
 
-def _in_contact(frames: Frames) -> np.ndarray:
+def _attached(frames: Frames, gap: float) -> np.ndarray:
+    """(F, n_free) bool: the grain has another free grain within a surface gap ``gap`` (m)."""
+    from scipy.spatial import cKDTree
+
     F, n = frames.n_frames, frames.n_free
-    if not frames.has_contacts or frames.offset[-1] == 0:
-        return np.zeros((F, n), bool)
-    cf = frames.contact_frame
-    c = np.bincount(cf * n + frames.i, minlength=F * n)
-    free = frames.j < n
-    c += np.bincount(cf[free] * n + frames.j[free], minlength=F * n)
-    return (c > 0).reshape(F, n)
+    out = np.zeros((F, n), bool)
+    if n < 2:
+        return out
+    L, r = frames.L, frames.radius
+    reach = 2.0 * r.max() + gap
+    for f in range(F):
+        x = np.mod(frames.x[f], L)
+        y = frames.y[f] - frames.y[f].min()
+        tree = cKDTree(np.c_[x, y], boxsize=[L, 4.0 * (y.max() + L + reach)])
+        p = tree.query_pairs(reach, output_type="ndarray")
+        if len(p) == 0:
+            continue
+        i, j = p[:, 0], p[:, 1]
+        dx = x[i] - x[j]
+        dx -= L * np.rint(dx / L)
+        close = np.hypot(dx, y[i] - y[j]) - r[i] - r[j] < gap
+        out[f, i[close]] = True
+        out[f, j[close]] = True
+    return out
 
 
-def surface_grains(frames: Frames, require_contact: bool = True, depth: float = 4.0,
+def surface_grains(frames: Frames, detach_gap: float | None = 0.25, depth: float = 4.0,
                    grid: float = 1.0 / 16, chunk: int = 64) -> np.ndarray:
     """(F, n_free) bool mask of the surface grains (module docstring for the rule).
-    ``depth`` and ``grid`` are in units of d."""
+    ``detach_gap``, ``depth`` and ``grid`` are in units of d."""
     F, n = frames.n_frames, frames.n_free
     d, L = frames.d_mean, frames.L
     r = frames.radius
     attached = np.ones((F, n), bool)
-    if require_contact and frames.has_contacts and frames.offset[-1] > 0:
-        attached = _in_contact(frames)
+    if detach_gap is not None:
+        attached = _attached(frames, detach_gap * d)
     nb = max(1, int(round(L / d)))
     dx = L / max(1, int(math.ceil(L / (grid * d))))
     ng = int(round(L / dx))
@@ -110,7 +128,8 @@ def correlation_length(r, K, threshold: float = 0.1, ref_index: int = 1) -> floa
 class SurfaceRoughness:
     """Surface grains, η, σ, K(r), l_x of a steady window (module docstring for conventions).
 
-    Parameters: ``require_contact`` (drop grains without contact), ``depth`` (d), ``pdf_bins``.
+    Parameters: ``detach_gap`` (d; grains farther from every other are in flight), ``depth``
+    (d), ``pdf_bins``.
 
     Properties after :meth:`compute` (units of d): ``mask`` (F, n_free) bool; ``eta_star``
     (pooled η of all surface grains); ``eta_mean_star``, ``sigma_star`` (Gaussian fit);
@@ -120,8 +139,8 @@ class SurfaceRoughness:
     ``S2`` (F,) and ``KS``, ``KN`` (F, n_r).
     """
 
-    def __init__(self, require_contact=True, depth=4.0, pdf_bins=41, chunk=64):
-        self.require_contact, self.depth, self.pdf_bins, self.chunk = (require_contact, depth,
+    def __init__(self, detach_gap=0.25, depth=4.0, pdf_bins=41, chunk=64):
+        self.detach_gap, self.depth, self.pdf_bins, self.chunk = (detach_gap, depth,
                                                                        pdf_bins, chunk)
 
     def compute(self, frames: Frames):
@@ -129,7 +148,7 @@ class SurfaceRoughness:
 
         d, L = frames.d_mean, frames.L
         F = frames.n_frames
-        m = surface_grains(frames, self.require_contact, self.depth, chunk=self.chunk)
+        m = surface_grains(frames, self.detach_gap, self.depth, chunk=self.chunk)
         self.mask = m
         ns = m.sum(axis=1)
         self.n_surface = ns
