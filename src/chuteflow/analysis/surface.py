@@ -198,9 +198,11 @@ class SurfaceRoughness:
         """(bin centres, histogram density, Gaussian density of the fit) of η/d."""
         from scipy import stats
         e = self.eta_star
-        lim = max(4 * self.sigma_star, float(np.abs(e).max()))
+        lim = max(4 * self.sigma_star, float(np.abs(e).max())) or 1.0  # flat surface: η ≡ 0
         dens, edges = np.histogram(e, bins=self.pdf_bins, range=(-lim, lim), density=True)
         c = 0.5 * (edges[1:] + edges[:-1])
+        if not self.sigma_star > 0:  # a delta distribution has no Gaussian density
+            return c, dens, np.full_like(c, np.nan)
         return c, dens, stats.norm.pdf(c, self.eta_mean_star, self.sigma_star)
 
     @staticmethod
