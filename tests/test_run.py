@@ -100,6 +100,15 @@ def test_sigkill_then_resume_gives_the_same_file(reference_run, tiny_packing_fil
             np.testing.assert_array_equal(got[k], v, err_msg=k)
 
 
+def test_thread_count_does_not_change_the_run_identity(tiny_packing_file, tmp_path):
+    a = Simulation(tiny_packing_file, run_from_dict(RUN), tmp_path / "a.h5")
+    b = Simulation(tiny_packing_file, run_from_dict(dict(RUN, solver={"threads": 2})),
+                   tmp_path / "b.h5")
+    c = Simulation(tiny_packing_file, run_from_dict(dict(RUN, solver={"tol": 1e-5})),
+                   tmp_path / "c.h5")
+    assert a.hash == b.hash != c.hash
+
+
 def test_early_stop_of_a_scene_that_does_not_flow(tiny_packing_file, tmp_path):
     cfg = run_from_dict(dict(theta_deg=5.0, n_steps=200000, record_every=100,
                              checkpoint_every=10000,

@@ -93,7 +93,10 @@ class Simulation:
         self.out_path = os.fspath(out_path)
         self.parts = self.out_path + ".parts"
         self.full_config = _full_config(cfg, self.packing)
-        self.hash = config_hash(self.full_config)
+        # the hash identifies the physics: the thread count does not change the results
+        hashed = json.loads(json.dumps(self.full_config))
+        hashed["run"]["solver"].pop("threads", None)
+        self.hash = config_hash(hashed)
         geom = self.packing.geometry
         th = math.radians(cfg.theta_deg)
         self.g = geom.g
