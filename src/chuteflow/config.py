@@ -28,7 +28,6 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-import math
 from dataclasses import dataclass, field, fields
 from typing import Any, Mapping
 
@@ -315,7 +314,3 @@ def config_hash(data: Mapping[str, Any]) -> str:
     text = json.dumps(data, sort_keys=True, separators=(",", ":"), default=float)
     return hashlib.sha256(text.encode()).hexdigest()
 
-
-def froude_time(h: float, g: float) -> float:
-    """√(H/g) in s for a height H (m)."""
-    return math.sqrt(h / g)

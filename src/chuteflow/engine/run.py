@@ -14,7 +14,6 @@ the same output bit for bit as an uninterrupted run. At the end the segments are
 """
 from __future__ import annotations
 
-import glob
 import json
 import math
 import os
@@ -315,7 +314,3 @@ def simulate(packing_path, cfg: RunConfig, out_path, expect_geometry=None, progr
     return Simulation(packing_path, cfg, out_path, expect_geometry).run(progress=progress,
                                                                        resume=resume)
 
-
-def leftover_parts(out_path) -> list[str]:
-    """Files of an interrupted run (for users wondering what ``<out>.parts`` is)."""
-    return sorted(glob.glob(os.fspath(out_path) + ".parts/*"))
