@@ -65,12 +65,15 @@ def test_runs_without_a_solution_or_not_steady_are_skipped():
     bad["Hc_star_0.01"] = np.nan          # no plug detected
     acc = runs[runs.bog == 45].iloc[[0]].copy()
     acc["regime"], acc["u_max_star"], acc["Hc_star_0.01"] = "accelerating", 1e3, 1e3
-    runs = pd.concat([runs, bad, acc], ignore_index=True)
+    zero = runs[runs.bog == 15].iloc[[0]].copy()
+    zero["Hc_star_0.01"] = 0.0            # no plug-like difference: a bound, not tau_c = 0
+    runs = pd.concat([runs, bad, acc, zero], ignore_index=True)
     assert np.isnan(fits.tau_c_star_per_run(bad, MU0, S, "u_max")).all()
+    assert np.isnan(fits.tau_c_star_per_run(zero, MU0, S, 0.01)).all()
     res = fits.global_fits(runs)
-    assert res["k_umax"].value == pytest.approx(K_UMAX, rel=1e-8) and res["k_umax"].n == 16
+    assert res["k_umax"].value == pytest.approx(K_UMAX, rel=1e-8) and res["k_umax"].n == 17
     assert res["k_Hc_0.01"].value == pytest.approx(K_HC[0.01], rel=1e-10) and res["k_Hc_0.01"].n == 16
-    assert res["k_Hc_0.007"].n == 17
+    assert res["k_Hc_0.007"].n == 18
 
 
 def _coverage(weighted, draws=1000, seed=7):

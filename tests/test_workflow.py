@@ -133,6 +133,23 @@ def test_touching_a_figure_module_reruns_only_that_figure(smoke):
     assert counts == {"figure_14": 1}, p.stdout
 
 
+def test_editing_analysis_code_reruns_measurements_not_simulations(smoke):
+    wd, env = smoke
+    module = wd / "src" / "chuteflow" / "analysis" / "plug.py"
+    original = module.read_text()
+    try:
+        module.write_text(original + "# edited by test_workflow\n")
+        p = _smk(wd, "-n", "--config", "preset=smoke", env=env)
+    finally:
+        module.write_text(original)
+    counts = _job_counts(p.stdout)
+    cfg = yaml.safe_load((wd / "config.yaml").read_text())["presets"]["smoke"]
+    n_runs = sum(len(b["theta_deg"]) * len(b["bog"]) * len(b.get("e", [0])) for b in cfg["campaign"])
+    assert counts.get("analyse") == n_runs, p.stdout
+    assert counts.get("fits") == 1, p.stdout
+    assert "simulate" not in counts and "packing" not in counts, p.stdout
+
+
 def test_paper_preset_lists_75_simulations(tmp_path):
     wd = _copy_workflow(tmp_path / "wf")
     p = _smk(wd, "-n", "--config", "preset=paper", env=_env(tmp_path))

@@ -207,6 +207,9 @@ def tau_c_star_per_run(runs, mu0, dmu_over_I0, method="u_max", phi=None):
     physical range (ValueError of the model).
     method=<cutoff float>: invert eq. (9) (model.tau_c_star_from_Hc) with column
     ``Hc_star_<cutoff>``. phi: a constant φ to use instead of the ``phi`` column.
+    A run with H_c = 0 (no plug-like ΔV/V below the surface, see analysis.plug) gets NaN, not
+    τ_c = 0: an undetected plug only bounds τ_c from above (thinner than about a layer), so it
+    is left out of the fit of k rather than pulling k to zero.
     """
     th = np.radians(runs["theta_deg"].to_numpy(float))
     ph = runs["phi"].to_numpy(float) if phi is None else np.full(th.shape, float(phi))
@@ -222,7 +225,7 @@ def tau_c_star_per_run(runs, mu0, dmu_over_I0, method="u_max", phi=None):
                 pass
         return out
     hc = runs[f"Hc_star_{float(method):g}"].to_numpy(float)
-    ok = (np.tan(th) > mu0) & (hc >= 0)  # NaN H_c compares False
+    ok = (np.tan(th) > mu0) & (hc > 0)  # NaN H_c compares False; H_c = 0: no plug detected
     out[ok] = model.tau_c_star_from_Hc(hc[ok], th[ok], mu0, ph[ok])
     return out
 

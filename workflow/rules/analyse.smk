@@ -14,7 +14,8 @@ localrules:
 
 rule analyse:
     input:
-        f"{RESULTS}/runs/{{rid}}/run.h5",
+        run=f"{RESULTS}/runs/{{rid}}/run.h5",
+        code=ANALYSIS_CODE,
     output:
         **{name: f"{RESULTS}/runs/{{rid}}/run_{name}.csv" for name in RUN_TABLES},
     params:

@@ -205,6 +205,14 @@ FIGURES = {
 }
 FIGURE_CODE = [src_file(f"src/chuteflow/figures/{m}.py") for m in ("style", "data")]
 
+# Code inputs of the measurement stages: editing the analysis package reruns the per-run tables
+# (and so the fits and figures), editing the model or the fits reruns the fits and figures; the
+# simulations never depend on them. (Engine code is deliberately not an input of `simulate`: a
+# refactor must not silently restart a campaign of 50-hour runs. The run files record the
+# chuteflow version; rerun with `--forcerun simulate` after a change of the physics.)
+ANALYSIS_CODE = sorted(str(p) for p in (Path(workflow.basedir) / "src/chuteflow/analysis").glob("*.py"))
+FITS_CODE = [src_file(f"src/chuteflow/{m}.py") for m in ("fits", "model")]
+
 
 def figure_outputs(num, ext=("pdf", "png")):
     return [f"{RESULTS}/figures/fig{num}_{FIGURES[num][0].split('_', 1)[1]}.{e}" for e in ext]

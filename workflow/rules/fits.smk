@@ -5,6 +5,7 @@ rule fits:
     input:
         runs=f"{RESULTS}/tables/runs.csv",
         profiles=expand(f"{RESULTS}/runs/{{rid}}/run_profiles.csv", rid=CAMPAIGN_IDS),
+        code=FITS_CODE,
     output:
         fits=f"{RESULTS}/fits/global_fits.csv",
         tau_c=f"{RESULTS}/fits/tau_c_per_run.csv",

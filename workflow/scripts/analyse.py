@@ -23,7 +23,7 @@ meta = dict(sm.params.meta)
 settings = dict(sm.params.analysis)
 regimes = settings.pop("regimes", ["steady"])
 cutoffs = [float(c) for c in settings.pop("cutoffs", [0.01, 0.007, 0.005])]
-path = sm.input[0]
+path = sm.input.run
 
 with h5py.File(path, "r") as f:
     a = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
