@@ -81,8 +81,7 @@ presets:
       solver: {threads: 1}
       regime: {window_star: 8.0, min_time_star: 30.0, steady_rel_change: 0.1}
     campaign:
-      - {geometry: main, theta_deg: [20.0, 22.0, 24.0], bog: [0, 1.25, 2.5], e: [0.0]}
-      - {geometry: main, theta_deg: [24.0, 26.0], bog: [5], e: [0.0]}
+      - {geometry: main, theta_deg: [20.0, 22.0, 24.0, 26.0], bog: [0, 2.5, 5, 7.5], e: [0.0]}
       - {geometry: restitution, theta_deg: [24.5], bog: [2.5], e: [0.0, 0.5]}
     steady_window_start_star: 18.0
     analysis:
@@ -130,7 +129,7 @@ presets:
       - {geometry: main, bog: [30, 35, 45, 50], e: [0.0],
          theta_deg: [16.0, 18.0, 20.0, 22.0, 24.0, 26.0, 28.0]}
       - {geometry: restitution, theta_deg: [24.5], bog: [30],
-         e: [0.0, 0.05, 0.1, 0.2, 0.5, 0.8]}
+         e: [0.0, 0.05, 0.1, 0.2, 0.5, 0.8], window_star: [100.0, 120.0]}
     steady_window_start_star: 255.0
     analysis:
       regimes: [steady]

@@ -328,3 +328,39 @@ def test_nearest_run_and_pick_values():
     assert data.pick_values([15, 5], (5, 15, 30, 45)) == [5, 15]
     assert data.pick_values([0, 5, 15, 20], (25,), 1) == [20]
     assert data.pick_values([], (5,)) == []
+
+
+def test_fig19_window_in_title_and_predicted_plug_top_from_eq17(tables, tmp_path):
+    """Two restitution runs analysed over [100, 120] sqrt(H/g): panel (b) names the window and
+    draws Y_c = H - H_c(eq. 17) with the fitted k_Hc_0.01 and mu0 of global_fits.csv."""
+    from chuteflow import model
+
+    H, bog, theta, phi = 20.0, 5.0, 24.5, 0.8
+    rows, ts, prof = [], [], []
+    for e in (0.0, 0.5):
+        r = rid(theta, bog, e, "restitution")
+        rows.append(dict(theta_deg=theta, Bo_g=bog, run_id=r, geometry="restitution", e=e,
+                         regime="steady", analysed=True, H_star=H, phi_bulk=phi,
+                         window_start_star=100.0, window_end_star=120.0))
+        d = tmp_path / r
+        d.mkdir()
+        t = np.linspace(0, 120, 50)
+        pd.DataFrame({"t_star": t, "V_over_sqrt_gH": 1 - np.exp(-t / 20)}).to_csv(
+            d / "run_timeseries.csv", index=False)
+        _profile(theta, bog, H).to_csv(d / "run_profiles.csv", index=False)
+        ts.append(str(d / "run_timeseries.csv"))
+        prof.append(str(d / "run_profiles.csv"))
+    runs = tmp_path / "runs.csv"
+    pd.DataFrame(rows).to_csv(runs, index=False)
+    mod = importlib.import_module("chuteflow.figures.fig19_restitution")
+    fig = mod.plot({"runs": str(runs), "timeseries": ts, "profiles": prof, "fits": tables["fits"]})
+    b = fig.axes[1]
+    assert "100" in b.get_title() and "120" in b.get_title()
+    k, mu0 = PAPER["k_Hc_0.01"] * 1.1, PAPER["mu0"] * 1.1  # the synthetic fits: paper x 1.1
+    hc = float(model.plug_thickness_eq17(k, bog, np.radians(theta), mu0, phi))
+    assert 0 < hc < H
+    hlines = [ln for ln in b.get_lines() if ln.get_linestyle() == "--"]
+    assert len(hlines) == 1
+    assert np.asarray(hlines[0].get_ydata(), float)[0] == pytest.approx(H - hc, rel=1e-9)
+    assert len(_lines(b, marker="o")) == 2
+    style.plt.close(fig)

@@ -2,7 +2,7 @@
 #
 # Decision: every run gets the same set of tables, so the DAG does not depend on the outcome of a
 # simulation. Runs whose regime is in analysis.regimes (default: steady) are measured over the
-# steady window [steady_window_start_star sqrt(H/g), end]. Any other run, or a steady run whose
+# steady window [steady_window_start_star sqrt(H/g), end] (or the block's window_star). Any other run, or a steady run whose
 # window is too short for a block-bootstrap error, gets its scalar row with the regime, the reason
 # (column analysis_note) and NaN measurements, and header-only profile, correlation and PDF tables.
 # The time series V(t) and the last-frame snapshot are written for every run.
@@ -21,7 +21,7 @@ rule analyse:
     params:
         meta=lambda wc: {k: RUNS[wc.rid][k] for k in ("run_id", "geometry", "theta_deg", "bog", "e")},
         analysis=ANALYSIS,
-        window_start_star=P["steady_window_start_star"],
+        window_star=lambda wc: RUNS[wc.rid]["window_star"],
     log:
         f"{RESULTS}/logs/analyse/{{rid}}.log",
     benchmark:

@@ -73,6 +73,14 @@ def _expand_campaign():
                 f"invalid config value at '{where}.geometry': {geo!r} is not a geometry of the "
                 f"preset (known: {', '.join(sorted(GEOMETRIES))})"
             )
+        window = block.get("window_star")
+        if window is not None and not window[1] > window[0]:
+            raise WorkflowError(
+                f"invalid config value at '{where}.window_star': the end ({window[1]}) must be "
+                f"after the start ({window[0]})"
+            )
+        window = ([float(P["steady_window_start_star"]), None] if window is None
+                  else [float(w) for w in window])
         for theta in block["theta_deg"]:
             for bog in block["bog"]:
                 for e in block.get("e", [0.0]):
@@ -85,7 +93,8 @@ def _expand_campaign():
                     contact.update(bog=float(bog), e_n=float(e), e_t=float(e))
                     cfg = _chuteflow_check(f"presets.{PRESET}.run", run_from_dict, cfg).to_dict()
                     runs[rid] = dict(run_id=rid, geometry=geo, theta_deg=float(theta),
-                                     bog=float(bog), e=float(e), run=cfg)
+                                     bog=float(bog), e=float(e), run=cfg,
+                                     window_star=window)
     return runs
 
 
@@ -200,8 +209,9 @@ FIGURES = {
     "19": ("fig19_restitution",
            {"runs": f"{T}/runs.csv",
             "timeseries": expand(f"{RESULTS}/runs/{{rid}}/run_timeseries.csv", rid=RESTITUTION_IDS),
-            "profiles": expand(f"{RESULTS}/runs/{{rid}}/run_profiles.csv", rid=RESTITUTION_IDS)},
-           {}),
+            "profiles": expand(f"{RESULTS}/runs/{{rid}}/run_profiles.csv", rid=RESTITUTION_IDS),
+            "fits": f"{F}/global_fits.csv"},
+           dict(cutoff=CUTOFFS[0])),
 }
 FIGURE_CODE = [src_file(f"src/chuteflow/figures/{m}.py") for m in ("style", "data")]
 

@@ -102,6 +102,14 @@ $defs:
         minItems: 1
         default: [0.0]
         items: {type: number, minimum: 0, maximum: 1}
+      window_star:
+        description: >-
+          [start, end] of the analysed window in sqrt(H/g) for this block's runs, instead of
+          [steady_window_start_star, end of run] (the paper's Fig. 19 uses [100, 120])
+        type: array
+        minItems: 2
+        maxItems: 2
+        items: {type: number, minimum: 0}
 
   preset:
     type: object

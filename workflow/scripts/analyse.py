@@ -71,12 +71,14 @@ PROFILE_COLS = ["y_star", "y_over_H", "n_samples", "V_star", "V_star_err", "phi"
                 "gdot_star", "I", "dV_over_V", "P_over_star", "tau_over_star"]
 
 note = None
-t_min = float(sm.params.window_start_star) * t_unit
+w0, w1 = sm.params.window_star  # sqrt(H/g); w1 None = the end of the run
+t_min = float(w0) * t_unit
+t_max = None if w1 is None else float(w1) * t_unit
 if a["regime"] not in regimes:
     note = f"not analysed: regime {a['regime']} not in {regimes}"
 else:
     try:
-        frames = Frames.from_h5(path, t_min=t_min)
+        frames = Frames.from_h5(path, t_min=t_min, t_max=t_max)
         ra = RunAnalysis(cutoffs=cutoffs, **settings).compute(frames)
     except ValueError as exc:
         note = f"not analysed: {exc}"
@@ -96,7 +98,7 @@ else:
     row.update(Z_std=float("nan"), Zc_std=float("nan"))
     pd.DataFrame([row]).to_csv(out.scalars, index=False)
     side = {"table": "per-run scalars", "analysed": False, "note": note, "run": ident,
-            "source": path, "window_start_star": float(sm.params.window_start_star)}
+            "source": path, "window_star": [w0, w1]}
     Path(out.scalars + ".json").write_text(json.dumps(side, indent=2))
     for name, cols in (("profiles", PROFILE_COLS),
                        ("correlation", ["r_star", "K_over_d2", "K_over_K1d", "n_pairs"]),

@@ -98,6 +98,8 @@ def write_run_tables(analysis, frames: Frames, out_prefix, extra: dict | None = 
         row["Bo_g"] = bog
     row.update(extra or {})
     row.update(analysis.scalars)
+    row["window_start_star"] = analysis.meta["t_start_star"]  # analysed frames, in sqrt(H/g)
+    row["window_end_star"] = analysis.meta["t_end_star"]
     row.update({"block_length_frames": analysis.meta["block_length_frames"],
                 "n_frames": analysis.meta["n_frames"]})
     sc_csv = out_prefix.with_name(out_prefix.name + "_scalars.csv")

@@ -1,13 +1,20 @@
 """Fig. 19 (appendix): restitution study, Bo_g = 30, θ = 24.5°, e = 0 … 0.8 on the thinner layer.
-(a) V/√(gH) vs t/√(H/g); (b) V(y) over the steady window with the plug predicted by eq. (17) with
-the fitted k (cutoff 0.01) — and the paper's H_c/d = 18.4 for its own H ≈ 54 d as a reference."""
+(a) V/√(gH) vs t/√(H/g); (b) V(y) over the analysed window (the paper: t/√(H/g) ∈ [100, 120], the
+block's ``window_star``; the window is in the panel title) with the plug top Y_c = H − H_c predicted
+by eq. (17) with the k fitted on H_c (cutoff 0.01), falling back to k from u_max when no plug was
+measured; the paper's H_c/d = 18.4 (for its own H ≈ 54 d) is quoted as a labelled reference."""
 import numpy as np
 import pandas as pd
 
 from . import data, style
 
 
-def plot(inputs, **_):
+PAPER_HC_STAR = 18.4  # NOTES.md erratum 1: eq. (17) with the paper's k, H ≈ 54 d
+
+
+def plot(inputs, cutoff=0.01, **_):
+    from chuteflow import model
+
     fig, (a, b) = style.figure("double", 2.6, ncols=2)
     runs = pd.read_csv(inputs["runs"])
     rest = runs[runs["geometry"] != "main"].sort_values("e")
@@ -30,6 +37,26 @@ def plot(inputs, **_):
     if not shown:
         style.no_data(b, "no steady analysed restitution run in this preset")
     else:
+        done = rest[rest["analysed"].astype(bool)] if "analysed" in rest else rest
+        if "window_start_star" in done and len(done):
+            b.set_title(rf"$t/\sqrt{{H/g}}\in[{done['window_start_star'].min():.0f},"
+                        rf"{done['window_end_star'].max():.0f}]$", fontsize=7)
+        fits = data.fits_table(inputs["fits"]) if inputs.get("fits") else {}
+        k, how = np.nan, ""
+        for key, name in ((f"k_Hc_{cutoff:g}", "H_c"), ("k_umax", "u_max")):
+            if key in fits and np.isfinite(float(fits[key].value)):
+                k, how = float(fits[key].value), name
+                break
+        mu0 = float(fits["mu0"].value) if "mu0" in fits else np.nan
+        if np.isfinite(k) and np.isfinite(mu0) and len(done):
+            r0 = done.iloc[0]
+            hc = float(model.plug_thickness_eq17(k, r0["Bo_g"], np.radians(r0["theta_deg"]), mu0,
+                                                 float(np.nanmean(done["phi_bulk"]))))
+            H = float(np.nanmean(done["H_star"]))
+            if np.isfinite(hc) and hc > 0:
+                b.axhline(H - min(hc, H), color="k", ls="--", lw=0.8,
+                          label=rf"$Y_c$, eq. (17), $k={k:.2g}$ (from {how})")
+        b.plot([], [], " ", label=rf"paper: $H_c/d={PAPER_HC_STAR:g}$ at $H\approx54d$")
         b.legend()
     a.set(xlabel=r"$t/\sqrt{H/g}$", ylabel=r"$V/\sqrt{gH}$")
     b.set(xlabel=r"$V/\sqrt{gd}$", ylabel="$y/d$")
