@@ -39,6 +39,9 @@ FIGURES.update({
     "18": ("fig18_local_rheology", {"local": f"{F}/local_coulomb.csv", "fits": _FITS_CSV}, {}),
 })
 FIGURE_NUMBERS = sorted(FIGURES)
+# The Bo_g colour scale of every figure spans the preset's campaign (quick: 0-7.5, paper: 0-50).
+BOG_COLOUR_MAX = max([float(RUNS[r]["bog"]) for r in CAMPAIGN_IDS] + [0.0])
+BOG_COLOUR_MAX = BOG_COLOUR_MAX if BOG_COLOUR_MAX > 0 else 50.0
 
 # The report (`snakemake --report results/<preset>/report.html`): every figure's PNG with its
 # caption (workflow/report/figNN.rst) and the comparison table with the paper.
@@ -65,6 +68,7 @@ for _num in FIGURE_NUMBERS:
         params:
             module=_module,
             options=_options,
+            bog_max=BOG_COLOUR_MAX,
         log:
             f"{RESULTS}/logs/figures/fig{_num}.log",
         benchmark:

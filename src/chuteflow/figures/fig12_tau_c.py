@@ -27,8 +27,10 @@ def plot(inputs, cutoffs=(0.01, 0.007, 0.005), **_):
     local = pd.read_csv(inputs["local"])
     fits = data.fits_table(inputs["fits"])
     PAPER = data.paper_values(inputs["fits"])
-    bmax = max([50.0] + [float(b) for b in per_run.get("Bo_g", [])] +
-               [float(b) for b in local.get("Bo_g", [])])
+    # the Bo_g range of the data (the paper's 50 when there are none)
+    bs = [float(b) for b in per_run.get("Bo_g", [])] + [float(b) for b in local.get("Bo_g", [])]
+    bs = [b for b in bs if np.isfinite(b) and b > 0]
+    bmax = 1.15 * max(bs) if bs else 50.0
     B = np.linspace(0, bmax, 20)
     n_points = 0
     for key, col, label, c, mk, ls in _routes(cutoffs):

@@ -31,6 +31,14 @@ PAPER_MARK = dict(color="k", ls="--", lw=0.8)
 MARKERS = "osD^vP*Xh<>"
 
 
+def set_bog_max(bog_max):
+    """Let the Bo_g colour scale span [0, bog_max] (the workflow passes the campaign's largest
+    Bo_g; default: the paper's 50). A non-positive value keeps the current scale."""
+    global BOG_MAX
+    if bog_max > 0:
+        BOG_MAX = float(bog_max)
+
+
 def bog_color(bog):
     return CMAP(min(float(bog), BOG_MAX) / BOG_MAX * 0.9)
 
