@@ -364,3 +364,24 @@ def test_fig19_window_in_title_and_predicted_plug_top_from_eq17(tables, tmp_path
     assert np.asarray(hlines[0].get_ydata(), float)[0] == pytest.approx(H - hc, rel=1e-9)
     assert len(_lines(b, marker="o")) == 2
     style.plt.close(fig)
+
+
+def test_targets_scale_with_the_presets_bog_range():
+    """With a campaign of Bo_g <= 7.5 the paper's (0, 15, 30, 50) targets pick four distinct runs,
+    not the largest Bo_g three times; at the paper's range the targets are unchanged."""
+    from chuteflow.figures import data
+
+    runs = pd.DataFrame([dict(run_id=rid(t, b), Bo_g=b, theta_deg=t)
+                         for b in (0.0, 2.5, 5.0, 7.5) for t in (20.0, 22.0, 24.0, 26.0)])
+    targets = ((0, 16.0), (15, 20.0), (30, 24.0), (50, 26.0))
+    old = style.BOG_MAX
+    try:
+        style.set_bog_max(7.5)
+        got = [(r["Bo_g"], r["theta_deg"], st) for r, st in data.nearest_runs_scaled(runs, targets)]
+        assert got == [(0.0, 20.0, [(0, 16.0)]), (2.5, 20.0, [(15, 20.0)]),
+                       (5.0, 24.0, [(30, 24.0)]), (7.5, 26.0, [(50, 26.0)])]
+        style.set_bog_max(50.0)
+        got = [(r["Bo_g"], r["theta_deg"]) for r, _ in data.nearest_runs_scaled(runs, targets)]
+        assert got == [(0.0, 20.0), (7.5, 20.0), (7.5, 24.0), (7.5, 26.0)]
+    finally:
+        style.set_bog_max(old)

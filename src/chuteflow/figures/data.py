@@ -93,6 +93,19 @@ def nearest_runs(runs, targets):
     return list(picked.values())
 
 
+def nearest_runs_scaled(runs, targets, bog_max_paper=50.0):
+    """nearest_runs for the paper's targets (Bo_g, θ) with Bo_g scaled by BOG_MAX / 50, the
+    ratio of the preset's largest Bo_g (chuteflow.figures.style.BOG_MAX) to the paper's: a preset
+    whose cohesion range is the paper's ÷ 6.7 (quick) picks its (0, 2.5, 5, 7.5) for the paper's
+    (0, 15, 30, 50) rather than its largest Bo_g three times. Returns [(row, [paper targets])]."""
+    from . import style
+
+    s = min(style.BOG_MAX / bog_max_paper, 1.0)
+    scaled = [(b * s, t) for b, t in targets]
+    back = dict(zip(scaled, targets))
+    return [(r, [back[x] for x in st]) for r, st in nearest_runs(runs, scaled)]
+
+
 def pick_values(available, wanted, n=None):
     """Up to ``n`` (default len(wanted)) distinct values of ``available``, sorted: all of them if
     there are no more than ``n``, else for each of ``wanted`` in turn the nearest unused one."""

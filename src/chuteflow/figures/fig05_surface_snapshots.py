@@ -1,6 +1,7 @@
 """Fig. 5: snapshots of the upper layers of the flow (last recorded frame), surface grains in black,
-for the runs of the preset nearest to the paper's (Bo_g, θ) = (0, 16°), (15, 20°), (30, 24°),
-(50, 26°). Each panel's title names the run shown and the paper's pair(s) it stands for.
+for the steady runs of the preset nearest to the paper's (Bo_g, θ) = (0, 16°), (15, 20°), (30, 24°),
+(50, 26°), with Bo_g scaled to the preset's range (data.nearest_runs_scaled). Each panel's title
+names the run shown and the paper's pair(s) it stands for.
 
 Reads the per-run snapshot tables (``run_snapshot.csv``: x_star, y_star, r_star, glued, surface, with
 L_star in the JSON sidecar); nothing is measured here."""
@@ -38,7 +39,8 @@ def plot(inputs, targets=PAPER_TARGETS, depth=16.0, **_):
     runs = data.campaign(pd.read_csv(inputs["runs"]))
     snaps = data.nonempty(data.by_run_id(inputs["snapshots"]))
     runs = runs[runs["run_id"].isin(list(snaps))]
-    picked = data.nearest_runs(runs, targets)
+    flowing = data.steady(runs)  # the paper's four runs are steady flows; others only if none is
+    picked = data.nearest_runs_scaled(flowing if len(flowing) else runs, targets)
     L = {rid: float(data.sidecar(p).get("L_star", np.nan))
          for rid, p in data.by_run_id(inputs["snapshots"]).items()}
     # wide periodic cells: one panel per row; narrow (small presets): 2 x 2

@@ -14,7 +14,7 @@ def plot(inputs, targets=PAPER_TARGETS, **_):
     fig, (a, b) = style.figure("double", 2.7, ncols=2)
     runs = data.steady(data.campaign(pd.read_csv(inputs["runs"])))
     pdfs = data.nonempty(data.by_run_id(inputs["eta_pdf"]))
-    picked = data.nearest_runs(runs[runs["run_id"].isin(list(pdfs))], targets)
+    picked = data.nearest_runs_scaled(runs[runs["run_id"].isin(list(pdfs))], targets)
     for k, (r, stands_for) in enumerate(picked):
         p = pdfs[r["run_id"]]
         c = style.bog_color(r["Bo_g"])
