@@ -42,7 +42,7 @@ presets:
     campaign:
       - {geometry: main, theta_deg: [24.0, 28.0], bog: [0], e: [0.0]}
       - {geometry: main, theta_deg: [22.0], bog: [5], e: [0.0]}
-      - {geometry: restitution, theta_deg: [24.5], bog: [30], e: [0.2]}
+      - {geometry: restitution, study: restitution, theta_deg: [24.5], bog: [30], e: [0.2]}
     steady_window_start_star: 2.0
     analysis:
       regimes: [steady]
@@ -63,14 +63,21 @@ presets:
   # 2 (not 5) integrated correlation times, so that the short window holds >= 3 blocks.
   # Cohesion: a layer 4x thinner than the paper's yields under a 4x smaller cohesion (at the
   # bottom, tan(theta) - mu_s must exceed tau_c / (phi rho g H cos theta)). Measured on this
-  # layer: Bo_g = 5 does not start to flow at theta = 20 or 22, Bo_g = 10 and 15 nowhere in
-  # [20, 24]. So the cohesion range is the paper's divided by ~4: Bo_g in {0, 1.25, 2.5} x theta
-  # in {20, 22, 24}, plus Bo_g = 5 at 24 and 26. The restitution study (paper: H ~ 54 d,
-  # Bo_g = 30, theta = 24.5) is scaled the same way (H ~ 13.7 d, Bo_g = 2.5, e in {0, 0.5}).
+  # layer, starting from rest: Bo_g = 2.5 does not flow at theta = 20, Bo_g = 5 not at <= 22,
+  # Bo_g = 7.5 not at <= 24, Bo_g = 10 not at 26, Bo_g = 15 not even at 30. So the main grid is
+  # theta {20, 22, 24, 26} x Bo_g {0, 2.5, 5, 7.5} (16 runs, 10 of them flow).
+  # The plug: on the 16 d layer no run has one (|dV/V| >= 0.011 up to the surface, even where
+  # eq. (17) with k = 0.12 predicts H_c = 3-4 d), but on a 32 d layer it is there: 660 grains
+  # (L = 20 d), theta = 24, Bo_g = 10 gave H_c = 7.2 d (cutoff 0.01) after 47 sqrt(H/g), and
+  # 1320 grains (L = 40 d) 6.7 d. So two runs on that thicker layer ("thick", 27000 steps,
+  # window from 22 sqrt(H/g)) carry the plug and the H_c route to tau_c; they cost ~6 min of
+  # the budget (two cores, in parallel). The restitution study (paper: H ~ 54 d, Bo_g = 30,
+  # theta = 24.5) is scaled like the main grid (H ~ 13.7 d, Bo_g = 2.5, e in {0, 0.5}).
   quick:
-    description: "330 grains (H ~ 16 d), 18000 steps, 11 + 2 runs"
+    description: "330 grains (H ~ 16 d) x 16 + 660 grains (H ~ 32 d) x 2, 18000-27000 steps, + 2 restitution runs"
     geometries:
       main: {n_free: 330, length_d: 20.0, seed: 1}
+      thick: {n_free: 660, length_d: 20.0, seed: 3}
       restitution: {n_free: 280, length_d: 20.0, seed: 2}
     run:
       dt: 2.0e-4
@@ -82,7 +89,9 @@ presets:
       regime: {window_star: 8.0, min_time_star: 30.0, steady_rel_change: 0.1}
     campaign:
       - {geometry: main, theta_deg: [20.0, 22.0, 24.0, 26.0], bog: [0, 2.5, 5, 7.5], e: [0.0]}
-      - {geometry: restitution, theta_deg: [24.5], bog: [2.5], e: [0.0, 0.5]}
+      - {geometry: thick, theta_deg: [24.0, 26.0], bog: [10], e: [0.0], run: {n_steps: 27000},
+         window_star: [22.0, null]}
+      - {geometry: restitution, study: restitution, theta_deg: [24.5], bog: [2.5], e: [0.0, 0.5]}
     steady_window_start_star: 18.0
     analysis:
       regimes: [steady]
@@ -128,7 +137,7 @@ presets:
          theta_deg: [14.0, 16.0, 18.0, 20.0, 22.0, 24.0, 26.0, 28.0]}
       - {geometry: main, bog: [30, 35, 45, 50], e: [0.0],
          theta_deg: [16.0, 18.0, 20.0, 22.0, 24.0, 26.0, 28.0]}
-      - {geometry: restitution, theta_deg: [24.5], bog: [30],
+      - {geometry: restitution, study: restitution, theta_deg: [24.5], bog: [30],
          e: [0.0, 0.05, 0.1, 0.2, 0.5, 0.8], window_star: [100.0, 120.0]}
     steady_window_start_star: 255.0
     analysis:

@@ -32,7 +32,8 @@ def rid(theta, bog, e=0.0, geometry="main"):
 
 def _run_row(theta, bog, rng):
     H = 20.0
-    row = dict(theta_deg=theta, Bo_g=bog, run_id=rid(theta, bog), geometry="main", e=0.0,
+    row = dict(theta_deg=theta, Bo_g=bog, run_id=rid(theta, bog), geometry="main", study="campaign",
+               e=0.0,
                regime="steady", analysed=True, analysis_note="", H_star=H, phi_bulk=0.8,
                u_max_star=2.0 + theta / 10 - bog / 20, u_slip_star=0.3, gdot_b_star=0.5,
                I_mid=0.05 + (theta - 20) / 40, sigma_eta_star=0.5 + bog / 40, l_x_star=2.0 + theta / 20,
@@ -339,7 +340,8 @@ def test_fig19_window_in_title_and_predicted_plug_top_from_eq17(tables, tmp_path
     rows, ts, prof = [], [], []
     for e in (0.0, 0.5):
         r = rid(theta, bog, e, "restitution")
-        rows.append(dict(theta_deg=theta, Bo_g=bog, run_id=r, geometry="restitution", e=e,
+        rows.append(dict(theta_deg=theta, Bo_g=bog, run_id=r, geometry="restitution",
+                         study="restitution", e=e,
                          regime="steady", analysed=True, H_star=H, phi_bulk=phi,
                          window_start_star=100.0, window_end_star=120.0))
         d = tmp_path / r

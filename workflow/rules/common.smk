@@ -63,6 +63,17 @@ def run_id(theta, bog, e, geometry):
     return rid if geometry == "main" else f"{rid}_{geometry}"
 
 
+def _merged(base, override):
+    """base with the keys of override replaced, sub-dicts (contact, solver, regime) merged."""
+    out = copy.deepcopy(base)
+    for key, value in override.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key].update(copy.deepcopy(value))
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
 def _expand_campaign():
     runs = {}
     for k, block in enumerate(P["campaign"]):
@@ -73,35 +84,38 @@ def _expand_campaign():
                 f"invalid config value at '{where}.geometry': {geo!r} is not a geometry of the "
                 f"preset (known: {', '.join(sorted(GEOMETRIES))})"
             )
+        study = block.get("study", "campaign")
         window = block.get("window_star")
-        if window is not None and not window[1] > window[0]:
+        if window is not None and window[0] is None:
+            raise WorkflowError(f"invalid config value at '{where}.window_star': no start")
+        if window is not None and window[1] is not None and not window[1] > window[0]:
             raise WorkflowError(
                 f"invalid config value at '{where}.window_star': the end ({window[1]}) must be "
                 f"after the start ({window[0]})"
             )
         window = ([float(P["steady_window_start_star"]), None] if window is None
-                  else [float(w) for w in window])
+                  else [float(window[0]), None if window[1] is None else float(window[1])])
         for theta in block["theta_deg"]:
             for bog in block["bog"]:
                 for e in block.get("e", [0.0]):
                     rid = run_id(float(theta), float(bog), float(e), geo)
                     if rid in runs:
                         raise WorkflowError(f"invalid config value at '{where}': run {rid} twice")
-                    cfg = copy.deepcopy(P["run"])
+                    cfg = _merged(P["run"], block.get("run", {}))
                     cfg["theta_deg"] = float(theta)
                     contact = cfg.setdefault("contact", {})
                     contact.update(bog=float(bog), e_n=float(e), e_t=float(e))
                     cfg = _chuteflow_check(f"presets.{PRESET}.run", run_from_dict, cfg).to_dict()
                     runs[rid] = dict(run_id=rid, geometry=geo, theta_deg=float(theta),
                                      bog=float(bog), e=float(e), run=cfg,
-                                     window_star=window)
+                                     window_star=window, study=study)
     return runs
 
 
 RUNS = _expand_campaign()
 RUN_IDS = sorted(RUNS)
-CAMPAIGN_IDS = [r for r in RUN_IDS if RUNS[r]["geometry"] == "main"]
-RESTITUTION_IDS = [r for r in RUN_IDS if RUNS[r]["geometry"] != "main"]
+CAMPAIGN_IDS = [r for r in RUN_IDS if RUNS[r]["study"] == "campaign"]
+RESTITUTION_IDS = [r for r in RUN_IDS if RUNS[r]["study"] == "restitution"]
 
 # The tables of one run (rule analyse). Every run gets all of them; a run that is not analysed
 # (regime not in analysis.regimes, or a window too short) gets its scalar row with the regime, the

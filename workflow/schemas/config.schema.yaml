@@ -42,9 +42,13 @@ $defs:
       lattice_spacing_factor: {type: number, minimum: 1}
 
   run:
+    allOf:
+      - {$ref: "#/$defs/run_fields"}
+      - required: [dt, n_steps, record_every, checkpoint_every]
+
+  run_fields:
     type: object
     additionalProperties: false
-    required: [dt, n_steps, record_every, checkpoint_every]
     properties:
       dt: {$ref: "#/$defs/positive"}
       n_steps: {type: integer, minimum: 1}
@@ -102,6 +106,17 @@ $defs:
         minItems: 1
         default: [0.0]
         items: {type: number, minimum: 0, maximum: 1}
+      study:
+        description: >-
+          campaign (the θ × Bo_g study: phase diagram, fits, Figs. 3-18) or restitution (the
+          appendix, Fig. 19); default campaign. A campaign may mix geometries (layer heights).
+        enum: [campaign, restitution]
+        default: campaign
+      run:
+        description: >-
+          keys of the preset's run section that differ for this block's runs (merged into it,
+          section by section), e.g. {n_steps: 27000} for a thicker layer
+        $ref: "#/$defs/run_fields"
       window_star:
         description: >-
           [start, end] of the analysed window in sqrt(H/g) for this block's runs, instead of
@@ -109,7 +124,7 @@ $defs:
         type: array
         minItems: 2
         maxItems: 2
-        items: {type: number, minimum: 0}
+        items: {type: [number, "null"], minimum: 0}
 
   preset:
     type: object

@@ -33,7 +33,7 @@ H, g, d = float(a["height"]), float(a["g"]), float(a["d_mean"])
 t_unit = math.sqrt(H / g)
 v_unit = math.sqrt(g * d)
 ident = dict(theta_deg=meta["theta_deg"], Bo_g=meta["bog"], run_id=meta["run_id"],
-             geometry=meta["geometry"], e=meta["e"],
+             geometry=meta["geometry"], study=meta["study"], e=meta["e"],
              regime=a["regime"], regime_reason=a["regime_reason"],
              stopped_early=bool(a["stopped_early"]), n_steps_done=int(a["n_steps_done"]),
              H_packing_star=H / d)

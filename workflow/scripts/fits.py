@@ -21,7 +21,7 @@ cutoffs = [float(c) for c in sm.params.cutoffs]
 phi_const, mu_s, gdot_max = cfg.get("phi"), cfg.get("mu_s"), float(cfg.get("gdot_max", 1.6))
 
 allruns = pd.read_csv(sm.input.runs)
-runs = allruns[allruns["geometry"] == "main"].rename(columns={"Bo_g": "bog", "phi_bulk": "phi"})
+runs = allruns[allruns["study"] == "campaign"].rename(columns={"Bo_g": "bog", "phi_bulk": "phi"})
 used = runs[(runs["regime"] == "steady") & runs["analysed"].astype(bool)]
 print(f"{len(runs)} campaign runs, {len(used)} steady and analysed")
 

@@ -8,12 +8,18 @@ import pandas as pd
 
 
 def runs_table(path):
-    """tables/runs.csv; only campaign runs (geometry main) unless geometry=None."""
+    """tables/runs.csv, every run."""
     return pd.read_csv(path)
 
 
 def campaign(runs):
-    return runs[runs["geometry"] == "main"]
+    """The runs of the θ × Bo_g campaign (column ``study``), not the restitution appendix."""
+    return runs[runs["study"] == "campaign"]
+
+
+def restitution(runs):
+    """The runs of the restitution appendix (Fig. 19)."""
+    return runs[runs["study"] == "restitution"]
 
 
 def steady(runs):

@@ -17,7 +17,7 @@ def plot(inputs, cutoff=0.01, **_):
 
     fig, (a, b) = style.figure("double", 2.6, ncols=2)
     runs = pd.read_csv(inputs["runs"])
-    rest = runs[runs["geometry"] != "main"].sort_values("e")
+    rest = data.restitution(runs).sort_values("e")
     ts = data.by_run_id(inputs["timeseries"])
     prof = data.by_run_id(inputs["profiles"])
     cm = style.plt.get_cmap("cividis")
