@@ -160,17 +160,37 @@ def test_paper_preset_lists_75_simulations(tmp_path):
     assert len(set(restitution)) == 6
 
 
-@pytest.mark.parametrize("key, value, expect", [
-    ("n_steps", -5, "presets.smoke.run.n_steps"),
-    ("mu_string", None, "presets.smoke.run.contact.mu"),
+def _set_n_steps(smoke):
+    smoke["run"]["n_steps"] = -5
+
+
+def _set_mu_string(smoke):
+    smoke["run"]["contact"]["mu"] = "lots"
+
+
+def _set_block_run_typo(smoke):
+    smoke["campaign"][0]["run"] = {"n_step": 100}
+
+
+def _set_block_window_backwards(smoke):
+    smoke["campaign"][0]["window_star"] = [5.0, 2.0]
+
+
+def _set_block_study(smoke):
+    smoke["campaign"][0]["study"] = "appendix"
+
+
+@pytest.mark.parametrize("change, expect", [
+    (_set_n_steps, "presets.smoke.run.n_steps"),
+    (_set_mu_string, "presets.smoke.run.contact.mu"),
+    (_set_block_run_typo, "presets.smoke.campaign.0.run"),
+    (_set_block_window_backwards, "presets.smoke.campaign.0.window_star"),
+    (_set_block_study, "presets.smoke.campaign.0.study"),
 ])
-def test_bad_config_value_is_refused_naming_the_key(tmp_path, key, value, expect):
+def test_bad_config_value_is_refused_naming_the_key(tmp_path, change, expect):
     wd = _copy_workflow(tmp_path / "wf")
     cfg = yaml.safe_load((wd / "config.yaml").read_text())
-    if key == "n_steps":
-        cfg["presets"]["smoke"]["run"]["n_steps"] = value
-    else:
-        cfg["presets"]["smoke"]["run"]["contact"]["mu"] = "lots"
+    change(cfg["presets"]["smoke"])
     (wd / "config.yaml").write_text(yaml.safe_dump(cfg))
     p = _smk(wd, "-n", "--config", "preset=smoke", env=_env(tmp_path), check=False)
     assert p.returncode != 0

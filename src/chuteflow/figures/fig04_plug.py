@@ -1,8 +1,9 @@
 """Fig. 4: (a) ΔV/V(y) of the steady runs; (b) H_c/H vs θ for every Bo_g (cutoff 0.01).
 
 (a) At most ``max_curves`` profiles, spread over Bo_g (colour) and θ (marker): for each Bo_g the
-runs at the extreme and middle angles. The grey band marks the surface layers that the Y_c rule
-does not use (the sparse top layer and the difference into it, chuteflow.analysis.plug).
+runs at the extreme and middle angles. Open markers: the surface layers that the Y_c rule does not
+use (the sparse top layer and the difference into it, chuteflow.analysis.plug). When the campaign
+mixes layer heights, the legends give each run's (or Bo_g series') H.
 (b) H_c/H with its bootstrap error; a run without any plug-like difference below the surface has
 H_c = 0, and the panel says so when that holds for every run."""
 import math
@@ -22,34 +23,43 @@ def _spread(values, n):
     return [values[i] for i in idx]
 
 
-def plot(inputs, cutoff=0.01, max_curves=8, **_):
+def _h_note(H, H_ref):
+    """' (H ≈ 34 d)' when H differs from the campaign's typical height by > 25 %, else ''."""
+    return f" ($H\\approx{H:.0f}d$)" if np.isfinite(H) and abs(H / H_ref - 1) > 0.25 else ""
+
+
+def plot(inputs, cutoff=0.01, max_curves=10, **_):
     fig, (a, b) = style.figure("double", 2.6, ncols=2)
     runs = data.steady(data.campaign(pd.read_csv(inputs["runs"]))).sort_values(["Bo_g", "theta_deg"])
     prof = data.by_run_id(inputs["profiles"])
     bogs = sorted(runs["Bo_g"].unique())
     thetas = sorted(runs["theta_deg"].unique())
     per_bog = max(1, max_curves // max(len(bogs), 1))
-    band = np.nan
+    H_ref = float(np.nanmedian(runs["H_star"])) if len(runs) else np.nan
     for bog in bogs:
         s = runs[runs["Bo_g"] == bog]
         for th in _spread(s["theta_deg"].tolist(), per_bog):
             r = s[s["theta_deg"] == th].iloc[0]
             p = data.read(prof[r["run_id"]])
             mk = style.MARKERS[thetas.index(th) % len(style.MARKERS)]
-            a.semilogx(p["dV_over_V"].abs(), p["y_over_H"], "-" + mk, ms=2.5,
-                       color=style.bog_color(bog),
-                       label=rf"$\mathrm{{Bo}}_g={bog:g}$, $\theta={th:g}°$")
+            c = style.bog_color(bog)
             H = float(r["H_star"])
-            if np.isfinite(H) and H > 2:
-                band = np.nanmin([band, (math.ceil(H - 1e-9) - 2.0) / H])
-    if np.isfinite(band):
-        a.axhspan(band, 1.05, color="0.9", zorder=0, label="not used by the $Y_c$ rule")
+            x, y = p["dV_over_V"].abs().to_numpy(float), p["y_over_H"].to_numpy(float)
+            used = (p["y_star"].to_numpy(float) < math.ceil(H - 1e-9) - 2.0 if np.isfinite(H)
+                    else np.ones(len(p), bool))
+            a.semilogx(x, y, "-", color=c)
+            a.semilogx(x[used], y[used], mk, ms=2.5, color=c, ls="none",
+                       label=rf"$\mathrm{{Bo}}_g={bog:g}$, $\theta={th:g}°$" + _h_note(H, H_ref))
+            a.semilogx(x[~used], y[~used], mk, ms=2.5, color=c, mfc="w", ls="none")
+    if len(runs):
+        a.plot([], [], "o", color="0.5", mfc="w", ms=2.5, label="not used by the $Y_c$ rule")
     a.axvline(cutoff, color="k", lw=0.6, ls=":", label=f"cutoff {cutoff:g}")
     a.set(xlabel=r"$|\Delta V/V|$", ylabel="$y/H$", ylim=(0, 1.05))
     col = f"Hc_over_H_{cutoff:g}"
     for bog, s in runs.groupby("Bo_g"):
         b.errorbar(s["theta_deg"], s[col], yerr=s[col + "_err"], fmt="-o", capsize=1.5,
-                   color=style.bog_color(bog), label=rf"$\mathrm{{Bo}}_g={bog:g}$")
+                   color=style.bog_color(bog), label=rf"$\mathrm{{Bo}}_g={bog:g}$"
+                   + _h_note(float(np.nanmedian(s["H_star"])), H_ref))
     if runs.empty:
         for ax in (a, b):
             style.no_data(ax, "no steady analysed run in this preset")
