@@ -67,17 +67,18 @@ presets:
   # Bo_g = 7.5 not at <= 24, Bo_g = 10 not at 26, Bo_g = 15 not even at 30. So the main grid is
   # theta {20, 22, 24, 26} x Bo_g {0, 2.5, 5, 7.5} (16 runs, 10 of them flow).
   # The plug: on the 16 d layer no run has one (|dV/V| >= 0.011 up to the surface, even where
-  # eq. (17) with k = 0.12 predicts H_c = 3-4 d), but on a 32 d layer it is there: 660 grains
-  # (L = 20 d), theta = 24, Bo_g = 10 gave H_c = 7.2 d (cutoff 0.01) after 47 sqrt(H/g), and
-  # 1320 grains (L = 40 d) 6.7 d. So two runs on that thicker layer ("thick", 27000 steps,
-  # window from 22 sqrt(H/g)) carry the plug and the H_c route to tau_c; they cost ~6 min of
-  # the budget (two cores, in parallel). The restitution study (paper: H ~ 54 d, Bo_g = 30,
+  # eq. (17) with k = 0.12 predicts H_c = 3-4 d). It appears on thicker layers, measured
+  # (cutoff 0.01, L = 20 d unless said): theta = 26, Bo_g = 7.5: 0 on 16 d, 3.5 d on 24 d;
+  # theta = 26, Bo_g = 10: 4.2 d on 24 d, 7.6 d on 32 d; theta = 24, Bo_g = 10 (no flow on 24 d):
+  # 7.2 d on 32 d, 6.7 d on 32 d with L = 40 d. So two runs on a 24 d layer ("thick", 495 grains,
+  # 22000 steps = 39.5 sqrt(H/g)) carry the plug and the H_c route to tau_c; they cost ~2.5 min
+  # of the budget (a 32 d layer would cost 5). The restitution study (paper: H ~ 54 d, Bo_g = 30,
   # theta = 24.5) is scaled like the main grid (H ~ 13.7 d, Bo_g = 2.5, e in {0, 0.5}).
   quick:
-    description: "330 grains (H ~ 16 d) x 16 + 660 grains (H ~ 32 d) x 2, 18000-27000 steps, + 2 restitution runs"
+    description: "330 grains (H ~ 16 d) x 16 + 495 grains (H ~ 24 d) x 2 + 2 restitution runs"
     geometries:
       main: {n_free: 330, length_d: 20.0, seed: 1}
-      thick: {n_free: 660, length_d: 20.0, seed: 3}
+      thick: {n_free: 495, length_d: 20.0, seed: 3}
       restitution: {n_free: 280, length_d: 20.0, seed: 2}
     run:
       dt: 2.0e-4
@@ -89,8 +90,7 @@ presets:
       regime: {window_star: 8.0, min_time_star: 30.0, steady_rel_change: 0.1}
     campaign:
       - {geometry: main, theta_deg: [20.0, 22.0, 24.0, 26.0], bog: [0, 2.5, 5, 7.5], e: [0.0]}
-      - {geometry: thick, theta_deg: [24.0, 26.0], bog: [10], e: [0.0], run: {n_steps: 27000},
-         window_star: [22.0, null]}
+      - {geometry: thick, theta_deg: [26.0], bog: [7.5, 10], e: [0.0], run: {n_steps: 22000}}
       - {geometry: restitution, study: restitution, theta_deg: [24.5], bog: [2.5], e: [0.0, 0.5]}
     steady_window_start_star: 18.0
     analysis:

@@ -1,0 +1,112 @@
+"""Does the rupture-length basis matter? (NOTES.md erratum 2: ℓ_r = k_r × mean *radius* or mean
+*diameter* of the contacting grains.)
+
+Paired runs on the quick preset's layer (330 grains, L = 20 d, H ≈ 16 d), one packing per seed, at
+(θ, Bo_g) = (22°, 2.5) and (26°, 7.5): each packing is run once with
+``rupture_length_basis: diameter`` (chuteflow's default, ℓ_r = k_r (r_i + r_j)) and once with
+``radius`` (half of it), with the quick preset's run and regime settings, and analysed over the
+quick steady window (from 18 √(H/g)). For every measured scalar the table gives both values and the
+paired difference radius − diameter; the summary gives, per (θ, Bo_g), the mean difference over
+seeds with its standard error (scipy.stats.sem) and, for comparison, the seed-to-seed standard
+deviation of the diameter runs.
+
+    python benchmarks/rupture_length_basis.py               # 3 seeds x 2 cases x 2 bases
+    python benchmarks/rupture_length_basis.py --seeds 1 2   # fewer
+
+Writes results/benchmarks/rupture_length_basis.csv (one row per run) and
+results/benchmarks/rupture_length_basis_summary.csv, and prints the summary. Runs are cached
+under results/benchmarks/rupture_length_basis/ (a rerun only analyses).
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+
+import h5py
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+from chuteflow.analysis import Frames, RunAnalysis
+from chuteflow.config import geometry_from_dict, run_from_dict
+from chuteflow.engine.packing import make_packing, read_packing, write_packing
+from chuteflow.engine.run import Simulation
+
+QUANTITIES = ["u_max_star", "u_slip_star", "gdot_b_star", "phi_bulk", "I_mid", "Z", "Zc",
+              "sigma_eta_star", "l_x_star"]
+CASES = [(22.0, 2.5), (26.0, 7.5)]
+RUN = dict(dt=2e-4, n_steps=18000, record_every=100, checkpoint_every=4500,
+           contact=dict(mu=0.2, k_r=5e-4),
+           regime=dict(window_star=8.0, min_time_star=30.0, steady_rel_change=0.1))
+WINDOW_STAR = 18.0
+
+
+def packing_path(seed, root):
+    geom = geometry_from_dict(dict(n_free=330, length_d=20.0, seed=seed))
+    path = os.path.join(root, f"packing_seed{seed}.h5")
+    if not os.path.exists(path):
+        write_packing(make_packing(geom), path)
+    return path, geom
+
+
+def one_run(seed, theta, bog, basis, root):
+    pack, geom = packing_path(seed, root)
+    out = os.path.join(root, f"seed{seed}_theta{theta:g}_bog{bog:g}_{basis}.h5")
+    if not os.path.exists(out):
+        cfg = dict(RUN, theta_deg=theta)
+        cfg["contact"] = dict(RUN["contact"], bog=bog, rupture_length_basis=basis)
+        Simulation(pack, run_from_dict(cfg), out, expect_geometry=geom).run()
+    with h5py.File(out, "r") as f:
+        attrs = dict(f.attrs)
+    t_min = WINDOW_STAR * math.sqrt(float(attrs["height"]) / float(attrs["g"]))
+    ra = RunAnalysis(block_factor=2.0, n_boot=200, seed=12345).compute(
+        Frames.from_h5(out, t_min=t_min))
+    regime = attrs.get("regime")
+    row = dict(seed=seed, theta_deg=theta, Bo_g=bog, basis=basis,
+               regime=regime.decode() if isinstance(regime, bytes) else regime)
+    for q in QUANTITIES:
+        row[q] = ra.scalars[q]
+        row[q + "_err"] = ra.scalars.get(q + "_err", np.nan)
+    return row
+
+
+def summarise(runs: pd.DataFrame) -> pd.DataFrame:
+    rows = []
+    for (theta, bog), s in runs.groupby(["theta_deg", "Bo_g"]):
+        dia = s[s.basis == "diameter"].set_index("seed")
+        rad = s[s.basis == "radius"].set_index("seed")
+        seeds = dia.index.intersection(rad.index)
+        for q in QUANTITIES:
+            diff = (rad.loc[seeds, q] - dia.loc[seeds, q]).to_numpy(float)
+            rows.append(dict(theta_deg=theta, Bo_g=bog, quantity=q, n_seeds=len(seeds),
+                             mean_diameter=float(dia.loc[seeds, q].mean()),
+                             mean_radius=float(rad.loc[seeds, q].mean()),
+                             mean_difference=float(diff.mean()),
+                             difference_sem=float(stats.sem(diff)) if len(diff) > 1 else np.nan,
+                             seed_std_diameter=float(dia.loc[seeds, q].std(ddof=1))
+                             if len(seeds) > 1 else np.nan))
+    out = pd.DataFrame(rows)
+    out["relative_difference"] = out["mean_difference"] / out["mean_diameter"]
+    return out
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
+    ap.add_argument("--out", default="results/benchmarks")
+    args = ap.parse_args(argv)
+    root = os.path.join(args.out, "rupture_length_basis")
+    os.makedirs(root, exist_ok=True)
+    rows = [one_run(seed, th, bog, basis, root) for seed in args.seeds for th, bog in CASES
+            for basis in ("diameter", "radius")]
+    runs = pd.DataFrame(rows)
+    runs.to_csv(os.path.join(args.out, "rupture_length_basis.csv"), index=False)
+    summ = summarise(runs)
+    summ.to_csv(os.path.join(args.out, "rupture_length_basis_summary.csv"), index=False)
+    with pd.option_context("display.width", 200, "display.max_columns", 20):
+        print(summ.round(4).to_string(index=False))
+
+
+if __name__ == "__main__":
+    main()
