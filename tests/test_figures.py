@@ -387,3 +387,35 @@ def test_targets_scale_with_the_presets_bog_range():
         assert got == [(0.0, 20.0), (7.5, 20.0), (7.5, 24.0), (7.5, 26.0)]
     finally:
         style.set_bog_max(old)
+
+
+def test_fig03_mixed_layers_open_markers_and_profiles_on_one_layer(tables, tmp_path):
+    """A cohesive run on a second, thicker layer: (a) draws it with open markers; (b) compares a
+    cohesive and a cohesionless run of the *same* layer, not the thick run with a thin one."""
+    runs = pd.read_csv(tables["runs"])
+    runs["H_packing_star"] = 20.0
+    thick = runs[(runs["Bo_g"] == 30.0) & (runs["theta_deg"] == 20.0)].copy()
+    thick["geometry"], thick["Bo_g"], thick["H_packing_star"] = "thick", 20.0, 30.0
+    thick["run_id"] = rid(20.0, 20.0, geometry="thick")
+    both = pd.concat([runs, thick], ignore_index=True)
+    p_runs = tmp_path / "runs.csv"
+    both.to_csv(p_runs, index=False)
+    phase = both[["run_id", "study", "geometry", "theta_deg", "Bo_g", "regime"]]
+    p_phase = tmp_path / "phase.csv"
+    phase.to_csv(p_phase, index=False)
+    d = tmp_path / thick["run_id"].iloc[0]
+    d.mkdir()
+    _profile(20.0, 20.0, H=30.0).to_csv(d / "run_profiles.csv", index=False)
+    profiles = tables["profiles"] + [str(d / "run_profiles.csv")]
+    mod = importlib.import_module("chuteflow.figures.fig03_phase_diagram")
+    fig = mod.plot({"phase": str(p_phase), "runs": str(p_runs), "profiles": profiles})
+    a, b = fig.axes[:2]
+    open_pts = [ln for ln in a.get_lines() if len(ln.get_xdata()) and ln.get_markerfacecolor() == "none"
+                and ln.get_marker() == "o"]
+    assert len(open_pts) == 1 and np.allclose(open_pts[0].get_xdata(), [20.3])
+    labels = [t.get_text() for t in b.get_legend().get_texts()]
+    # the paper's (Bo_g = 20, 20°) exists only on the thick layer, which has no Bo_g = 0 run:
+    # the pair is taken on the main layer (Bo_g = 15 is nearest there)
+    assert any(r"\mathrm{Bo}_g=15" in t for t in labels), labels
+    assert all(r"\mathrm{Bo}_g=20" not in t for t in labels), labels
+    style.plt.close(fig)
