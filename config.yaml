@@ -70,9 +70,10 @@ presets:
   # eq. (17) with k = 0.12 predicts H_c = 3-4 d). It appears on thicker layers, measured
   # (cutoff 0.01, L = 20 d unless said): theta = 26, Bo_g = 7.5: 0 on 16 d, 3.5 d on 24 d;
   # theta = 26, Bo_g = 10: 4.2 d on 24 d, 7.6 d on 32 d; theta = 24, Bo_g = 10 (no flow on 24 d):
-  # 7.2 d on 32 d, 6.7 d on 32 d with L = 40 d. So two runs on a 24 d layer ("thick", 495 grains,
-  # 22000 steps = 39.5 sqrt(H/g)) carry the plug and the H_c route to tau_c; they cost ~2.5 min
-  # of the budget (a 32 d layer would cost 5). The restitution study (paper: H ~ 54 d, Bo_g = 30,
+  # 7.2 d on 32 d, 6.7 d on 32 d with L = 40 d. So two runs on a 24 d layer ("thick", 495 grains)
+  # carry the plug and the H_c route to tau_c. They develop more slowly (at theta = 26,
+  # Bo_g = 7.5, V levels off after ~44 sqrt(H/g), measured), so they run 28000 steps
+  # (50 sqrt(H/g)) and are analysed from 26 sqrt(H/g); they cost ~3.5 min of the budget. The restitution study (paper: H ~ 54 d, Bo_g = 30,
   # theta = 24.5) is scaled like the main grid (H ~ 13.7 d, Bo_g = 2.5, e in {0, 0.5}).
   quick:
     description: "330 grains (H ~ 16 d) x 16 + 495 grains (H ~ 24 d) x 2 + 2 restitution runs"
@@ -90,7 +91,8 @@ presets:
       regime: {window_star: 8.0, min_time_star: 30.0, steady_rel_change: 0.1}
     campaign:
       - {geometry: main, theta_deg: [20.0, 22.0, 24.0, 26.0], bog: [0, 2.5, 5, 7.5], e: [0.0]}
-      - {geometry: thick, theta_deg: [26.0], bog: [7.5, 10], e: [0.0], run: {n_steps: 22000}}
+      - {geometry: thick, theta_deg: [26.0], bog: [7.5, 10], e: [0.0], run: {n_steps: 28000},
+         window_star: [26.0, null]}
       - {geometry: restitution, study: restitution, theta_deg: [24.5], bog: [2.5], e: [0.0, 0.5]}
     steady_window_start_star: 18.0
     analysis:
