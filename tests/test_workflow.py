@@ -43,7 +43,9 @@ def _copy_workflow(dest: Path) -> Path:
         if (REPO / "workflow" / sub).exists():
             shutil.copytree(REPO / "workflow" / sub, dest / "workflow" / sub,
                             ignore=shutil.ignore_patterns("__pycache__"))
-    shutil.copytree(REPO / "src" / "chuteflow" / "figures", dest / "src" / "chuteflow" / "figures",
+    # the package's sources are code inputs of the analysis, fits and figure rules (the code
+    # that runs is the installed package)
+    shutil.copytree(REPO / "src" / "chuteflow", dest / "src" / "chuteflow",
                     ignore=shutil.ignore_patterns("__pycache__"))
     return dest
 

@@ -42,7 +42,9 @@ def _copy_workflow(dest: Path) -> Path:
         shutil.copy2(REPO / name, dest / name)
     shutil.copytree(REPO / "workflow", dest / "workflow",
                     ignore=shutil.ignore_patterns("__pycache__", ".snakemake"))
-    shutil.copytree(REPO / "src" / "chuteflow" / "figures", dest / "src" / "chuteflow" / "figures",
+    # the package's sources are code inputs of the analysis, fits and figure rules (the code
+    # that runs is the installed package)
+    shutil.copytree(REPO / "src" / "chuteflow", dest / "src" / "chuteflow",
                     ignore=shutil.ignore_patterns("__pycache__"))
     return dest
 
