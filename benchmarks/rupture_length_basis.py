@@ -12,6 +12,8 @@ deviation of the diameter runs.
 
     python benchmarks/rupture_length_basis.py               # 3 seeds x 2 cases x 2 bases
     python benchmarks/rupture_length_basis.py --seeds 1 2   # fewer
+    python benchmarks/rupture_length_basis.py --cases 22,2.5 &   # split over two cores, then
+    python benchmarks/rupture_length_basis.py --cases 26,7.5     # rerun without --cases: cached
 
 Writes results/benchmarks/rupture_length_basis.csv (one row per run) and
 results/benchmarks/rupture_length_basis_summary.csv, and prints the summary. Runs are cached
@@ -94,11 +96,14 @@ def summarise(runs: pd.DataFrame) -> pd.DataFrame:
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
+    ap.add_argument("--cases", nargs="+", default=[f"{t:g},{b:g}" for t, b in CASES],
+                    help="theta,bog pairs (default: %(default)s)")
     ap.add_argument("--out", default="results/benchmarks")
     args = ap.parse_args(argv)
     root = os.path.join(args.out, "rupture_length_basis")
     os.makedirs(root, exist_ok=True)
-    rows = [one_run(seed, th, bog, basis, root) for seed in args.seeds for th, bog in CASES
+    cases = [tuple(float(v) for v in c.split(",")) for c in args.cases]
+    rows = [one_run(seed, th, bog, basis, root) for seed in args.seeds for th, bog in cases
             for basis in ("diameter", "radius")]
     runs = pd.DataFrame(rows)
     runs.to_csv(os.path.join(args.out, "rupture_length_basis.csv"), index=False)

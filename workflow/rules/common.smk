@@ -105,7 +105,9 @@ def _expand_campaign():
                     cfg["theta_deg"] = float(theta)
                     contact = cfg.setdefault("contact", {})
                     contact.update(bog=float(bog), e_n=float(e), e_t=float(e))
-                    cfg = _chuteflow_check(f"presets.{PRESET}.run", run_from_dict, cfg).to_dict()
+                    run_where = (f"presets.{PRESET}.run" + (f" with {where}.run" if "run" in block
+                                                             else ""))
+                    cfg = _chuteflow_check(run_where, run_from_dict, cfg).to_dict()
                     runs[rid] = dict(run_id=rid, geometry=geo, theta_deg=float(theta),
                                      bog=float(bog), e=float(e), run=cfg,
                                      window_star=window, study=study)
