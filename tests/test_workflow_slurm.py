@@ -8,8 +8,9 @@ deterministic). It stops the cluster afterwards if it started it. It runs only w
 CHUTEFLOW_TEST_SLURM=1, as root (it installs Debian packages if missing and starts daemons).
 Measured on the 2-core machine (shared): 7 min 25 s in all; cluster start 4.6 s, SLURM run 331 s
 (287 s on a quieter machine; 35 jobs, ~10-20 s each of which most is the job's own snakemake
-start-up, two at a time on 2 CPUs), local run 104 s (68 s), stop ~2 s. That is why it is not part
-of the default run.
+start-up, two at a time on 2 CPUs), local run 104 s (68 s), stop ~2 s. A later run, on a warm
+machine, took 2 min 8 s for this file and tests/test_local_slurm_script.py. It is not part of the
+default run: `.ci/run-slurm` runs it as a job of its own.
 
 The other tests here are cheap and always run: the conda environment's pins agree with
 environment-lock.txt, and the profile parses and gives the simulations their scaled resources.
@@ -123,7 +124,7 @@ def test_profile_parses_and_simulations_get_scaled_resources(tmp_path):
 # --- the real cluster ----------------------------------------------------------------------------
 def _gate():
     if os.environ.get("CHUTEFLOW_TEST_SLURM") != "1":
-        return "set CHUTEFLOW_TEST_SLURM=1 to run the smoke preset on a real local SLURM (~7 min)"
+        return "set CHUTEFLOW_TEST_SLURM=1 to run the smoke preset on a real local SLURM (2-8 min)"
     if os.geteuid() != 0:
         return "needs root: starts munged, MariaDB, slurmdbd, slurmctld and slurmd"
     if shutil.which("apt-get") is None and shutil.which("slurmctld") is None:

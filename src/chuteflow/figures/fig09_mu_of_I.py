@@ -12,6 +12,10 @@ def plot(inputs, theta_range=(16.0, 22.0), **_):
     r0 = runs[runs["Bo_g"] == 0].sort_values("theta_deg")
     prof = data.by_run_id(inputs["profiles"])
     sel = r0[(r0["theta_deg"] >= theta_range[0]) & (r0["theta_deg"] <= theta_range[1])]
+    title = r"$\mathrm{Bo}_g=0$"
+    if len(sel) < min(3, len(r0)):  # a preset whose Bo_g = 0 runs lie mostly outside the range
+        sel = r0
+        title += f"\n(all runs; paper: {theta_range[0]:g}–{theta_range[1]:g}°)"
     for rid, th in zip(sel["run_id"], sel["theta_deg"]):
         p = data.read(prof[rid])
         a.plot(p["I"], p["y_over_H"], "-o", ms=2, color=style.theta_color(th),
@@ -19,7 +23,7 @@ def plot(inputs, theta_range=(16.0, 22.0), **_):
     if sel.empty:
         style.no_data(a, f"no steady Bo_g = 0 run with θ in [{theta_range[0]:g}°, {theta_range[1]:g}°]")
     else:
-        a.legend(title=r"$\mathrm{Bo}_g=0$")
+        a.legend(title=title)
     a.set(xlabel="$I$", ylabel="$y/H$", ylim=(0, 1.05))
     style.panel_label(a, "a")
 
