@@ -1,7 +1,8 @@
 """Fig. 13: plug thickness H_c predicted by eq. (17) (τ_c = k F_c/d with the k fitted on H_c for the
 ΔV/V cutoff, the calibrated μ0) against the measured H_c (same cutoff), (a) vs θ — lines: eq. (17)
 per Bo_g, solid symbols: measurements; (b) vs Bo_g — solid: measured, open: eq. (17) at each run's θ.
-The paper's k = 0.12 is drawn as a grey reference in (a).
+The paper's k = 0.12 is drawn as a grey reference in (a). When the campaign mixes layer depths, the
+runs whose H differs from the typical one by > 25 % are labelled with their H.
 
 Reads tables/runs.csv (Hc_star_<cutoff>, phi_bulk) and fits/global_fits.csv (k_Hc_<cutoff>, mu0);
 eq. (17) is the continuum model (chuteflow.model.plug_thickness_eq17)."""
@@ -64,6 +65,14 @@ def plot(inputs, cutoff=0.01, phi=None, **_):
                label="eq. (17), fitted k" if can_predict else "eq. (17): k not fitted")
         b.legend(fontsize=5.5)
         a.legend(fontsize=5.5)
+    # runs on a layer of another depth (the campaign may mix geometries) are labelled with their H
+    H = coh["H_star"].to_numpy(float) if "H_star" in coh else np.full(len(coh), np.nan)
+    H_ref = float(np.nanmedian(runs["H_star"])) if "H_star" in runs and len(runs) else np.nan
+    for (_, r), h in zip(coh.iterrows(), H):
+        if np.isfinite(h) and np.isfinite(H_ref) and abs(h / H_ref - 1) > 0.25:
+            for ax, x in ((a, r["theta_deg"]), (b, r["Bo_g"])):
+                ax.annotate(f"H ≈ {h:.0f} d", (x, r[col]), xytext=(4, -2),
+                            textcoords="offset points", fontsize=5.5, color="0.3")
     if not len(coh):
         for ax in (a, b):
             style.no_data(ax, f"no steady analysed cohesive run with H_c (runs.csv {col})")
