@@ -50,6 +50,9 @@ PAPER_REFERENCE_VALUES = {
     "k_rumpf_Zc": 0.067,     # eq. (19) with Z_c
     "lambda_slip": 2.0,      # λ_slip/d for γ̇_b/√(g/d) ≲ 1.6, Sec. V E
 }
+#: The appendix's predicted plug H_c/d = 18.4 (eq. 17, H ≈ 54 d, Bo_g = 30, θ = 24.5°; NOTES.md
+#: erratum 1). A reference mark of Fig. 19 only; not a fitted quantity, so not in the table above.
+PAPER_APPENDIX_HC_STAR = 18.4
 
 
 @dataclass(frozen=True)

@@ -7,11 +7,6 @@ import numpy as np
 import pandas as pd
 
 
-def runs_table(path):
-    """tables/runs.csv, every run."""
-    return pd.read_csv(path)
-
-
 def campaign(runs):
     """The runs of the θ × Bo_g campaign (column ``study``), not the restitution appendix."""
     return runs[runs["study"] == "campaign"]
@@ -110,6 +105,12 @@ def nearest_runs_scaled(runs, targets, bog_max_paper=50.0):
     scaled = [(b * s, t) for b, t in targets]
     back = dict(zip(scaled, targets))
     return [(r, [back[x] for x in st]) for r, st in nearest_runs(runs, scaled)]
+
+
+def other_depth(H, H_ref, rel=0.25):
+    """True when a run's flow height H differs from the campaign's typical H_ref by more than
+    ``rel`` (the campaign may mix layers): figures then name that run's H."""
+    return bool(np.isfinite(H) and np.isfinite(H_ref) and abs(H / H_ref - 1) > rel)
 
 
 def pick_values(available, wanted, n=None):

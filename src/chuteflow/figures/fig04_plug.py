@@ -24,8 +24,8 @@ def _spread(values, n):
 
 
 def _h_note(H, H_ref):
-    """' (H ≈ 34 d)' when H differs from the campaign's typical height by > 25 %, else ''."""
-    return f" ($H\\approx{H:.0f}d$)" if np.isfinite(H) and abs(H / H_ref - 1) > 0.25 else ""
+    """' (H ≈ 34 d)' for a run on a layer of another depth (data.other_depth), else ''."""
+    return f" ($H\\approx{H:.0f}d$)" if data.other_depth(H, H_ref) else ""
 
 
 def plot(inputs, cutoff=0.01, max_curves=10, **_):

@@ -69,7 +69,7 @@ def plot(inputs, cutoff=0.01, phi=None, **_):
     H = coh["H_star"].to_numpy(float) if "H_star" in coh else np.full(len(coh), np.nan)
     H_ref = float(np.nanmedian(runs["H_star"])) if "H_star" in runs and len(runs) else np.nan
     for (_, r), h in zip(coh.iterrows(), H):
-        if np.isfinite(h) and np.isfinite(H_ref) and abs(h / H_ref - 1) > 0.25:
+        if data.other_depth(h, H_ref):
             for ax, x in ((a, r["theta_deg"]), (b, r["Bo_g"])):
                 ax.annotate(f"H ≈ {h:.0f} d", (x, r[col]), xytext=(4, -2),
                             textcoords="offset points", fontsize=5.5, color="0.3")

@@ -9,11 +9,9 @@ import pandas as pd
 from . import data, style
 
 
-PAPER_HC_STAR = 18.4  # NOTES.md erratum 1: eq. (17) with the paper's k, H ≈ 54 d
-
-
 def plot(inputs, cutoff=0.01, **_):
     from chuteflow import model
+    from chuteflow.fits import PAPER_APPENDIX_HC_STAR
 
     fig, (a, b) = style.figure("double", 2.6, ncols=2)
     runs = pd.read_csv(inputs["runs"])
@@ -56,7 +54,7 @@ def plot(inputs, cutoff=0.01, **_):
             if np.isfinite(hc) and hc > 0:
                 b.axhline(H - min(hc, H), color="k", ls="--", lw=0.8,
                           label=rf"$Y_c$, eq. (17), $k={k:.2g}$ (from {how})")
-        b.plot([], [], " ", label=rf"paper: $H_c/d={PAPER_HC_STAR:g}$ at $H\approx54d$")
+        b.plot([], [], " ", label=rf"paper: $H_c/d={PAPER_APPENDIX_HC_STAR:g}$ at $H\approx54d$")
         b.legend()
     a.set(xlabel=r"$t/\sqrt{H/g}$", ylabel=r"$V/\sqrt{gH}$")
     b.set(xlabel=r"$V/\sqrt{gd}$", ylabel="$y/d$")
