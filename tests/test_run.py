@@ -202,3 +202,64 @@ def test_help_explains_units():
     assert res.returncode == 0
     for text in ("degrees", "Bo_g", "in s", "Δt"):
         assert text in res.stdout
+
+
+# ---------------------------------------------------------------- start from another run
+def _first_half(reference_run, tiny_packing_file, tmp_path):
+    half = tmp_path / "half.h5"
+    simulate(tiny_packing_file, run_from_dict(dict(RUN, n_steps=300)), half)
+    return half
+
+
+def test_a_run_started_from_another_starts_at_its_last_frame(reference_run, tiny_packing_file,
+                                                             tmp_path):
+    half = _first_half(reference_run, tiny_packing_file, tmp_path)
+    ref = _read_all(reference_run[0])
+    out = tmp_path / "second.h5"
+    cfg = run_from_dict(dict(RUN, n_steps=300))
+    simulate(tiny_packing_file, cfg, out, start_from=half)
+    got = _read_all(out)
+    k300 = int(np.flatnonzero(ref["frames/step"] == 300)[0])
+    # frame 0 of the new run is frame `step 300` of an uninterrupted run, exactly
+    for k in ("x", "y", "angle", "vx", "vy", "omega"):
+        np.testing.assert_array_equal(got[f"frames/{k}"][0], ref[f"frames/{k}"][k300], err_msg=k)
+    assert got["frames/time"][0] == 0.0
+    a = got["attrs"]
+    src_hash = _read_all(half)["attrs"]["config_hash"]
+    assert a["start"] == "run" and a["start_from_hash"] == src_hash
+    start = json.loads(a["config_json"])["start_from"]
+    assert start["config_hash"] == src_hash and start["step"] == 300
+    assert start["time_s"] == pytest.approx(300 * 2e-4)
+    # the same settings from rest are another run (another identity, so no checkpoint is shared)
+    assert a["config_hash"] != Simulation(tiny_packing_file, cfg, tmp_path / "x.h5").hash
+    assert _read_all(half)["attrs"]["start"] == "rest"
+
+
+def test_a_started_run_resumes_bit_for_bit(reference_run, tiny_packing_file, tmp_path):
+    half = _first_half(reference_run, tiny_packing_file, tmp_path)
+    cfg = run_from_dict(dict(RUN, n_steps=300))
+    whole = tmp_path / "whole.h5"
+    simulate(tiny_packing_file, cfg, whole, start_from=half)
+    out = tmp_path / "cut.h5"
+    assert Simulation(tiny_packing_file, cfg, out, start_from=half).run(
+        stop_after_steps=150) is None
+    Simulation(tiny_packing_file, cfg, out, start_from=half).run()
+    ref, got = _read_all(whole), _read_all(out)
+    for k, v in ref.items():
+        if k != "attrs":
+            np.testing.assert_array_equal(got[k], v, err_msg=k)
+
+
+def test_start_from_refuses_a_run_of_another_packing(reference_run, tmp_path):
+    from chuteflow.config import GeometryConfig
+    from chuteflow.engine.packing import make_packing, write_packing
+
+    other = tmp_path / "other.h5"
+    write_packing(make_packing(GeometryConfig(n_free=40, length_d=8.0, seed=3,
+                                              deposit_max_steps=4000)), other)
+    out = tmp_path / "r.h5"
+    with pytest.raises(ValueError, match="another packing"):
+        Simulation(other, run_from_dict(RUN), out, start_from=reference_run[0])
+    with pytest.raises(ValueError, match="does not exist"):
+        Simulation(other, run_from_dict(RUN), out, start_from=tmp_path / "missing.h5")
+    assert not out.exists() and not (tmp_path / "r.h5.parts").exists()

@@ -114,8 +114,9 @@ def cmd_simulate(args) -> int:
         raise ConfigError(f"invalid parameter '--out': directory {out_dir} does not exist")
     try:
         summary = simulate(args.packing, run_cfg, args.out, expect_geometry=expect,
-                           progress=not args.quiet, resume=not args.no_resume)
-    except ValueError as exc:  # a packing of another geometry
+                           progress=not args.quiet, resume=not args.no_resume,
+                           start_from=args.start_from)
+    except ValueError as exc:  # a packing of another geometry, a start_from run of another one
         raise ConfigError(str(exc)) from exc
     print(summary.line())
     return 0
@@ -153,6 +154,8 @@ def build_parser() -> argparse.ArgumentParser:
     sm.add_argument("--checkpoint-every", type=int,
                     help="checkpoint every N steps (a multiple of --record-every)")
     sm.add_argument("--threads", type=int, help="numba threads (default 1)")
+    sm.add_argument("--start-from", metavar="RUN.h5",
+                    help="start from the last frame of this run (same packing) instead of rest")
     sm.add_argument("--no-resume", action="store_true",
                     help="start afresh even if a checkpoint of this run exists")
     sm.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -73,25 +73,71 @@ def _commit(path: str):
     os.replace(path + ".tmp", path)
 
 
-def _full_config(cfg: RunConfig, packing: Packing) -> dict:
-    return {"run": cfg.to_dict(), "geometry": packing.geometry.to_dict(),
-            "packing_hash": packing.geometry.hash()}
+def _full_config(cfg: RunConfig, packing: Packing, start: dict | None = None) -> dict:
+    out = {"run": cfg.to_dict(), "geometry": packing.geometry.to_dict(),
+           "packing_hash": packing.geometry.hash()}
+    if start is not None:
+        out["start_from"] = start
+    return out
+
+
+START_FIELDS = ("x", "y", "angle", "vx", "vy", "omega")
+
+
+def read_start_state(run_path, packing: Packing) -> tuple[dict, dict]:
+    """The last recorded frame of the run file ``run_path``, as the initial state of a new run.
+
+    Returns (arrays, info): ``arrays`` maps x, y (m), angle (rad), vx, vy (m/s), omega (rad/s)
+    to (n_free,) arrays; ``info`` identifies the source (its config_hash, step and time in s)
+    and enters the new run's configuration, so that its hash, and hence its checkpoints, depend
+    on where it started. The source must be a complete run on the same packing (the same
+    geometry, hence the same grains); anything else is a ValueError, raised before any write.
+    """
+    run_path = os.fspath(run_path)
+    if not os.path.exists(run_path):
+        raise ValueError(f"start_from: {run_path} does not exist")
+    with h5py.File(run_path, "r") as f:
+        a = f.attrs
+        if a.get("format") != RUN_FORMAT:
+            raise ValueError(f"start_from: {run_path} is not a chuteflow run file")
+        src_cfg = json.loads(a["config_json"])
+        if src_cfg.get("packing_hash") != packing.geometry.hash():
+            raise ValueError(f"start_from: {run_path} was run on another packing "
+                             f"(geometry hash {src_cfg.get('packing_hash')}, this packing "
+                             f"{packing.geometry.hash()})")
+        radius = f["grains/radius"][()]
+        if radius.shape != packing.radius.shape or not np.array_equal(radius, packing.radius):
+            raise ValueError(f"start_from: the grains of {run_path} are not those of the packing")
+        n = f["frames/time"].shape[0]
+        if n == 0:
+            raise ValueError(f"start_from: {run_path} holds no frame")
+        arrays = {k: np.asarray(f[f"frames/{k}"][n - 1], dtype=np.float64) for k in START_FIELDS}
+        info = {"config_hash": str(a["config_hash"]), "step": int(f["frames/step"][n - 1]),
+                "time_s": float(f["frames/time"][n - 1]), "regime": str(a["regime"])}
+    return arrays, info
 
 
 class Simulation:
     """One run of ``cfg`` on the packing file ``packing_path``, written to ``out_path``.
 
     ``expect_geometry``: refuse a packing of another geometry (ValueError, before any write).
+    ``start_from``: a run file on the same packing; the run starts from its last frame (positions
+    and velocities of the free grains; the contacts start without memory: no impulse to warm the
+    solver, no bond until a contact closes) instead of the packing at rest. The run's own time
+    starts at 0. The source is recorded in the configuration (``start_from``) and its hash.
     """
 
     def __init__(self, packing_path, cfg: RunConfig, out_path,
-                 expect_geometry: GeometryConfig | None = None):
+                 expect_geometry: GeometryConfig | None = None, start_from=None):
         cfg.validate()
         self.cfg = cfg
         self.packing = read_packing(packing_path, expect=expect_geometry)
         self.out_path = os.fspath(out_path)
         self.parts = self.out_path + ".parts"
-        self.full_config = _full_config(cfg, self.packing)
+        self._start, start_info = None, None
+        if start_from is not None:
+            self._start, start_info = read_start_state(start_from, self.packing)
+        self.full_config = _full_config(cfg, self.packing, start_info)
         # the hash identifies the physics: the thread count does not change the results
         hashed = json.loads(json.dumps(self.full_config))
         hashed["run"]["solver"].pop("threads", None)
@@ -168,6 +214,15 @@ class Simulation:
                 self._mean_v.extend(vx.mean(axis=1).tolist() if vx.size else [0.0] * len(vx))
         return step, nseg
 
+    def _apply_start(self):
+        state = self.engine.get_state()
+        nf = self.scene.n_free
+        for k in START_FIELDS:
+            state[k][:nf] = self._start[k]
+        for k in ("c_key", "c_pn", "c_pt", "c_bonded"):
+            state[k] = state[k][:0]
+        self.engine.set_state(state)
+
     # ---------------------------------------------------------------- main loop
     def run(self, progress: bool = False, resume: bool = True, stop_after_steps=None) -> RunSummary:
         """Integrate ``cfg.n_steps`` steps (or until the regime is certain).
@@ -189,6 +244,8 @@ class Simulation:
             shutil.rmtree(self.parts, ignore_errors=True)
             os.makedirs(self.parts)
             step, nseg = 0, 0
+            if self._start is not None:
+                self._apply_start()
             self._record(0)
         else:
             step, nseg = resumed
@@ -276,6 +333,9 @@ class Simulation:
             a["stop_reason"] = stop_reason
             a["n_steps_done"] = step
             a["unconverged_steps"] = int(np.sum(diag[:, 0] >= cfg.solver.max_iterations))
+            start = self.full_config.get("start_from")
+            a["start"] = "rest" if start is None else "run"
+            a["start_from_hash"] = "" if start is None else start["config_hash"]
             g = f.create_group("grains")
             g["radius"] = p.radius
             g["mass"] = self.scene.mass
@@ -309,8 +369,8 @@ class Simulation:
 
 
 def simulate(packing_path, cfg: RunConfig, out_path, expect_geometry=None, progress=False,
-             resume=True) -> RunSummary:
+             resume=True, start_from=None) -> RunSummary:
     """Run ``cfg`` on a packing and write ``out_path`` (see :class:`Simulation`)."""
-    return Simulation(packing_path, cfg, out_path, expect_geometry).run(progress=progress,
-                                                                       resume=resume)
+    return Simulation(packing_path, cfg, out_path, expect_geometry,
+                      start_from=start_from).run(progress=progress, resume=resume)
 
