@@ -25,9 +25,10 @@ results_dir: results
 presets:
   # ------------------------------------------------------------------------------------------
   # smoke: the whole DAG in seconds. 60 grains, 2000 steps; the regime rule is loosened so that
-  # the short flowing runs count as steady and the analysis path is exercised. Not physics.
+  # the short flowing runs count as steady and the analysis path is exercised; one run starts
+  # from another's last frame (start_from). Not physics.
   smoke:
-    description: "60 grains, 2000 steps, 4 runs: exercises every rule in seconds (not physics)"
+    description: "60 grains, 2000 steps, 5 runs: exercises every rule in seconds (not physics)"
     geometries:
       main: {n_free: 60, length_d: 8.0, seed: 7, deposit_max_steps: 4000}
       restitution: {n_free: 50, length_d: 8.0, seed: 8, deposit_max_steps: 4000}
@@ -42,6 +43,7 @@ presets:
     campaign:
       - {geometry: main, theta_deg: [24.0, 28.0], bog: [0], e: [0.0]}
       - {geometry: main, theta_deg: [22.0], bog: [5], e: [0.0]}
+      - {geometry: main, theta_deg: [26.0], bog: [10], e: [0.0], start_from: theta28.0_bog0_e0.00}
       - {geometry: restitution, study: restitution, theta_deg: [24.5], bog: [30], e: [0.2]}
     steady_window_start_star: 2.0
     analysis:

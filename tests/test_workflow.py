@@ -119,6 +119,25 @@ def test_smoke_outputs_exist_and_are_not_empty(smoke):
     assert {"quantity", "paper_reported", "measured", "uncertainty"} <= set(comp.columns)
 
 
+def test_a_block_with_start_from_continues_its_source_run(smoke):
+    """The smoke preset's run at (26°, 10) starts from the last frame of its (28°, 0) run."""
+    import h5py
+    import numpy as np
+
+    wd, _ = smoke
+    root = wd / "results" / "smoke"
+    src, hot = "theta28.0_bog0_e0.00", "theta26.0_bog10_e0.00_fromflow"
+    with h5py.File(root / "runs" / src / "run.h5") as f:
+        src_hash, last = f.attrs["config_hash"], f["frames/vx"][-1]
+        assert f.attrs["start"] == "rest"
+    with h5py.File(root / "runs" / hot / "run.h5") as f:
+        assert f.attrs["start"] == "run" and f.attrs["start_from_hash"] == src_hash
+        assert f.attrs["theta_deg"] == 26.0 and f.attrs["bog"] == 10.0
+        np.testing.assert_array_equal(f["frames/vx"][0], last)
+    phase = pd.read_csv(root / "tables" / "phase_diagram.csv").set_index("run_id")
+    assert phase.loc[hot, "start"] == src and phase.loc[src, "start"] == "rest"
+
+
 def test_touching_a_figure_module_reruns_only_that_figure(smoke):
     wd, env = smoke
     p = _smk(wd, "-n", "--config", "preset=smoke", env=env)
@@ -182,12 +201,22 @@ def _set_block_study(smoke):
     smoke["campaign"][0]["study"] = "appendix"
 
 
+def _set_start_from_unknown(smoke):
+    smoke["campaign"][0]["start_from"] = "theta99.0_bog0_e0.00"
+
+
+def _set_start_from_chain(smoke):
+    smoke["campaign"][1]["start_from"] = "theta26.0_bog10_e0.00_fromflow"
+
+
 @pytest.mark.parametrize("change, expect", [
     (_set_n_steps, "presets.smoke.run.n_steps"),
     (_set_mu_string, "presets.smoke.run.contact.mu"),
     (_set_block_run_typo, "presets.smoke.campaign.0.run"),
     (_set_block_window_backwards, "presets.smoke.campaign.0.window_star"),
     (_set_block_study, "presets.smoke.campaign.0.study"),
+    (_set_start_from_unknown, "presets.smoke.campaign.0.start_from"),
+    (_set_start_from_chain, "presets.smoke.campaign.1.start_from"),
 ])
 def test_bad_config_value_is_refused_naming_the_key(tmp_path, change, expect):
     wd = _copy_workflow(tmp_path / "wf")

@@ -19,7 +19,7 @@ rule analyse:
     output:
         **{name: f"{RESULTS}/runs/{{rid}}/run_{name}.csv" for name in RUN_TABLES},
     params:
-        meta=lambda wc: {k: RUNS[wc.rid][k] for k in ("run_id", "geometry", "study", "theta_deg", "bog", "e")},
+        meta=lambda wc: {k: RUNS[wc.rid][k] for k in ("run_id", "geometry", "study", "theta_deg", "bog", "e", "start_from")},
         analysis=ANALYSIS,
         window_star=lambda wc: RUNS[wc.rid]["window_star"],
     log:

@@ -57,10 +57,15 @@ GEOMETRIES = {
 
 
 # --- runs: the campaign blocks, expanded --------------------------------------------------------
-def run_id(theta, bog, e, geometry):
-    """theta20.0_bog15_e0.00, with _<geometry> appended for geometries other than `main`."""
+FROM_FLOW = "fromflow"  # run-id suffix of runs that start from another run's last frame
+
+
+def run_id(theta, bog, e, geometry, from_flow=False):
+    """theta20.0_bog15_e0.00, with _<geometry> appended for geometries other than `main`, and
+    _fromflow for runs that start from the last frame of another run (block key start_from)."""
     rid = f"theta{theta:.1f}_bog{bog:g}_e{e:.2f}"
-    return rid if geometry == "main" else f"{rid}_{geometry}"
+    rid = rid if geometry == "main" else f"{rid}_{geometry}"
+    return f"{rid}_{FROM_FLOW}" if from_flow else rid
 
 
 def _merged(base, override):
@@ -95,10 +100,11 @@ def _expand_campaign():
             )
         window = ([float(P["steady_window_start_star"]), None] if window is None
                   else [float(window[0]), None if window[1] is None else float(window[1])])
+        start = block.get("start_from")
         for theta in block["theta_deg"]:
             for bog in block["bog"]:
                 for e in block.get("e", [0.0]):
-                    rid = run_id(float(theta), float(bog), float(e), geo)
+                    rid = run_id(float(theta), float(bog), float(e), geo, start is not None)
                     if rid in runs:
                         raise WorkflowError(f"invalid config value at '{where}': run {rid} twice")
                     cfg = _merged(P["run"], block.get("run", {}))
@@ -110,7 +116,21 @@ def _expand_campaign():
                     cfg = _chuteflow_check(run_where, run_from_dict, cfg).to_dict()
                     runs[rid] = dict(run_id=rid, geometry=geo, theta_deg=float(theta),
                                      bog=float(bog), e=float(e), run=cfg,
-                                     window_star=window, study=study)
+                                     window_star=window, study=study, start_from=start,
+                                     where=where)
+    for rid, r in runs.items():
+        src = r["start_from"]
+        if src is None:
+            continue
+        at = f"invalid config value at '{r['where']}.start_from'"
+        if src not in runs:
+            raise WorkflowError(f"{at}: {src!r} is not a run of the preset")
+        if runs[src]["start_from"] is not None:
+            raise WorkflowError(f"{at}: {src!r} itself starts from another run; a source must "
+                                f"start from rest")
+        if runs[src]["geometry"] != r["geometry"]:
+            raise WorkflowError(f"{at}: {src!r} is on geometry {runs[src]['geometry']!r}, "
+                                f"the block on {r['geometry']!r}")
     return runs
 
 
@@ -245,5 +265,5 @@ def figure_outputs(num, ext=("pdf", "png")):
 
 
 wildcard_constraints:
-    rid="theta[0-9.]+_bog[0-9.]+_e[0-9.]+(_[A-Za-z0-9]+)?",
+    rid="theta[0-9.]+_bog[0-9.]+_e[0-9.]+(_[A-Za-z0-9]+){0,2}",
     geometry="[A-Za-z0-9]+",

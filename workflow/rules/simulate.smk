@@ -1,10 +1,14 @@
-# One simulation per run id: tilt the packing of the run's geometry and integrate.
+# One simulation per run id: tilt the packing of the run's geometry and integrate (or, for a
+# block with start_from, continue from the last frame of its source run at the new θ and Bo_g).
 # Resumable: an interrupted job restarts from its last checkpoint (<run.h5>.parts/).
 
 
 rule simulate:
     input:
         packing=lambda wc: f"{RESULTS}/packings/{RUNS[wc.rid]['geometry']}.h5",
+        # the source run of a block with start_from (its last frame is the initial state)
+        start=lambda wc: ([f"{RESULTS}/runs/{RUNS[wc.rid]['start_from']}/run.h5"]
+                          if RUNS[wc.rid]["start_from"] else []),
     output:
         f"{RESULTS}/runs/{{rid}}/run.h5",
     params:

@@ -125,6 +125,14 @@ $defs:
         minItems: 2
         maxItems: 2
         items: {type: [number, "null"], minimum: 0}
+      start_from:
+        description: >-
+          run id of a run of the same preset and geometry that starts from rest; this block's
+          runs start from its last frame (a flowing state) instead of from the packing at rest,
+          and their run ids end in _fromflow. A flow that a layer cannot start from rest may
+          persist once it flows (the quick preset's high-Bo_g runs).
+        type: string
+        pattern: "^theta[0-9.]+_bog[0-9.]+_e[0-9.]+(_[A-Za-z0-9]+)?$"
 
   preset:
     type: object

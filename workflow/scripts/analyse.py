@@ -34,6 +34,7 @@ t_unit = math.sqrt(H / g)
 v_unit = math.sqrt(g * d)
 ident = dict(theta_deg=meta["theta_deg"], Bo_g=meta["bog"], run_id=meta["run_id"],
              geometry=meta["geometry"], study=meta["study"], e=meta["e"],
+             start=meta.get("start_from") or "rest",
              regime=a["regime"], regime_reason=a["regime_reason"],
              stopped_early=bool(a["stopped_early"]), n_steps_done=int(a["n_steps_done"]),
              H_packing_star=H / d)

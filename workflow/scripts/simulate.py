@@ -1,7 +1,8 @@
 """Snakemake adapter: one run (chuteflow.engine.run.simulate) on the packing of its geometry.
 
 The run configuration comes validated from the workflow (params.run); the packing must have been
-built for params.geometry (expect_geometry). The numba thread count is the job's thread count.
+built for params.geometry (expect_geometry). A run with input.start begins from the last frame of
+that run (chuteflow.engine.run.Simulation, start_from). The numba thread count is the job's thread count.
 """
 import sys
 
@@ -15,5 +16,7 @@ cfg = dict(sm.params.run)
 cfg["solver"] = dict(cfg["solver"], threads=int(sm.threads))
 run_cfg = run_from_dict(cfg)
 geom = geometry_from_dict(sm.params.geometry)
-summary = simulate(sm.input.packing, run_cfg, sm.output[0], expect_geometry=geom)
+start = list(sm.input.start)
+summary = simulate(sm.input.packing, run_cfg, sm.output[0], expect_geometry=geom,
+                   start_from=start[0] if start else None)
 print(summary.line())

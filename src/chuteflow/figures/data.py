@@ -17,6 +17,14 @@ def restitution(runs):
     return runs[runs["study"] == "restitution"]
 
 
+def from_flow(runs):
+    """Boolean Series: the run started from another run's last frame (column ``start`` holds the
+    source run id; "rest", or no column in older tables, means from the packing at rest)."""
+    if "start" not in runs:
+        return pd.Series(False, index=runs.index)
+    return runs["start"].fillna("rest").astype(str) != "rest"
+
+
 def steady(runs):
     ok = (runs["regime"] == "steady") & runs["analysed"].astype(bool)
     return runs[ok]

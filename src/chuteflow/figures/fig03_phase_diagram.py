@@ -3,7 +3,9 @@ inset φ(y).
 
 (a) When the campaign mixes layers (geometries), the runs of the geometry with most runs are filled
 markers; the others are open markers shifted by +0.3° so that both stay visible, and the legend
-gives each geometry's H.
+gives each geometry's H. Runs that start from another run's flowing state (block key start_from)
+are drawn as small diamonds in their regime's colour, shifted by −0.3°: they show where a flow
+persists, not where it starts from rest.
 (b) When the preset lacks the paper's cohesive run, the nearest analysed cohesive run *of a geometry
 that also has a cohesionless run* is shown, and the cohesionless run is taken on the same layer at
 its θ (nearest), so that the two profiles differ by Bo_g only."""
@@ -20,15 +22,23 @@ def plot(inputs, theta_b=20.0, bogs_b=(20.0, 0.0), **_):
     geos = list(ph["geometry"].value_counts().index)
     H = runs.groupby("geometry")["H_packing_star"].median() if "H_packing_star" in runs else {}
     labelled = set()
+    hot = data.from_flow(ph)
     for j, geo in enumerate(geos):
         for reg, st in style.REGIME_STYLE.items():
-            s = ph[(ph["regime"] == reg) & (ph["geometry"] == geo)]
+            s = ph[(ph["regime"] == reg) & (ph["geometry"] == geo) & ~hot]
             if len(s):
                 st = dict(st, label=None if reg in labelled else st["label"])
                 labelled.add(reg)
                 if j:
                     st.update(mfc="none", ms=5)
                 a.plot(s["theta_deg"] + 0.3 * j, s["Bo_g"], ls="none", **st)
+    if hot.any():
+        for reg, st in style.REGIME_STYLE.items():
+            s = ph[(ph["regime"] == reg) & hot]
+            if len(s):
+                st = dict(st, marker="D", ms=3.5, label=None)
+                a.plot(s["theta_deg"] - 0.3, s["Bo_g"], ls="none", **st)
+        a.plot([], [], "D", color="0.4", ms=3.5, ls="none", label="from a flowing state")
     if len(geos) > 1:
         for j, geo in enumerate(geos):
             h = float(H.get(geo, np.nan)) if len(H) else np.nan
