@@ -216,3 +216,61 @@ def test_paper_reference_values():
     assert fits.PAPER_REFERENCE_VALUES == {
         "mu0": 0.253, "dmu_over_I0": 1.027, "k_umax": 0.08, "k_Hc_0.01": 0.12, "k_Hc_0.007": 0.11,
         "k_Hc_0.005": 0.10, "k_rumpf_Z": 0.21, "k_rumpf_Zc": 0.067, "lambda_slip": 2.0}
+
+
+# ---------------------------------------------------------------- trends (NOTES.md)
+def test_linear_slopes_recover_partial_slopes_and_their_errors():
+    rng = np.random.default_rng(3)
+    bog = np.repeat([0.0, 5.0, 10.0, 20.0], 6)
+    theta = np.tile([18.0, 20.0, 22.0, 24.0, 26.0, 28.0], 4) + 0.3 * bog  # correlated, as in a
+    noise = 0.05                                                          # phase diagram
+    y = 0.5 + 0.02 * bog - 0.01 * theta + rng.normal(0, noise, bog.size)
+    b, e, n = fits.linear_slopes(y, np.c_[bog, theta])
+    assert n == 24
+    # on average the OLS standard errors are the spread of the estimates over noise draws
+    fits_ = [fits.linear_slopes(0.5 + 0.02 * bog - 0.01 * theta
+                                + rng.normal(0, noise, bog.size), np.c_[bog, theta])
+             for _ in range(400)]
+    est = np.array([f[0] for f in fits_])
+    errs = np.array([f[1] for f in fits_])
+    np.testing.assert_allclose(est.mean(0), [0.5, 0.02, -0.01], atol=3 * est.std(0).max() / 20)
+    np.testing.assert_allclose(errs.mean(0), est.std(0), rtol=0.1)
+    assert np.all(e > 0)
+    # exact data: exact slopes
+    b, e, _ = fits.linear_slopes(1.0 + 2.0 * bog + 3.0 * theta, np.c_[bog, theta])
+    np.testing.assert_allclose(b, [1.0, 2.0, 3.0], rtol=1e-9)
+
+
+def test_linear_slopes_refuse_too_few_or_collinear_runs():
+    with pytest.raises(ValueError, match="needs >= 4 runs, got 3"):
+        fits.linear_slopes([1.0, 2.0, 3.0], np.c_[[0, 1, 2.0], [3, 1, 2.0]])
+    with pytest.raises(ValueError, match="independently"):
+        fits.linear_slopes([1.0, 2.0, 3.0, 4.0], np.c_[[0, 1, 2, 3.0], [0, 2, 4, 6.0]])
+
+
+def test_trend_table_verdicts_on_synthetic_runs():
+    bog = np.repeat([0.0, 5.0, 10.0], 4)
+    theta = np.tile([20.0, 22.0, 24.0, 26.0], 3)
+    wiggle = np.tile([0.01, -0.01, -0.01, 0.01], 3)
+    runs = pd.DataFrame(dict(
+        bog=bog, theta_deg=theta, regime="steady",
+        sigma_eta_star=0.5 + 0.03 * bog + wiggle,          # grows with Bo_g: agrees
+        l_x_star=3.0 + 0.1 * (theta - 20) * (bog == 0) + 0.2 * bog + wiggle,  # l_x(Bo) wrong
+        Z=3.0 + 0.0 * bog + wiggle,                        # no Bo_g trend at all
+        Zc=1.0 + 0.01 * theta, u_slip_star=np.nan, gdot_b_star=0.1 * theta + wiggle))
+    runs.loc[0, "regime"] = "no_flow"   # not steady: left out
+    runs["geometry"] = "main"
+    deep = runs.iloc[:3].assign(geometry="deep", sigma_eta_star=-50.0)  # another layer: left out
+    t = fits.trend_table(pd.concat([runs, deep], ignore_index=True)).set_index("trend")
+    assert set(t["geometry"]) == {"main"}
+    assert t.loc["sigma_vs_Bo", "verdict"] == "agrees"
+    assert t.loc["sigma_vs_Bo", "slope"] == pytest.approx(0.03, abs=1e-3)
+    assert t.loc["sigma_vs_Bo", "n"] == 11
+    assert t.loc["l_x_vs_theta_Bo0", "verdict"] == "agrees" and t.loc["l_x_vs_theta_Bo0", "n"] == 3
+    assert t.loc["l_x_vs_Bo", "verdict"] == "opposite"
+    assert t.loc["Z_vs_Bo", "verdict"] in ("same sign, not resolved", "opposite sign, not resolved")
+    assert t.loc["Z_vs_Bo", "n"] == 8  # cohesive runs only
+    assert t.loc["Zc_vs_theta", "verdict"] == "agrees"
+    assert t.loc["gdot_b_vs_theta", "verdict"] == "agrees"
+    assert t.loc["u_slip_vs_theta", "verdict"].startswith("not fitted: a fit on 2 regressor(s)")
+    assert set(t["paper_sign"]) == {1, -1}

@@ -100,7 +100,8 @@ def test_smoke_outputs_exist_and_are_not_empty(smoke):
     for geo in cfg["geometries"]:
         assert (root / "packings" / f"{geo}.h5").stat().st_size > 0
         assert (root / "tables" / f"packing_{geo}.csv").stat().st_size > 0
-    for name in ("runs.csv", "phase_diagram.csv", "paper_comparison.csv", "paper_comparison.md"):
+    for name in ("runs.csv", "phase_diagram.csv", "paper_comparison.csv", "paper_comparison.md",
+                 "trends.csv", "trends.md"):
         assert (root / "tables" / name).stat().st_size > 0, name
     for name in ("global_fits.csv", "tau_c_per_run.csv", "local_coulomb.csv",
                  "local_coulomb_points.csv"):
@@ -117,6 +118,8 @@ def test_smoke_outputs_exist_and_are_not_empty(smoke):
     assert set(phase["regime"]) <= {"no_flow", "steady", "accelerating", "undetermined"}
     comp = pd.read_csv(root / "tables" / "paper_comparison.csv")
     assert {"quantity", "paper_reported", "measured", "uncertainty"} <= set(comp.columns)
+    trends = pd.read_csv(root / "tables" / "trends.csv")
+    assert len(trends) == 9 and trends["verdict"].notna().all()
 
 
 def test_a_block_with_start_from_continues_its_source_run(smoke):

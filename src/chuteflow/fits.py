@@ -259,6 +259,100 @@ def global_fits(runs, cutoffs=(0.01, 0.007, 0.005), phi=None, mu_s=None, gdot_ma
     return res
 
 
+#: The trends the paper reports (NOTES.md, "trends"), as (key, measured column, regressors,
+#: coefficient tested, runs used, the paper's sign, description). Runs used: "all" steady runs,
+#: "Bo0" (Bo_g = 0 only) or "cohesive" (Bo_g > 0 only: Fig. 14 shows Z and Z_c of cohesive runs;
+#: Z_c is 0 by definition without adhesion). The paper's signs are reference values for the
+#: trends table only; nothing is fitted towards them.
+PAPER_TRENDS = (
+    ("sigma_vs_Bo", "sigma_eta_star", ("bog", "theta_deg"), "bog", "all", +1,
+     "surface roughness sigma/d grows with Bo_g (Fig. 6b)"),
+    ("l_x_vs_theta_Bo0", "l_x_star", ("theta_deg",), "theta_deg", "Bo0", +1,
+     "correlation length l_x/d grows with theta at Bo_g = 0 (Fig. 7b)"),
+    ("l_x_vs_Bo", "l_x_star", ("bog", "theta_deg"), "bog", "all", -1,
+     "l_x/d falls with Bo_g (Fig. 8)"),
+    ("Z_vs_Bo", "Z", ("bog", "theta_deg"), "bog", "cohesive", +1,
+     "Z grows with Bo_g (Fig. 14)"),
+    ("Z_vs_theta", "Z", ("bog", "theta_deg"), "theta_deg", "cohesive", -1,
+     "Z falls with theta (Fig. 14)"),
+    ("Zc_vs_theta", "Zc", ("bog", "theta_deg"), "theta_deg", "cohesive", +1,
+     "Z_c grows with theta (Fig. 14)"),
+    ("u_slip_vs_theta", "u_slip_star", ("bog", "theta_deg"), "theta_deg", "all", +1,
+     "u_slip/sqrt(gd) grows with theta (Fig. 15a)"),
+    ("u_slip_vs_Bo", "u_slip_star", ("bog", "theta_deg"), "bog", "all", -1,
+     "u_slip/sqrt(gd) falls with Bo_g (Fig. 15a)"),
+    ("gdot_b_vs_theta", "gdot_b_star", ("bog", "theta_deg"), "theta_deg", "all", +1,
+     "gdot_b/sqrt(g/d) grows (linearly) with theta (Fig. 15b)"),
+)
+_SUBSETS = {"all": lambda r: r, "Bo0": lambda r: r[r["bog"] == 0],
+            "cohesive": lambda r: r[r["bog"] > 0]}
+
+
+def linear_slopes(y, X):
+    """Ordinary least squares y = b0 + Σ_k b_k X[:, k]; returns (b (p+1,), stderr (p+1,), n).
+
+    y: (n,), X: (n, p); rows with a non-finite value are dropped. Standard errors from
+    s² (AᵀA)⁻¹ with s² = RSS/(n − p − 1) (the usual OLS estimate; between-run scatter, not the
+    per-run errors, sets them). Needs n ≥ p + 2 and regressors that are not collinear, else a
+    ValueError naming what is missing.
+    """
+    y, X = np.asarray(y, float), np.asarray(X, float)
+    X = X.reshape(len(y), -1)
+    ok = np.isfinite(y) & np.all(np.isfinite(X), axis=1)
+    y, X = y[ok], X[ok]
+    n, p = X.shape
+    if n < p + 2:
+        raise ValueError(f"a fit on {p} regressor(s) needs >= {p + 2} runs, got {n}")
+    A = np.column_stack([np.ones(n), X])
+    if np.linalg.matrix_rank(A) < p + 1:
+        raise ValueError("the regressors do not vary independently over these runs")
+    b, *_ = np.linalg.lstsq(A, y, rcond=None)
+    resid = y - A @ b
+    s2 = float(resid @ resid) / (n - p - 1)
+    cov = s2 * np.linalg.inv(A.T @ A)
+    return b, np.sqrt(np.diag(cov)), n
+
+
+def trend_table(runs, trends=PAPER_TRENDS, n_sigma=2.0, geometry=None) -> pd.DataFrame:
+    """The sign of each trend of ``trends`` measured over the steady runs of ``runs``.
+
+    The paper's trends are at one layer depth, so when ``runs`` has a ``geometry`` column only
+    one geometry is used: ``geometry``, or by default the one with the most steady runs. For
+    each trend: OLS (linear_slopes) of the measured column on the regressors (Bo_g and θ in
+    degrees, so a slope is a partial slope at fixed θ, or at fixed Bo_g) over the trend's
+    subset of those runs. Columns: trend, description, paper_sign, geometry, slope (units of the
+    column per unit of Bo_g, or per degree), slope_err (1σ), n, verdict: "agrees" (paper's
+    sign, |slope| > n_sigma·err), "same sign, not resolved", "opposite sign, not resolved",
+    "opposite" (the other sign, resolved), or "not fitted: <reason>".
+    """
+    r = _steady(runs)
+    if "geometry" in r and len(r):
+        geometry = geometry if geometry is not None else r["geometry"].value_counts().index[0]
+        r = r[r["geometry"] == geometry]
+    rows = []
+    for key, col, regs, coef, subset, sign, text in trends:
+        sel = _SUBSETS[subset](r)
+        row = dict(trend=key, description=text, paper_sign=sign, geometry=geometry,
+                   slope=np.nan, slope_err=np.nan, n=0, verdict="")
+        try:
+            if col not in sel:
+                raise ValueError(f"no column {col}")
+            b, e, n = linear_slopes(sel[col].to_numpy(float),
+                                    sel[list(regs)].to_numpy(float))
+            k = 1 + list(regs).index(coef)
+            row.update(slope=float(b[k]), slope_err=float(e[k]), n=int(n))
+            same = np.sign(b[k]) == sign
+            resolved = abs(b[k]) > n_sigma * e[k]
+            row["verdict"] = ("agrees" if same and resolved else
+                              "same sign, not resolved" if same else
+                              "opposite" if resolved else "opposite sign, not resolved")
+        except ValueError as exc:
+            row["verdict"] = f"not fitted: {exc}"
+        rows.append(row)
+    return pd.DataFrame(rows, columns=["trend", "description", "paper_sign", "geometry", "slope",
+                                       "slope_err", "n", "verdict"])
+
+
 def comparison_table(measured: Mapping, paper: Mapping[str, float]) -> pd.DataFrame:
     """Rows (quantity, paper, measured, uncertainty, n, agree) for every key of ``measured``.
 

@@ -92,9 +92,10 @@ rule figures:
 
 
 rule report_comparison:
-    """The comparison table with the paper as an HTML table, for the report."""
+    """The comparison table with the paper and the trends table as one HTML page, for the report."""
     input:
         csv=f"{T}/paper_comparison.csv",
+        trends=f"{T}/trends.csv",
         code=src_file("workflow/scripts/figure_comparison_html.py"),
     output:
         report(
@@ -123,6 +124,8 @@ rule tables:
         f"{T}/paper_comparison.csv",
         f"{T}/paper_comparison.md",
         f"{T}/paper_comparison.html",
+        f"{T}/trends.csv",
+        f"{T}/trends.md",
         expand(f"{T}/packing_{{geometry}}.csv", geometry=sorted(GEOMETRIES)),
         expand(f"{RESULTS}/runs/{{rid}}/run_{{name}}.csv", rid=RUN_IDS, name=RUN_TABLES),
         rules.fits.output,

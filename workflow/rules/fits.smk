@@ -13,6 +13,8 @@ rule fits:
         local_points=f"{RESULTS}/fits/local_coulomb_points.csv",
         comparison_csv=f"{RESULTS}/tables/paper_comparison.csv",
         comparison_md=f"{RESULTS}/tables/paper_comparison.md",
+        trends_csv=f"{RESULTS}/tables/trends.csv",
+        trends_md=f"{RESULTS}/tables/trends.md",
     params:
         fits=FITS,
         cutoffs=CUTOFFS,

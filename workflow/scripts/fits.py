@@ -1,5 +1,6 @@
-"""Snakemake adapter: the global fits (chuteflow.fits) over the campaign runs (geometry `main`),
-and the comparison table with fits.PAPER_REFERENCE_VALUES (labelled as the paper's).
+"""Snakemake adapter: the global fits (chuteflow.fits) over the campaign runs, the comparison
+table with fits.PAPER_REFERENCE_VALUES (labelled as the paper's), and the trends table (the sign
+of each trend of fits.PAPER_TRENDS, measured over the steady campaign runs).
 
 Each fit is attempted on its own: one that lacks runs (e.g. no steady Bo_g = 0 run for μ(I)) is
 reported with NaN and the reason instead of stopping the others.
@@ -141,4 +142,20 @@ lines = [f"# Comparison with the paper (preset `{sm.params.preset}`)", "",
 for _, r in comp.iterrows():
     lines.append("| " + " | ".join(fmt(v) for v in r.values) + " |")
 Path(sm.output.comparison_md).write_text("\n".join(lines) + "\n")
+print("\n".join(lines))
+
+
+# ---- the trends the paper reports: measured signs (fits.trend_table)
+trends = fits.trend_table(used)
+trends.to_csv(sm.output.trends_csv, index=False)
+lines = [f"# Trends (preset `{sm.params.preset}`)", "",
+         "Each trend the paper reports (NOTES.md), measured over the steady, analysed campaign "
+         f"runs ({len(used)}): the partial slope of an ordinary least-squares fit of the "
+         "quantity on Bo_g and θ (degrees), or on θ alone over the Bo_g = 0 runs, ± its 1σ "
+         "standard error. `paper_sign`: the sign the paper reports (reference only). "
+         "`verdict`: agrees = the paper's sign, |slope| > 2σ.", "",
+         "| " + " | ".join(trends.columns) + " |", "|" + "---|" * len(trends.columns)]
+for _, r in trends.iterrows():
+    lines.append("| " + " | ".join(fmt(v) for v in r.values) + " |")
+Path(sm.output.trends_md).write_text("\n".join(lines) + "\n")
 print("\n".join(lines))
