@@ -63,25 +63,25 @@ presets:
   # (~40 sqrt(H/g); the paper ~555), steady window from 18 sqrt(H/g) (a 330-grain flow at
   # theta = 22, Bo_g = 0 levels off after ~30 sqrt(H/g), measured). Bootstrap blocks of
   # 2 (not 5) integrated correlation times, so that the short window holds >= 3 blocks.
-  # Cohesion: a layer 4x thinner than the paper's yields under a 4x smaller cohesion (at the
+  # From rest: a layer 4x thinner than the paper's yields under a 4x smaller cohesion (at the
   # bottom, tan(theta) - mu_s must exceed tau_c / (phi rho g H cos theta)). Measured on this
   # layer, starting from rest: Bo_g = 2.5 does not flow at theta = 20, Bo_g = 5 not at <= 22,
   # Bo_g = 7.5 not at <= 24, Bo_g = 10 not at 26, Bo_g = 15 not even at 30. So the main grid is
   # theta {20, 22, 24, 26} x Bo_g {0, 2.5, 5, 7.5} (16 runs, 10 of them flow).
-  # The plug: on the 16 d layer no run has one (|dV/V| >= 0.011 up to the surface, even where
-  # eq. (17) with k = 0.12 predicts H_c = 3-4 d). It appears on thicker layers, measured
-  # (cutoff 0.01, L = 20 d unless said): theta = 26, Bo_g = 7.5: 0 on 16 d, 3.5 d on 24 d;
-  # theta = 26, Bo_g = 10: 4.2 d on 24 d, 7.6 d on 32 d; theta = 24, Bo_g = 10 (no flow on 24 d):
-  # 7.2 d on 32 d, 6.7 d on 32 d with L = 40 d. So two runs on a 24 d layer ("thick", 495 grains)
-  # carry the plug and the H_c route to tau_c. They develop more slowly (at theta = 26,
-  # Bo_g = 7.5, V levels off after ~44 sqrt(H/g), measured), so they run 28000 steps
-  # (50 sqrt(H/g)) and are analysed from 26 sqrt(H/g); they cost ~3.5 min of the budget. The restitution study (paper: H ~ 54 d, Bo_g = 30,
-  # theta = 24.5) is scaled like the main grid (H ~ 13.7 d, Bo_g = 2.5, e in {0, 0.5}).
+  # From a flowing state: the same layer keeps flowing at Bo_g = 15-30 once it flows (in a
+  # flow only ~1.2 of the ~3 contacts per grain are adhesive, at rest all are). The surface
+  # aggregates that make sigma grow with Bo_g, and the plug, need that range: sigma and H_c
+  # do not grow up to Bo_g = 10 on 16, 24 or 32 d layers (README). So a block of runs starts from
+  # the last frame of the (26, 7.5) run (start_from): Bo_g = 20 at theta {26, 28, 30} (three
+  # angles at one Bo_g, as the local Coulomb fits of Fig. 17 need) and Bo_g = 30 at theta = 30.
+  # Measured on this machine (one core each): 74-141 s per run; all four steady, with a plug
+  # (H_c = 4.4-6.2 d at cutoff 0.01) and sigma = 0.70-0.82 d against 0.55-0.68 d at Bo_g <= 7.5.
+  # The restitution study (paper: H ~ 54 d, Bo_g = 30, theta = 24.5) is scaled like the main
+  # grid (H ~ 13.7 d, Bo_g = 2.5, e in {0, 0.5}).
   quick:
-    description: "330 grains (H ~ 16 d) x 16 + 495 grains (H ~ 24 d) x 2 + 2 restitution runs"
+    description: "330 grains (H ~ 16 d): 16 runs from rest + 4 from a flowing state; 2 restitution runs"
     geometries:
       main: {n_free: 330, length_d: 20.0, seed: 1}
-      thick: {n_free: 495, length_d: 20.0, seed: 3}
       restitution: {n_free: 280, length_d: 20.0, seed: 2}
     run:
       dt: 2.0e-4
@@ -93,8 +93,10 @@ presets:
       regime: {window_star: 8.0, min_time_star: 30.0, steady_rel_change: 0.1}
     campaign:
       - {geometry: main, theta_deg: [20.0, 22.0, 24.0, 26.0], bog: [0, 2.5, 5, 7.5], e: [0.0]}
-      - {geometry: thick, theta_deg: [26.0], bog: [7.5, 10], e: [0.0], run: {n_steps: 28000},
-         window_star: [26.0, null]}
+      - {geometry: main, theta_deg: [26.0, 28.0, 30.0], bog: [20], e: [0.0],
+         start_from: theta26.0_bog7.5_e0.00}
+      - {geometry: main, theta_deg: [30.0], bog: [30], e: [0.0],
+         start_from: theta26.0_bog7.5_e0.00}
       - {geometry: restitution, study: restitution, theta_deg: [24.5], bog: [2.5], e: [0.0, 0.5]}
     steady_window_start_star: 18.0
     analysis:
@@ -107,6 +109,45 @@ presets:
       block_factor: 2.0
     fits: {gdot_max: 1.6, I_targets: [0.05, 0.1, 0.15], phi: null, mu_s: null}
     resources: {runtime: 30, mem_mb: 2000}
+
+  # ------------------------------------------------------------------------------------------
+  # depth: the evidence that the plug the cutoff rule measures depends on the layer depth at fixed
+  # (theta, Bo_g) (README, "Not reproduced"). From rest at theta = 26: Bo_g = 7.5 on the 16 d
+  # and 24 d layers, Bo_g = 10 on the 24 d and 32 d layers (the quick preset's settings; thicker
+  # layers run longer, in sqrt(H/g) as in time to level off), plus Bo_g = 0 on 16 d. Read H_c
+  # in tables/runs.csv and Fig. 4; the fits need more runs than this (mu(I) needs three Bo_g = 0
+  # runs) and say "not fitted". ~10 min on 2 cores.
+  depth:
+    description: "the plug against the layer depth at theta = 26: 16, 24 and 32 d layers, from rest"
+    geometries:
+      main: {n_free: 330, length_d: 20.0, seed: 1}
+      thick: {n_free: 495, length_d: 20.0, seed: 3}
+      deep: {n_free: 660, length_d: 20.0, seed: 4}
+    run:
+      dt: 2.0e-4
+      n_steps: 18000
+      record_every: 100
+      checkpoint_every: 4500
+      contact: {mu: 0.2, k_r: 5.0e-4}
+      solver: {threads: 1}
+      regime: {window_star: 8.0, min_time_star: 30.0, steady_rel_change: 0.1}
+    campaign:
+      - {geometry: main, theta_deg: [26.0], bog: [0, 7.5], e: [0.0]}
+      - {geometry: thick, theta_deg: [26.0], bog: [7.5, 10], e: [0.0], run: {n_steps: 28000},
+         window_star: [26.0, null]}
+      - {geometry: deep, theta_deg: [26.0], bog: [10], e: [0.0], run: {n_steps: 27000},
+         window_star: [22.0, null]}
+    steady_window_start_star: 18.0
+    analysis:
+      regimes: [steady]
+      cutoffs: [0.01, 0.007, 0.005]
+      min_frames: 20
+      min_blocks: 3
+      n_boot: 200
+      seed: 12345
+      block_factor: 2.0
+    fits: {gdot_max: 1.6, I_targets: [0.05, 0.1, 0.15], phi: null, mu_s: null}
+    resources: {runtime: 60, mem_mb: 3000}
 
   # ------------------------------------------------------------------------------------------
   # paper: Ma et al. (2026), Sec. II. 5280 grains, L ~ 80 d, H ~ 64 d; 5e5 steps of 2e-4 s

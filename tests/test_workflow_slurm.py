@@ -105,6 +105,13 @@ def test_every_rule_with_an_action_has_the_conda_env():
         assert n_conda == n_actions, smk.name
 
 
+def _smoke_runs():
+    """Number of simulations of the smoke preset (from config.yaml)."""
+    smoke = yaml.safe_load((REPO / "config.yaml").read_text())["presets"]["smoke"]
+    return sum(len(b["theta_deg"]) * len(b["bog"]) * len(b.get("e", [0]))
+               for b in smoke["campaign"])
+
+
 @pytest.mark.slow
 def test_profile_parses_and_simulations_get_scaled_resources(tmp_path):
     """A dry run through the profile: it is valid for this snakemake and the plugin, and the
@@ -114,7 +121,7 @@ def test_profile_parses_and_simulations_get_scaled_resources(tmp_path):
                 env=_env_without_controller(tmp_path), timeout=300)
     out = p.stdout + p.stderr
     blocks = re.findall(r"^rule simulate:\n(.*?)(?:\n\n|\Z)", out, flags=re.M | re.S)
-    assert len(blocks) == 4, out[-3000:]
+    assert len(blocks) == _smoke_runs(), out[-3000:]
     for b in blocks:
         line = re.search(r"resources: (.*)", b).group(1)
         res = dict(kv.split("=", 1) for kv in line.split(", "))
@@ -172,7 +179,7 @@ def test_smoke_on_slurm_matches_a_local_run(local_slurm, tmp_path):
         r"submitted with SLURM jobid (\d+) \(log: \S*/slurm_logs/rule_([A-Za-z0-9_]+)/",
         p.stdout + p.stderr)
     rules = [r for _, r in submitted]
-    assert rules.count("simulate") == 4 and rules.count("packing") == 2, submitted
+    assert rules.count("simulate") == _smoke_runs() and rules.count("packing") == 2, submitted
     ids = ",".join(j for j, _ in submitted)
     acct = subprocess.run(["sacct", "-n", "-X", "-P", "-j", ids, "-o", "JobID,State"],
                           capture_output=True, text=True, timeout=60).stdout.split()
@@ -191,7 +198,7 @@ def test_smoke_on_slurm_matches_a_local_run(local_slurm, tmp_path):
 
     # Deterministic engine and seeded bootstrap: the same tables, value for value.
     tables = [f for f in files_s if re.match(r"runs/[^/]+/run_scalars\.csv$", f)]
-    assert len(tables) == 4, tables
+    assert len(tables) == _smoke_runs(), tables
     tables += [f for f in files_s if f.startswith("runs/") and f.endswith(".csv")]
     tables += ["tables/runs.csv", "tables/phase_diagram.csv"]
     for f in dict.fromkeys(tables):

@@ -202,6 +202,18 @@ def sim_mem_mb(wildcards, attempt):
     return _capped(est, P["resources"]["mem_mb"], attempt)
 
 
+SOURCES = {r["start_from"] for r in RUNS.values() if r["start_from"]}
+
+
+def sim_priority(wildcards):
+    """Scheduling order of the simulations when cores are short: runs that other runs start
+    from first (they gate them), then the longest first (n_steps x N^1.7, the cost model above),
+    so that two cores do not end on one long run."""
+    run = RUNS[wildcards.rid]
+    cost = run["run"]["n_steps"] * _step_ms(GEOMETRIES[run["geometry"]]["n_free"]) / 1e3
+    return round(cost + (1e6 if wildcards.rid in SOURCES else 0.0), 3)
+
+
 def packing_runtime(wildcards, attempt):
     """Minutes for one packing: deposit_max_steps at the cost of a step."""
     g = GEOMETRIES[wildcards.geometry]

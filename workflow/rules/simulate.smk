@@ -19,6 +19,7 @@ rule simulate:
     benchmark:
         f"{RESULTS}/benchmarks/simulate/{{rid}}.tsv"
     threads: lambda wc: threads_of(wc.rid)
+    priority: sim_priority
     resources:
         runtime=sim_runtime,  # minutes; estimate from n_steps and N, see common.smk
         mem_mb=sim_mem_mb,
