@@ -419,3 +419,31 @@ def test_fig03_mixed_layers_open_markers_and_profiles_on_one_layer(tables, tmp_p
     assert any(r"\mathrm{Bo}_g=15" in t for t in labels), labels
     assert all(r"\mathrm{Bo}_g=20" not in t for t in labels), labels
     style.plt.close(fig)
+
+
+def test_fig03_runs_from_a_flowing_state_are_diamonds_apart_from_the_grid(tables, tmp_path):
+    """A run that starts from another run's last frame (column start = its source run id) is a
+    diamond at θ − 0.3°, in its regime's colour, and not one of the grid's round markers."""
+    runs = pd.read_csv(tables["runs"])
+    runs["start"] = "rest"
+    hot = runs[(runs["Bo_g"] == 30.0) & (runs["theta_deg"] == 24.0)].index[0]
+    runs.loc[hot, "start"] = runs.loc[runs.index[0], "run_id"]
+    p_runs = tmp_path / "runs.csv"
+    runs.to_csv(p_runs, index=False)
+    p_phase = tmp_path / "phase.csv"
+    runs[["run_id", "study", "geometry", "start", "theta_deg", "Bo_g", "regime"]].to_csv(
+        p_phase, index=False)
+    mod = importlib.import_module("chuteflow.figures.fig03_phase_diagram")
+    fig = mod.plot({"phase": str(p_phase), "runs": str(p_runs), "profiles": tables["profiles"]})
+    a = fig.axes[0]
+    diamonds = [ln for ln in a.get_lines() if ln.get_marker() == "D" and len(ln.get_xdata())]
+    assert len(diamonds) == 1
+    np.testing.assert_allclose(diamonds[0].get_xdata(), [24.0 - 0.3])
+    np.testing.assert_allclose(diamonds[0].get_ydata(), [30.0])
+    reg = runs.loc[hot, "regime"]
+    assert diamonds[0].get_color() == style.REGIME_STYLE[reg]["color"]
+    grid = np.concatenate([np.c_[ln.get_xdata(), ln.get_ydata()] for ln in a.get_lines()
+                           if ln.get_marker() != "D" and len(ln.get_xdata())])
+    assert not any(np.allclose(p, [24.0, 30.0]) for p in grid)
+    assert "from a flowing state" in [t.get_text() for t in a.get_legend().get_texts()]
+    style.plt.close(fig)
