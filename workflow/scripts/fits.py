@@ -134,28 +134,29 @@ def fmt(v):
     return str(v)
 
 
-lines = [f"# Comparison with the paper (preset `{sm.params.preset}`)", "",
-         "`paper_reported`: the values Ma et al. (2026) report (chuteflow.fits.PAPER_REFERENCE_VALUES),"
-         " reference only. `measured` ± `uncertainty` (1σ): this workflow's fits of its own runs. "
-         "`agree`: |measured − paper| ≤ 2σ.", "",
-         "| " + " | ".join(comp.columns) + " |", "|" + "---|" * len(comp.columns)]
-for _, r in comp.iterrows():
-    lines.append("| " + " | ".join(fmt(v) for v in r.values) + " |")
-Path(sm.output.comparison_md).write_text("\n".join(lines) + "\n")
-print("\n".join(lines))
+def write_markdown(path, title, intro, df):
+    """df as a Markdown table under a title and an introductory paragraph; also printed."""
+    lines = [f"# {title} (preset `{sm.params.preset}`)", "", intro, "",
+             "| " + " | ".join(df.columns) + " |", "|" + "---|" * len(df.columns)]
+    lines += ["| " + " | ".join(fmt(v) for v in r.values) + " |" for _, r in df.iterrows()]
+    Path(path).write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
 
+
+write_markdown(sm.output.comparison_md, "Comparison with the paper",
+               "`paper_reported`: the values Ma et al. (2026) report "
+               "(chuteflow.fits.PAPER_REFERENCE_VALUES), reference only. `measured` ± "
+               "`uncertainty` (1σ): this workflow's fits of its own runs. `agree`: |measured − "
+               "paper| ≤ 2σ.", comp)
 
 # ---- the trends the paper reports: measured signs (fits.trend_table)
 trends = fits.trend_table(used)
 trends.to_csv(sm.output.trends_csv, index=False)
-lines = [f"# Trends (preset `{sm.params.preset}`)", "",
-         "Each trend the paper reports (NOTES.md), measured over the steady, analysed campaign "
-         f"runs ({len(used)}): the partial slope of an ordinary least-squares fit of the "
-         "quantity on Bo_g and θ (degrees), or on θ alone over the Bo_g = 0 runs, ± its 1σ "
-         "standard error. `paper_sign`: the sign the paper reports (reference only). "
-         "`verdict`: agrees = the paper's sign, |slope| > 2σ.", "",
-         "| " + " | ".join(trends.columns) + " |", "|" + "---|" * len(trends.columns)]
-for _, r in trends.iterrows():
-    lines.append("| " + " | ".join(fmt(v) for v in r.values) + " |")
-Path(sm.output.trends_md).write_text("\n".join(lines) + "\n")
-print("\n".join(lines))
+write_markdown(sm.output.trends_md, "Trends",
+               "Each trend the paper reports (NOTES.md), measured over the steady, analysed "
+               "campaign runs of one layer (column `geometry`: the one with most such runs; the "
+               "paper's trends are at one depth). `slope`: the partial slope of an ordinary "
+               "least-squares fit of the quantity on Bo_g and θ (degrees), or on θ alone over the "
+               "Bo_g = 0 runs, ± its 1σ standard error (`slope_err`), over `n` runs. "
+               "`paper_sign`: the sign the paper reports (reference only). `verdict`: agrees = "
+               "the paper's sign and |slope| > 2σ.", trends)
