@@ -116,7 +116,7 @@ presets:
   # and 24 d layers, Bo_g = 10 on the 24 d and 32 d layers (the quick preset's settings; thicker
   # layers run longer, in sqrt(H/g) as in time to level off), plus Bo_g = 0 on 16 d. Read H_c
   # in tables/runs.csv and Fig. 4; the fits need more runs than this (mu(I) needs three Bo_g = 0
-  # runs) and say "not fitted". ~10 min on 2 cores.
+  # runs) and say "not fitted". 8 min 39 s on 2 cores (measured).
   depth:
     description: "the plug against the layer depth at theta = 26: 16, 24 and 32 d layers, from rest"
     geometries:

@@ -447,3 +447,29 @@ def test_fig03_runs_from_a_flowing_state_are_diamonds_apart_from_the_grid(tables
     assert not any(np.allclose(p, [24.0, 30.0]) for p in grid)
     assert "from a flowing state" in [t.get_text() for t in a.get_legend().get_texts()]
     style.plt.close(fig)
+
+
+def test_fig04_two_layers_at_one_theta_are_two_curves_and_two_series(tables, tmp_path):
+    """Runs of the same (θ, Bo_g) on two layers: (a) draws both profiles, (b) one series per layer
+    (a line never joins two depths), the other layer's with open markers and its H."""
+    runs = pd.read_csv(tables["runs"])
+    runs["H_star"] = 20.0
+    thick = runs[(runs["Bo_g"] == 30.0) & (runs["theta_deg"] == 24.0)].copy()
+    thick["geometry"], thick["H_star"] = "thick", 30.0
+    thick["run_id"] = rid(24.0, 30.0, geometry="thick")
+    thick["Hc_over_H_0.01"] = 0.3
+    both = pd.concat([runs, thick], ignore_index=True)
+    p_runs = tmp_path / "runs.csv"
+    both.to_csv(p_runs, index=False)
+    d = tmp_path / thick["run_id"].iloc[0]
+    d.mkdir()
+    _profile(24.0, 30.0, H=30.0).to_csv(d / "run_profiles.csv", index=False)
+    mod = importlib.import_module("chuteflow.figures.fig04_plug")
+    fig = mod.plot({"runs": str(p_runs), "profiles": tables["profiles"] + [str(d / "run_profiles.csv")]})
+    a, b = fig.axes[:2]
+    labels_a = [t.get_text() for t in a.get_legend().get_texts()]
+    at_24_30 = [t for t in labels_a if r"\mathrm{Bo}_g=30" in t and r"\theta=24" in t]
+    assert len(at_24_30) == 2 and sum("H\\approx30d" in t for t in at_24_30) == 1, labels_a
+    labels_b = [t.get_text() for t in b.get_legend().get_texts()]
+    assert sum(r"\mathrm{Bo}_g=30" in t for t in labels_b) == 2, labels_b
+    style.plt.close(fig)

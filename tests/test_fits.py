@@ -274,3 +274,8 @@ def test_trend_table_verdicts_on_synthetic_runs():
     assert t.loc["gdot_b_vs_theta", "verdict"] == "agrees"
     assert t.loc["u_slip_vs_theta", "verdict"].startswith("not fitted: a fit on 2 regressor(s)")
     assert set(t["paper_sign"]) == {1, -1}
+
+
+def test_rumpf_k_without_mu_s_says_so():
+    with pytest.raises(ValueError, match="needs mu_s"):
+        fits.rumpf_k([3.0, 3.2], 0.8, float("nan"))

@@ -139,8 +139,12 @@ def fit_slip_length(gdot_b_star, u_slip_star, gdot_max=1.6):
 def rumpf_k(Z, phi, mu_s):
     """Rumpf–Richefeu k = mean over runs of μ_s φ Z/π (eq. 19, 2D), error = SEM (scipy.stats.sem).
 
-    Z (or Z_c) and phi: shape (n,) or scalar phi; n ≥ 2.
+    Z (or Z_c) and phi: shape (n,) or scalar phi; n ≥ 2. mu_s must be finite (by default the
+    calibrated μ0, which is NaN when μ(I) could not be calibrated).
     """
+    if not np.isfinite(mu_s):
+        raise ValueError(f"Rumpf-Richefeu needs mu_s, got {mu_s} (mu(I) not calibrated; set "
+                         f"fits.mu_s)")
     k = np.atleast_1d(model.rumpf_richefeu(mu_s, phi, Z))
     if k.size < 2:
         raise ValueError("Rumpf-Richefeu mean needs >= 2 runs")

@@ -3,7 +3,8 @@
 (a) At most ``max_curves`` profiles, spread over Bo_g (colour) and θ (marker): for each Bo_g the
 runs at the extreme and middle angles. Open markers: the surface layers that the Y_c rule does not
 use (the sparse top layer and the difference into it, chuteflow.analysis.plug). When the campaign
-mixes layer heights, the legends give each run's (or Bo_g series') H.
+mixes layer heights, the legends give each run's (or Bo_g series') H, and (b) draws one series per
+Bo_g and layer (open markers: a layer of another depth than the campaign's median).
 (b) H_c/H with its bootstrap error; a run without any plug-like difference below the surface has
 H_c = 0, and the panel says so when that holds for every run."""
 import math
@@ -37,9 +38,11 @@ def plot(inputs, cutoff=0.01, max_curves=10, **_):
     per_bog = max(1, max_curves // max(len(bogs), 1))
     H_ref = float(np.nanmedian(runs["H_star"])) if len(runs) else np.nan
     for bog in bogs:
-        s = runs[runs["Bo_g"] == bog]
-        for th in _spread(s["theta_deg"].tolist(), per_bog):
-            r = s[s["theta_deg"] == th].iloc[0]
+        s = runs[runs["Bo_g"] == bog].sort_values(["theta_deg", "H_star"])
+        # spread over the runs (not the angles): two layers may have a run at the same θ
+        for k in _spread(list(range(len(s))), per_bog):
+            r = s.iloc[k]
+            th = float(r["theta_deg"])
             p = data.read(prof[r["run_id"]])
             mk = style.MARKERS[thetas.index(th) % len(style.MARKERS)]
             c = style.bog_color(bog)
@@ -56,10 +59,15 @@ def plot(inputs, cutoff=0.01, max_curves=10, **_):
     a.axvline(cutoff, color="k", lw=0.6, ls=":", label=f"cutoff {cutoff:g}")
     a.set(xlabel=r"$|\Delta V/V|$", ylabel="$y/H$", ylim=(0, 1.05))
     col = f"Hc_over_H_{cutoff:g}"
-    for bog, s in runs.groupby("Bo_g"):
+    # one series per Bo_g and layer (geometry): a line never joins runs of two layer depths;
+    # series on a layer of another depth have open markers and their H in the legend
+    series = runs.groupby(["Bo_g", "geometry"]) if "geometry" in runs else runs.groupby("Bo_g")
+    for key, s in series:
+        bog = key[0] if isinstance(key, tuple) else key
+        note = _h_note(float(np.nanmedian(s["H_star"])), H_ref)
         b.errorbar(s["theta_deg"], s[col], yerr=s[col + "_err"], fmt="-o", capsize=1.5,
-                   color=style.bog_color(bog), label=rf"$\mathrm{{Bo}}_g={bog:g}$"
-                   + _h_note(float(np.nanmedian(s["H_star"])), H_ref))
+                   color=style.bog_color(bog), mfc="w" if note else None,
+                   label=rf"$\mathrm{{Bo}}_g={bog:g}$" + note)
     if runs.empty:
         for ax in (a, b):
             style.no_data(ax, "no steady analysed run in this preset")
