@@ -13,7 +13,8 @@
 #                   theta_deg, contact.bog, contact.e_n and contact.e_t come from the campaign
 #   campaign        list of blocks; each block is the Cartesian product theta_deg x bog x e on one
 #                   geometry (e sets e_n = e_t). Run id: theta<θ:.1f>_bog<Bo_g:g>_e<e:.2f>, with
-#                   _<geometry> appended when the geometry is not `main`
+#                   _<geometry> appended when the geometry is not `main`, and _fromflow when the
+#                   block starts from another run's last frame (start_from: <run id>)
 #   steady_window_start_star   start of the analysed steady window, in sqrt(H/g) (H of the packing)
 #   analysis        chuteflow.analysis.RunAnalysis settings, and which regimes are analysed
 #   fits            settings of the global fits (chuteflow.fits)
