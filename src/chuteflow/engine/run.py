@@ -81,9 +81,6 @@ def _full_config(cfg: RunConfig, packing: Packing, start: dict | None = None) ->
     return out
 
 
-START_FIELDS = ("x", "y", "angle", "vx", "vy", "omega")
-
-
 def read_start_state(run_path, packing: Packing) -> tuple[dict, dict]:
     """The last recorded frame of the run file ``run_path``, as the initial state of a new run.
 
@@ -111,7 +108,7 @@ def read_start_state(run_path, packing: Packing) -> tuple[dict, dict]:
         n = f["frames/time"].shape[0]
         if n == 0:
             raise ValueError(f"start_from: {run_path} holds no frame")
-        arrays = {k: np.asarray(f[f"frames/{k}"][n - 1], dtype=np.float64) for k in START_FIELDS}
+        arrays = {k: np.asarray(f[f"frames/{k}"][n - 1], dtype=np.float64) for k in FRAME_FIELDS}
         info = {"config_hash": str(a["config_hash"]), "step": int(f["frames/step"][n - 1]),
                 "time_s": float(f["frames/time"][n - 1]), "regime": str(a["regime"])}
     return arrays, info
@@ -217,7 +214,7 @@ class Simulation:
     def _apply_start(self):
         state = self.engine.get_state()
         nf = self.scene.n_free
-        for k in START_FIELDS:
+        for k in FRAME_FIELDS:
             state[k][:nf] = self._start[k]
         for k in ("c_key", "c_pn", "c_pt", "c_bonded"):
             state[k] = state[k][:0]

@@ -105,8 +105,9 @@ def nearest_runs(runs, targets):
 def nearest_runs_scaled(runs, targets, bog_max_paper=50.0):
     """nearest_runs for the paper's targets (Bo_g, θ) with Bo_g scaled by BOG_MAX / 50, the
     ratio of the preset's largest Bo_g (chuteflow.figures.style.BOG_MAX) to the paper's: a preset
-    whose cohesion range is the paper's ÷ 6.7 (quick) picks its (0, 2.5, 5, 7.5) for the paper's
-    (0, 15, 30, 50) rather than its largest Bo_g three times. Returns [(row, [paper targets])]."""
+    whose cohesion range is smaller than the paper's (quick: up to 30, the paper's 50) picks runs
+    spread over its own range for the paper's (0, 15, 30, 50), rather than its largest Bo_g three
+    times. Returns [(row, [paper targets])]."""
     from . import style
 
     s = min(style.BOG_MAX / bog_max_paper, 1.0)
