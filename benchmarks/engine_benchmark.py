@@ -1,14 +1,18 @@
-"""Engine speed: ms per step, ns per contact-iteration, sweeps per step and the residual reached.
+"""Engine speed: ms per step, ns per contact-sweep, sweeps per step and the residual reached,
+for each contact solver (``nlgs``, the reference, and ``nncg``) from one common flowing state.
 
-For N ≈ 330, 1320 and 5280 free grains (box L = 80 d √(N/5280), so that H/L stays the paper's)
-at (θ = 20°, Bo_g = 0) and (θ = 24°, Bo_g = 30): deposit the packing (cached under
-results/benchmarks/packings/), tilt, let the flow develop for ``--warmup-star`` √(H/g), then time
-``--steps`` steps. Writes results/benchmarks/engine.csv (one row per case) and prints it.
+Cases: N ≈ 330, 1320 and 5280 free grains on boxes L = 80 d √(N/5280) (H/L as in the paper) and
+1320 grains on L = 20 d (the paper's depth, H ≈ 64 d), at (θ = 20°, Bo_g = 0) and, where given,
+(θ = 24°, Bo_g = 30). Each case deposits its packing and lets the flow develop for
+``--develop-star`` √(H/g) (benchmarks/flow_states.py, cached; the state is integrated with
+``--develop-method``), then every solver times ``--steps`` steps from that same state.
+Writes results/benchmarks/engine.csv (one row per case and solver) and prints it.
 
-    python benchmarks/engine_benchmark.py                  # all cases
-    python benchmarks/engine_benchmark.py --sizes 330 --steps 200
+    python benchmarks/engine_benchmark.py                          # every case
+    python benchmarks/engine_benchmark.py --cases 330,20,20,0 --steps 200
 
-ns per contact-iteration = wall time / Σ_steps (sweeps × contacts in the solver's list).
+ns per contact-sweep = wall time / Σ_steps (sweeps × contacts in the solver's list): the whole
+step's cost spread over the sweeps (so it includes the work outside the sweeps).
 """
 from __future__ import annotations
 
@@ -16,60 +20,50 @@ import argparse
 import math
 import os
 import platform
+import sys
 import time
 
 import numpy as np
 import pandas as pd
 
 from chuteflow import __version__
-from chuteflow.config import ContactLawConfig, GeometryConfig, SolverConfig
-from chuteflow.engine import ContactDynamics
-from chuteflow.engine.packing import make_packing, read_packing, write_packing
+from chuteflow.config import SOLVER_METHODS, SolverConfig
 from chuteflow.engine.solver import DIAGNOSTICS
 
-CASES = [(20.0, 0.0), (24.0, 30.0)]
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from flow_states import flowing_state, make_engine, packing_for  # noqa: E402
+
+# (n_free, L/d, θ (deg), Bo_g, develop for (√(H/g)), steps timed)
+CASES = [(330, 20.0, 20.0, 0.0, 10.0, 500), (330, 20.0, 24.0, 30.0, 10.0, 500),
+         (1320, 40.0, 20.0, 0.0, 5.0, 200), (1320, 20.0, 20.0, 0.0, 5.0, 200),
+         (5280, 80.0, 20.0, 0.0, 1.0, 50), (5280, 80.0, 24.0, 30.0, 1.0, 50)]
 COL = {name: k for k, name in enumerate(DIAGNOSTICS)}
 
 
-def packing_for(n_free: int, cache_dir: str):
-    geom = GeometryConfig(n_free=n_free, length_d=round(80.0 * math.sqrt(n_free / 5280), 1))
-    path = os.path.join(cache_dir, f"packing_n{n_free}_{geom.hash()[:10]}.h5")
-    if not os.path.exists(path):
-        t0 = time.time()
-        write_packing(make_packing(geom, progress=True), path)
-        print(f"deposited {n_free} grains in {time.time() - t0:.0f} s")
-    return read_packing(path, expect=geom)
-
-
-def bench(packing, theta_deg, bog, warmup_star, steps, solver):
+def bench(n_free, length_d, theta_deg, bog, develop_star, steps, solver, develop_method):
+    packing = packing_for(n_free, length_d)
+    state = flowing_state(n_free, length_d, theta_deg, bog, develop_star, method=develop_method)
     geom = packing.geometry
-    th = math.radians(theta_deg)
-    scene = packing.scene()
-    eng = ContactDynamics(scene, (geom.g * math.sin(th), -geom.g * math.cos(th)), 2e-4,
-                          ContactLawConfig(bog=bog), solver, d_ref=geom.d_mean, g_abs=geom.g)
-    t_unit = math.sqrt(packing.height / geom.g)
-    n_warm = int(round(warmup_star * t_unit / 2e-4))
+    eng = make_engine(packing, theta_deg, bog, solver)
+    eng.set_state(state)
     eng.step(1)  # compile outside the timing
-    chunk = 1000
-    done = 1
-    while done < n_warm:
-        eng.step(min(chunk, n_warm - done))
-        done += min(chunk, n_warm - done)
     t0 = time.perf_counter()
     diag = eng.step(steps)
     wall = time.perf_counter() - t0
+    scene = eng.scene
     it = diag[:, COL["iterations"]]
     ncs = diag[:, COL["n_solver_contacts"]]
     return {
-        "n_free": packing.n_free, "theta_deg": theta_deg, "bog": bog,
+        "n_free": n_free, "theta_deg": theta_deg, "bog": bog, "method": solver.method,
         "L_over_d": packing.box_length / geom.d_mean, "H_over_d": packing.height / geom.d_mean,
-        "warmup_star": warmup_star, "steps_timed": steps,
+        "developed_star": develop_star, "developed_with": develop_method, "steps_timed": steps,
         "mean_velocity_star": float(np.mean(scene.vx[:scene.n_free])
                                     / math.sqrt(geom.g * geom.d_mean)),
         "ms_per_step": 1e3 * wall / steps,
-        "ns_per_contact_iteration": 1e9 * wall / float(np.sum(it * ncs)),
+        "wall_s_per_simulated_s": wall / (steps * eng.dt),
+        "ns_per_contact_sweep": 1e9 * wall / max(float(np.sum(it * ncs)), 1.0),
         "mean_sweeps": float(it.mean()), "max_sweeps": int(it.max()),
-        "steps_at_max_iterations": int(np.sum(it >= solver.max_iterations)),
+        "fraction_capped": float(np.mean(it >= solver.max_iterations)),
         "mean_active_contacts": float(diag[:, COL["n_contacts"]].mean()),
         "mean_solver_contacts": float(ncs.mean()),
         "median_quad": float(np.median(diag[:, COL["quad"]])),
@@ -83,26 +77,40 @@ def bench(packing, theta_deg, bog, warmup_star, steps, solver):
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--sizes", type=int, nargs="+", default=[330, 1320, 5280])
-    p.add_argument("--steps", type=int, default=500, help="timed steps per case")
-    p.add_argument("--warmup-star", type=float, default=10.0,
-                   help="flow development before timing, in √(H/g)")
+    p.add_argument("--cases", nargs="+", default=None,
+                   help="n_free,L/d,theta,bog[,develop_star,steps] (default: all of CASES)")
+    p.add_argument("--methods", nargs="+", default=list(SOLVER_METHODS))
     p.add_argument("--tol", type=float, default=SolverConfig().tol)
+    p.add_argument("--develop-method", default="nlgs",
+                   help="solver that develops the common flowing state")
     p.add_argument("--out", default=os.path.join("results", "benchmarks", "engine.csv"))
     args = p.parse_args(argv)
-    os.makedirs(os.path.join(os.path.dirname(args.out), "packings"), exist_ok=True)
-    solver = SolverConfig(tol=args.tol)
+    cases = CASES
+    if args.cases:
+        cases = []
+        for c in args.cases:
+            v = [float(x) for x in c.split(",")]
+            cases.append((int(v[0]), v[1], v[2], v[3], v[4] if len(v) > 4 else 5.0,
+                          int(v[5]) if len(v) > 5 else 200))
+    os.makedirs(os.path.dirname(args.out), exist_ok=True)
+    old = pd.read_csv(args.out) if os.path.exists(args.out) else None
     rows = []
-    for n in args.sizes:
-        packing = packing_for(n, os.path.join(os.path.dirname(args.out), "packings"))
-        for theta, bog in CASES:
-            row = bench(packing, theta, bog, args.warmup_star, args.steps, solver)
+    for case in cases:
+        for method in args.methods:
+            row = bench(*case, SolverConfig(tol=args.tol, method=method), args.develop_method)
             row.update(machine=f"{platform.processor() or platform.machine()}, "
-                               f"{os.cpu_count()} cores", chuteflow=__version__)
+                               f"{os.cpu_count()} cores", chuteflow=__version__,
+                       date=time.strftime("%Y-%m-%d"))
             rows.append(row)
             print({k: (round(v, 4) if isinstance(v, float) else v) for k, v in row.items()},
                   flush=True)
-            pd.DataFrame(rows).to_csv(args.out, index=False)
+            new = pd.DataFrame(rows)
+            if old is not None:  # keep the rows of other cases
+                key = ["n_free", "L_over_d", "theta_deg", "bog", "method", "tol"]
+                keep = old.merge(new[key].drop_duplicates(), on=key, how="left",
+                                 indicator=True)["_merge"] == "left_only"
+                new = pd.concat([old[keep.to_numpy()], new], ignore_index=True)
+            new.to_csv(args.out, index=False)
     print(pd.DataFrame(rows).to_string(index=False))
 
 

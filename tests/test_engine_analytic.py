@@ -1,10 +1,11 @@
 """Analytic scenes, each against its closed-form answer (issue 2, Verification)."""
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
-from chuteflow.config import ContactLawConfig, SolverConfig
+from chuteflow.config import SOLVER_METHODS, ContactLawConfig, SolverConfig
 from chuteflow.engine import ContactDynamics, Scene
 
 G = 9.8
@@ -13,7 +14,20 @@ DT = 2e-4
 TIGHT = SolverConfig(tol=1e-13, max_iterations=20000, overlap_tol_d=1e-12)
 
 
+_METHOD = {"name": "nlgs"}
+
+
+@pytest.fixture(autouse=True, params=SOLVER_METHODS)
+def solver_method(request):
+    """Every analytic scene is solved by each contact solver (issue 9: the new solver passes
+    every analytic test as the reference NLGS does)."""
+    _METHOD["name"] = request.param
+    yield request.param
+    _METHOD["name"] = "nlgs"
+
+
 def engine(scene, gravity=(0.0, -G), contact=None, solver=TIGHT, dt=DT):
+    solver = dataclasses.replace(solver, method=_METHOD["name"])
     return ContactDynamics(scene, gravity, dt, contact or ContactLawConfig(), solver,
                            d_ref=2 * R, g_abs=G)
 

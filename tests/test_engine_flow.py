@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from chuteflow.config import ContactLawConfig, SolverConfig
+from chuteflow.config import SOLVER_METHODS, ContactLawConfig, SolverConfig
 from chuteflow.engine import ContactDynamics
 from chuteflow.engine.partition import brute_force_pairs, build_neighbor_list
 
@@ -48,15 +48,16 @@ def test_packing_is_reproducible(tiny_geometry, tiny_packing):
     np.testing.assert_array_equal(again.y, tiny_packing.y)
 
 
+@pytest.mark.parametrize("method", SOLVER_METHODS)
 @pytest.mark.parametrize("bog", [0.0, 20.0])
-def test_dense_flow_invariants(tiny_packing, bog):
+def test_dense_flow_invariants(tiny_packing, bog, method):
     sc = tiny_packing.scene()
     th = math.radians(24.0)
     g = 9.8
     dt = 2e-4
     d = tiny_packing.geometry.d_mean
     eng = ContactDynamics(sc, (g * math.sin(th), -g * math.cos(th)), dt,
-                          ContactLawConfig(bog=bog), SolverConfig(), d_ref=d, g_abs=g)
+                          ContactLawConfig(bog=bog), SolverConfig(method=method), d_ref=d, g_abs=g)
     nf = sc.n_free
     m = sc.mass[:nf]
     total_bonded = 0
@@ -85,3 +86,51 @@ def test_dense_flow_invariants(tiny_packing, bog):
     assert np.all(np.abs(ct["ft"]) <= 0.2 * (ct["fn"] + fc) * (1 + 1e-9) + 1e-15)
     if bog > 0:
         assert np.any(np.abs(ct["ft"]) > 0.2 * np.maximum(ct["fn"], 0) * (1 + 1e-6))
+
+
+def _flowing(tiny_packing, bog, n_steps=200):
+    """The tiny packing tilted to 24° after ``n_steps`` steps of the reference solver."""
+    th = math.radians(24.0)
+    g = 9.8
+    d = tiny_packing.geometry.d_mean
+    sc = tiny_packing.scene()
+    eng = ContactDynamics(sc, (g * math.sin(th), -g * math.cos(th)), 2e-4,
+                          ContactLawConfig(bog=bog), SolverConfig(), d_ref=d, g_abs=g)
+    eng.step(n_steps)
+    return eng.get_state(), sc, (g * math.sin(th), -g * math.cos(th)), d
+
+
+@pytest.mark.parametrize("bog", [0.0, 3.0])
+def test_nncg_and_nlgs_reach_the_same_step_solution(tiny_packing, bog):
+    """From one flowing state, one step solved to Quad < 1e-12 by NNCG and by NLGS gives the
+    same velocities (to 1e-8 √(gd)) and the same impulses (to 1e-7 of the largest).
+
+    Both scenes flow (at Bo_g = 20 this pile is static, and a static hyperstatic frictional
+    pile has no unique impulses: neither solver converges to 1e-12 there, both give v ≈ 0)."""
+    state, _, gravity, d = _flowing(tiny_packing, bog)
+    out = {}
+    for method in SOLVER_METHODS:
+        sc = tiny_packing.scene()
+        eng = ContactDynamics(sc, gravity, 2e-4, ContactLawConfig(bog=bog),
+                              SolverConfig(method=method, tol=1e-12, max_iterations=100000,
+                                           overlap_tol_d=1e-12), d_ref=d, g_abs=9.8)
+        eng.set_state(state)
+        diag = eng.step(1)[0]
+        assert diag[0] < 100000 and diag[2] < 1e-12  # converged, not capped
+        out[method] = (np.c_[sc.vx, sc.vy, sc.omega * sc.radius], eng.contacts.pn, diag[0])
+    v_ref, pn_ref, sweeps_ref = out["nlgs"]
+    v, pn, sweeps = out["nncg"]
+    np.testing.assert_allclose(v, v_ref, rtol=0, atol=1e-8 * math.sqrt(9.8 * d))
+    np.testing.assert_allclose(pn, pn_ref, rtol=0, atol=1e-7 * np.abs(pn_ref).max())
+    assert sweeps < sweeps_ref  # and it gets there in fewer sweeps
+
+
+def test_nncg_never_exceeds_the_sweep_cap(tiny_packing):
+    """An NNCG iteration is two sweeps; an odd cap is still a cap."""
+    state, sc, gravity, d = _flowing(tiny_packing, 0.0)
+    eng = ContactDynamics(sc, gravity, 2e-4, ContactLawConfig(),
+                          SolverConfig(method="nncg", tol=1e-14, max_iterations=7), d_ref=d,
+                          g_abs=9.8)
+    eng.set_state(state)
+    diag = eng.step(20)
+    assert diag[:, 0].max() == 7

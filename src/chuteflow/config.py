@@ -33,6 +33,7 @@ from typing import Any, Mapping
 
 
 SWEEP_ORDERS = ("top_down", "bottom_up", "key")
+SOLVER_METHODS = ("nlgs", "nncg")
 
 
 class ConfigError(ValueError):
@@ -196,6 +197,10 @@ class SolverConfig:
     sweep_order     order of the Gauss–Seidel sweep: "top_down" (by height of the contact point),
                     "bottom_up", or "key" (pair order); the direction alternates every sweep
     threads         numba threads for the run (the kernels are serial today)
+    method          the contact solver: "nlgs" (nonlinear Gauss–Seidel, the reference) or "nncg"
+                    (the nonsmooth nonlinear conjugate gradient of Silcowitz, Niebe & Erleben
+                    2010 over symmetric Gauss–Seidel sweeps); both stop on the same test (tol,
+                    overlap_tol_d), see engine.solver
     """
 
     theta: float = 1.0
@@ -208,6 +213,7 @@ class SolverConfig:
     verlet_skin_d: float = 0.5
     sweep_order: str = "top_down"
     threads: int = 1
+    method: str = "nlgs"
 
     def validate(self) -> None:
         _check(0.5 <= self.theta <= 1.0, "theta", f"must be in [0.5, 1], got {self.theta}")
@@ -220,6 +226,8 @@ class SolverConfig:
         _check(self.alert_d > 0, "alert_d", "must be > 0")
         _check(self.verlet_skin_d > 0, "verlet_skin_d", "must be > 0")
         _check(self.threads >= 1, "threads", "must be ≥ 1")
+        _check(self.method in SOLVER_METHODS, "method",
+               f"must be one of {', '.join(SOLVER_METHODS)}, got {self.method!r}")
         _check(self.sweep_order in SWEEP_ORDERS, "sweep_order",
                f"must be one of {', '.join(SWEEP_ORDERS)}, got {self.sweep_order!r}")
 

@@ -76,6 +76,8 @@ $defs:
           alert_d: {$ref: "#/$defs/positive"}
           verlet_skin_d: {$ref: "#/$defs/positive"}
           threads: {type: integer, minimum: 1}
+          method: {enum: [nlgs, nncg]}
+          sweep_order: {enum: [top_down, bottom_up, key]}
       regime:
         type: object
         additionalProperties: false

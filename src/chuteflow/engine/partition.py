@@ -28,8 +28,14 @@ def build_neighbor_list(x, y, radius, n_free, box_length, extra):
     Returns
     -------
     pair_i, pair_j : (P,) int64 arrays.
+
+    Grains are binned (counting sort) into square-ish cells at least 2 r_max + extra wide; each
+    grain i gathers its partners j > i from the 3 × 3 cells around it and sorts them (a few, by
+    insertion), so the list comes out in key order with no global sort: O(N).
     """
     n = x.shape[0]
+    if n < 2:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
     rmax = radius.max()
     cell = 2.0 * rmax + extra
     ncx = int(box_length // cell)
@@ -38,10 +44,9 @@ def build_neighbor_list(x, y, radius, n_free, box_length, extra):
     cwx = box_length / ncx
     ymin = y.min()
     ncy = int((y.max() - ymin) // cell) + 1
-    head = -np.ones(ncx * ncy, dtype=np.int64)
-    nxt = -np.ones(n, dtype=np.int64)
-    cx_of = np.empty(n, dtype=np.int64)
-    cy_of = np.empty(n, dtype=np.int64)
+    ncell = ncx * ncy
+    cell_of = np.empty(n, dtype=np.int64)
+    count = np.zeros(ncell + 1, dtype=np.int64)
     for i in range(n):
         cx = int(x[i] / cwx)
         if cx >= ncx:
@@ -51,51 +56,76 @@ def build_neighbor_list(x, y, radius, n_free, box_length, extra):
         cy = int((y[i] - ymin) / cell)
         if cy >= ncy:
             cy = ncy - 1
-        cx_of[i] = cx
-        cy_of[i] = cy
         c = cy * ncx + cx
-        nxt[i] = head[c]
-        head[c] = i
+        cell_of[i] = c
+        count[c + 1] += 1
+    for c in range(ncell):
+        count[c + 1] += count[c]
+    start = count.copy()
+    members = np.empty(n, dtype=np.int64)
+    for i in range(n):        # grains of a cell in ascending index order
+        c = cell_of[i]
+        members[start[c]] = i
+        start[c] += 1
     # neighbouring cell columns, without duplicates when the box has fewer than 3 columns
     if ncx >= 3:
-        offsets = np.array([-1, 0, 1])
+        n_off = 3
+        off0 = -1
     elif ncx == 2:
-        offsets = np.array([0, 1])
+        n_off = 2
+        off0 = 0
     else:
-        offsets = np.array([0])
+        n_off = 1
+        off0 = 0
     cap = 8 * n + 16
     pi = np.empty(cap, dtype=np.int64)
     pj = np.empty(cap, dtype=np.int64)
-    count = 0
+    buf = np.empty(64, dtype=np.int64)
+    n_pairs = 0
     for i in range(n):
+        c = cell_of[i]
+        cxi = c % ncx
+        cyi = c // ncx
+        nb = 0
         for dcy in range(-1, 2):
-            cy = cy_of[i] + dcy
+            cy = cyi + dcy
             if cy < 0 or cy >= ncy:
                 continue
-            for k in range(offsets.shape[0]):
-                cx = (cx_of[i] + offsets[k]) % ncx
-                j = head[cy * ncx + cx]
-                while j >= 0:
-                    if j > i and (i < n_free or j < n_free):
-                        dx = minimum_image(x[i] - x[j], box_length)
-                        dy = y[i] - y[j]
-                        reach = radius[i] + radius[j] + extra
-                        if dx * dx + dy * dy < reach * reach:
-                            if count == cap:
-                                cap *= 2
-                                pi2 = np.empty(cap, dtype=np.int64)
-                                pj2 = np.empty(cap, dtype=np.int64)
-                                pi2[:count] = pi[:count]
-                                pj2[:count] = pj[:count]
-                                pi = pi2
-                                pj = pj2
-                            pi[count] = i
-                            pj[count] = j
-                            count += 1
-                    j = nxt[j]
-    keys = pi[:count] * n + pj[:count]
-    order = np.argsort(keys)
-    return pi[:count][order], pj[:count][order]
+            for k in range(n_off):
+                cx = (cxi + off0 + k) % ncx
+                cc = cy * ncx + cx
+                for m in range(count[cc], count[cc + 1]):
+                    j = members[m]
+                    if j <= i or (i >= n_free and j >= n_free):
+                        continue
+                    dx = minimum_image(x[i] - x[j], box_length)
+                    dy = y[i] - y[j]
+                    reach = radius[i] + radius[j] + extra
+                    if dx * dx + dy * dy < reach * reach:
+                        if nb == buf.shape[0]:
+                            buf2 = np.empty(2 * nb, dtype=np.int64)
+                            buf2[:nb] = buf[:nb]
+                            buf = buf2
+                        # insertion into the sorted partners of i
+                        q = nb
+                        while q > 0 and buf[q - 1] > j:
+                            buf[q] = buf[q - 1]
+                            q -= 1
+                        buf[q] = j
+                        nb += 1
+        if n_pairs + nb > cap:
+            cap = 2 * (n_pairs + nb)
+            pi2 = np.empty(cap, dtype=np.int64)
+            pj2 = np.empty(cap, dtype=np.int64)
+            pi2[:n_pairs] = pi[:n_pairs]
+            pj2[:n_pairs] = pj[:n_pairs]
+            pi = pi2
+            pj = pj2
+        for q in range(nb):
+            pi[n_pairs] = i
+            pj[n_pairs] = buf[q]
+            n_pairs += 1
+    return pi[:n_pairs].copy(), pj[:n_pairs].copy()
 
 
 @njit(cache=True)

@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..config import SWEEP_ORDERS, ContactLawConfig, SolverConfig
+from ..config import SOLVER_METHODS, SWEEP_ORDERS, ContactLawConfig, SolverConfig
 from .solver import DIAGNOSTICS, N_DIAG, advance
 
 
@@ -136,7 +136,7 @@ class ContactDynamics:
             c.friction_threshold == "shifted",
             v.theta, v.tol, v.max_iterations, v.min_iterations, v.overlap_tol_d * self.d_ref,
             v.relaxation, v.alert_d * self.d_ref, v.verlet_skin_d * self.d_ref,
-            SWEEP_ORDERS.index(v.sweep_order),
+            SWEEP_ORDERS.index(v.sweep_order), SOLVER_METHODS.index(v.method),
             self.contacts.key, self.contacts.pn, self.contacts.pt, self.contacts.bonded,
             self._nb_i, self._nb_j, self._ref_x, self._ref_y,
             diag, 0,

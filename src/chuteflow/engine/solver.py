@@ -1,4 +1,4 @@
-r"""Moreau–Jean time stepping with a nonlinear Gauss–Seidel (NLGS) contact solver, for rigid disks.
+r"""Moreau–Jean time stepping with Gauss–Seidel contact solvers (NLGS, NNCG), for rigid disks.
 
 Units: SI per unit depth (m, s, kg/m, N/m, impulses N·s/m).
 
@@ -53,6 +53,16 @@ After each sweep, with ΔU_c = W ΔP_c the change of the local velocity of conta
 
 The step has converged when quad < tol AND max_violation < overlap_tol (m), after at least
 ``min_iterations`` sweeps; otherwise it stops at ``max_iterations`` (and the diagnostics say so).
+
+Two solvers share these sweeps and this test (``solver.method``):
+
+* ``nlgs``: plain sweeps, the direction alternating — the reference;
+* ``nncg``: the nonsmooth nonlinear conjugate gradient (Silcowitz, Niebe & Erleben 2010) with a
+  forward + backward sweep pair as its map; it adds to each pair's result β times the previous
+  search direction (Fletcher–Reeves β, restart when β > 1), see :func:`_solve`. The momentum
+  step is taken only after a pair that has not converged, so the impulses a step ends with are
+  those of a sweep, admissible, and a converged step is a fixed point of the same sweep: the
+  two methods solve the same discrete problem (tested to 1e-8 √(gd) on a flowing pile).
 The overlap guard is the max-norm check that catches the known failure of mean norms (a newly
 formed contact left unresolved while the average has converged).
 """
@@ -94,85 +104,154 @@ def _match_previous(new_keys, old_keys):
     return out
 
 
-@njit(cache=True)
-def _nlgs(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_iterations,
-          min_iterations, viol_tol):
-    """Gauss–Seidel sweeps over contacts packed in sweep order (see the module docstring).
+# columns of the packed per-contact data s_f, in sweep order
+F_NX, F_NY, F_BN, F_BT, F_INV_WNN, F_INV_WTT, F_A, F_RI, F_RJ = 0, 1, 2, 3, 4, 5, 6, 7, 8
+F_MI, F_MJ, F_KI, F_KJ, F_WNN, F_WTT = 9, 10, 11, 12, 13, 14
+N_F = 16  # 128 bytes a contact (two cache lines); column 15 is padding
 
-    vel: (N, 3) velocities (vx, vy, ω), updated in place; s_i, s_j: (nc,) grain indices;
-    s_f: (nc, 14) per contact nx, ny, b_n, b_t, W_nn, W_tt, A, r_i, r_j, 1/m_i, 1/m_j,
-    r_i/I_i, r_j/I_j; s_p: (nc, 2) impulses (P_n, P_t), updated in place. viol_tol: the overlap
-    guard as a velocity (m/s). Returns (sweeps, quad, residual, max violation (m/s)).
+
+
+@njit(cache=True)
+def _sweep(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, forward):
+    """One Gauss–Seidel sweep over the contacts packed in sweep order (module docstring).
+
+    vel: (N, 3) velocities (vx, vy, ω), updated in place; s_i, s_j: (nc,) grain indices; s_f:
+    (nc, N_F) per-contact data (columns F_*); s_p: (nc, 2) impulses (P_n, P_t) (N·s/m), updated
+    in place; dp: (nc, 2) receives each contact's impulse change in this sweep.
+    Returns (Σ|W ΔP|², Σ|W P|², max |W ΔP|², max violation (m/s)), velocities in m/s.
+    """
+    nc = s_i.shape[0]
+    sum_dv2 = 0.0
+    sum_wr2 = 0.0
+    max_dv = 0.0
+    max_viol = 0.0
+    for kk in range(nc):
+        c = kk if forward else nc - 1 - kk
+        i = s_i[c]
+        j = s_j[c]
+        f = s_f[c]
+        nxc = f[F_NX]
+        nyc = f[F_NY]
+        dvx = vel[i, 0] - vel[j, 0]
+        dvy = vel[i, 1] - vel[j, 1]
+        un = dvx * nxc + dvy * nyc
+        ut = -dvx * nyc + dvy * nxc - (f[F_RI] * vel[i, 2] + f[F_RJ] * vel[j, 2])
+        viol = f[F_BN] - un
+        if viol > max_viol:
+            max_viol = viol
+        a_imp = f[F_A]
+        pn_old = s_p[c, 0]
+        pt_old = s_p[c, 1]
+        pn_new = pn_old + viol * f[F_INV_WNN]
+        if pn_new < -a_imp:
+            pn_new = -a_imp
+        if relaxation != 1.0:
+            pn_new = relaxation * pn_new + (1.0 - relaxation) * pn_old
+            if pn_new < -a_imp:
+                pn_new = -a_imp
+        if shifted_friction:
+            s = mu * (pn_new + a_imp)
+        else:
+            s = mu * max(pn_new, 0.0)
+        pt_new = pt_old + (f[F_BT] - ut) * f[F_INV_WTT]
+        if relaxation != 1.0:
+            pt_new = relaxation * pt_new + (1.0 - relaxation) * pt_old
+        pt_new = min(max(pt_new, -s), s)
+        dpn = pn_new - pn_old
+        dpt = pt_new - pt_old
+        dp[c, 0] = dpn
+        dp[c, 1] = dpt
+        if dpn != 0.0 or dpt != 0.0:
+            px = dpn * nxc - dpt * nyc
+            py = dpn * nyc + dpt * nxc
+            vel[i, 0] += f[F_MI] * px
+            vel[i, 1] += f[F_MI] * py
+            vel[i, 2] -= f[F_KI] * dpt
+            vel[j, 0] -= f[F_MJ] * px
+            vel[j, 1] -= f[F_MJ] * py
+            vel[j, 2] -= f[F_KJ] * dpt
+            s_p[c, 0] = pn_new
+            s_p[c, 1] = pt_new
+        dvn = f[F_WNN] * dpn
+        dvt = f[F_WTT] * dpt
+        dv2 = dvn * dvn + dvt * dvt
+        sum_dv2 += dv2
+        if dv2 > max_dv:
+            max_dv = dv2
+        wrn = f[F_WNN] * pn_new
+        wrt = f[F_WTT] * pt_new
+        sum_wr2 += wrn * wrn + wrt * wrt
+    return sum_dv2, sum_wr2, max_dv, max_viol
+
+
+@njit(cache=True)
+def _momentum(vel, s_i, s_j, s_f, s_p, dp, dir_p, beta):
+    """The NNCG momentum step, in one pass over the contacts.
+
+    With ΔP = dp the last sweep's change (already in s_p and vel): P += β p, vel += M⁻¹ H (β p),
+    and the direction becomes p ← β p + ΔP. Impulses N·s/m, velocities m/s.
+    """
+    for c in range(s_i.shape[0]):
+        dpn = beta * dir_p[c, 0]
+        dpt = beta * dir_p[c, 1]
+        dir_p[c, 0] = dpn + dp[c, 0]
+        dir_p[c, 1] = dpt + dp[c, 1]
+        if dpn == 0.0 and dpt == 0.0:
+            continue
+        i = s_i[c]
+        j = s_j[c]
+        f = s_f[c]
+        nxc = f[F_NX]
+        nyc = f[F_NY]
+        px = dpn * nxc - dpt * nyc
+        py = dpn * nyc + dpt * nxc
+        vel[i, 0] += f[F_MI] * px
+        vel[i, 1] += f[F_MI] * py
+        vel[i, 2] -= f[F_KI] * dpt
+        vel[j, 0] -= f[F_MJ] * px
+        vel[j, 1] -= f[F_MJ] * py
+        vel[j, 2] -= f[F_KJ] * dpt
+        s_p[c, 0] += dpn
+        s_p[c, 1] += dpt
+
+
+@njit(cache=True)
+def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_iterations,
+           min_iterations, viol_tol, method):
+    """Solve one step's contact problem by Gauss–Seidel sweeps (see the module docstring).
+
+    method 0 (``nlgs``): one sweep per iteration, the direction alternating (symmetric GS).
+    method 1 (``nncg``): the nonsmooth nonlinear conjugate gradient of Silcowitz, Niebe & Erleben
+    (2010), with a forward and a backward sweep as its map G (symmetric, as a preconditioner
+    for conjugate gradients should be). With Δ_k = G(P_k) − P_k, the impulses move on to
+    P_(k+1) = G(P_k) + β_k p_(k−1) and the direction is p_k = β_k p_(k−1) + Δ_k, where
+    β_k = ‖W δ_k‖² / ‖W δ_(k−1)‖² (Fletcher–Reeves, measured on δ_k, the change made by the
+    backward sweep, i.e. the last half of G), and β_k > 1 restarts (p = 0). The convergence test
+    is NLGS's, on the last sweep's own change, checked before the momentum step: a converged
+    step is a fixed point of the same sweep, and its impulses are the sweep's (admissible) ones.
+
+    viol_tol: the overlap guard as a velocity (m/s). Returns (sweeps, quad, residual,
+    max violation (m/s)); an nncg iteration counts as two sweeps.
     """
     nc = s_i.shape[0]
     quad = 0.0
     residual = 0.0
     max_viol = 0.0
     it = 0
+    dp = np.zeros((nc, 2))
+    nncg = method == 1
+    dir_p = np.zeros((nc, 2)) if nncg else np.zeros((0, 2))
+    half = np.zeros((nc, 2)) if nncg else np.zeros((0, 2))
+    prev_dv2 = 0.0
     while it < max_iterations and nc > 0:
-        sum_dv2 = 0.0
-        sum_wr2 = 0.0
-        max_dv = 0.0
-        max_viol = 0.0
-        forward = it % 2 == 0
-        for kk in range(nc):
-            c = kk if forward else nc - 1 - kk
-            i = s_i[c]
-            j = s_j[c]
-            f = s_f[c]
-            nxc = f[0]
-            nyc = f[1]
-            dvx = vel[i, 0] - vel[j, 0]
-            dvy = vel[i, 1] - vel[j, 1]
-            un = dvx * nxc + dvy * nyc
-            ut = -dvx * nyc + dvy * nxc - (f[7] * vel[i, 2] + f[8] * vel[j, 2])
-            viol = f[2] - un
-            if viol > max_viol:
-                max_viol = viol
-            a_imp = f[6]
-            pn_old = s_p[c, 0]
-            pt_old = s_p[c, 1]
-            pn_new = pn_old + viol / f[4]
-            if pn_new < -a_imp:
-                pn_new = -a_imp
-            if relaxation != 1.0:
-                pn_new = relaxation * pn_new + (1.0 - relaxation) * pn_old
-                if pn_new < -a_imp:
-                    pn_new = -a_imp
-            if shifted_friction:
-                s = mu * (pn_new + a_imp)
-            else:
-                s = mu * max(pn_new, 0.0)
-            pt_new = pt_old + (f[3] - ut) / f[5]
-            if relaxation != 1.0:
-                pt_new = relaxation * pt_new + (1.0 - relaxation) * pt_old
-            if pt_new > s:
-                pt_new = s
-            elif pt_new < -s:
-                pt_new = -s
-            dpn = pn_new - pn_old
-            dpt = pt_new - pt_old
-            if dpn != 0.0 or dpt != 0.0:
-                px = dpn * nxc - dpt * nyc
-                py = dpn * nyc + dpt * nxc
-                vel[i, 0] += f[9] * px
-                vel[i, 1] += f[9] * py
-                vel[i, 2] -= f[11] * dpt
-                vel[j, 0] -= f[10] * px
-                vel[j, 1] -= f[10] * py
-                vel[j, 2] -= f[12] * dpt
-                s_p[c, 0] = pn_new
-                s_p[c, 1] = pt_new
-            dvn = f[4] * dpn
-            dvt = f[5] * dpt
-            dv2 = dvn * dvn + dvt * dvt
-            sum_dv2 += dv2
-            if dv2 > max_dv:
-                max_dv = dv2
-            wrn = f[4] * pn_new
-            wrt = f[5] * pt_new
-            sum_wr2 += wrn * wrn + wrt * wrt
+        sum_dv2, sum_wr2, max_dv, max_viol = _sweep(
+            vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, nncg or it % 2 == 0)
         it += 1
+        if nncg and it < max_iterations:
+            half[:, :] = dp
+            sum_dv2, sum_wr2, max_dv, max_viol = _sweep(
+                vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, False)
+            it += 1
         if sum_wr2 > 0.0:
             quad = math.sqrt(sum_dv2 / sum_wr2)
             residual = math.sqrt(max_dv) / math.sqrt(sum_wr2 / nc)
@@ -184,6 +263,13 @@ def _nlgs(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_it
             residual = np.inf
         if it >= min_iterations and quad < tol and max_viol < viol_tol:
             break
+        if nncg:
+            beta = sum_dv2 / prev_dv2 if prev_dv2 > 0.0 else 0.0
+            prev_dv2 = sum_dv2
+            if beta > 1.0:
+                beta = 0.0
+            dp += half   # Δ_k, the change over both sweeps (at the cap: only one, then stop)
+            _momentum(vel, s_i, s_j, s_f, s_p, dp, dir_p, beta)
     return it, quad, residual, max_viol
 
 
@@ -195,6 +281,7 @@ def advance(
     mu, e_n, e_t, bog, g_abs, rupture_factor, shifted_friction,
     theta, tol, max_iterations, min_iterations, overlap_tol, relaxation, alert, skin,
     sweep_order,                         # 0 top-down, 1 bottom-up, 2 detection (key) order
+    method,                              # index into config.SOLVER_METHODS: 0 nlgs, 1 nncg
     c_key, c_pn, c_pt, c_bond,           # persistent contact state, sorted by key
     nb_i, nb_j, ref_x, ref_y,            # Verlet list and the positions it was built at
     diag, diag_row,                      # (rows, N_DIAG) float64 output, first row to fill
@@ -352,7 +439,7 @@ def advance(
             vel[a, 1] += dt * gy
         s_i = np.empty(nc, dtype=np.int64)
         s_j = np.empty(nc, dtype=np.int64)
-        s_f = np.empty((nc, 14))  # nx ny bn bt wnn wtt amax ri rj mi mj ki kj (pad)
+        s_f = np.zeros((nc, N_F))
         s_p = np.empty((nc, 2))   # pn pt
         for kk in range(nc):
             c = order[kk]
@@ -361,34 +448,35 @@ def advance(
             s_i[kk] = i
             s_j[kk] = j
             f = s_f[kk]
-            f[0] = cnx[c]
-            f[1] = cny[c]
-            f[2] = bn[c]
-            f[3] = bt[c]
-            f[4] = wnn[c]
-            f[5] = wtt[c]
-            f[6] = amax[c]
-            f[7] = radius[i]
-            f[8] = radius[j]
-            f[9] = inv_mass[i]
-            f[10] = inv_mass[j]
-            f[11] = radius[i] * inv_inertia[i]
-            f[12] = radius[j] * inv_inertia[j]
-            f[13] = 0.0
+            f[F_NX] = cnx[c]
+            f[F_NY] = cny[c]
+            f[F_BN] = bn[c]
+            f[F_BT] = bt[c]
+            f[F_INV_WNN] = 1.0 / wnn[c]
+            f[F_INV_WTT] = 1.0 / wtt[c]
+            f[F_WNN] = wnn[c]
+            f[F_WTT] = wtt[c]
+            f[F_A] = amax[c]
+            f[F_RI] = radius[i]
+            f[F_RJ] = radius[j]
+            f[F_MI] = inv_mass[i]
+            f[F_MJ] = inv_mass[j]
+            f[F_KI] = radius[i] * inv_inertia[i]
+            f[F_KJ] = radius[j] * inv_inertia[j]
             s_p[kk, 0] = pn[c]
             s_p[kk, 1] = pt[c]
-            px = pn[c] * f[0] - pt[c] * f[1]
-            py = pn[c] * f[1] + pt[c] * f[0]
-            vel[i, 0] += f[9] * px
-            vel[i, 1] += f[9] * py
-            vel[i, 2] -= f[11] * pt[c]
-            vel[j, 0] -= f[10] * px
-            vel[j, 1] -= f[10] * py
-            vel[j, 2] -= f[12] * pt[c]
+            px = pn[c] * f[F_NX] - pt[c] * f[F_NY]
+            py = pn[c] * f[F_NY] + pt[c] * f[F_NX]
+            vel[i, 0] += f[F_MI] * px
+            vel[i, 1] += f[F_MI] * py
+            vel[i, 2] -= f[F_KI] * pt[c]
+            vel[j, 0] -= f[F_MJ] * px
+            vel[j, 1] -= f[F_MJ] * py
+            vel[j, 2] -= f[F_KJ] * pt[c]
         # ---- nonlinear Gauss–Seidel ----
-        it, quad, residual, max_viol = _nlgs(
+        it, quad, residual, max_viol = _solve(
             vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_iterations,
-            min_iterations, overlap_tol / (theta * dt))
+            min_iterations, overlap_tol / (theta * dt), method)
         for kk in range(nc):
             c = order[kk]
             pn[c] = s_p[kk, 0]

@@ -1,0 +1,103 @@
+"""Common flowing states for the solver benchmarks: every solver setting starts from the same one.
+
+A state is a packing (deposited as the workflow does) tilted to (θ, Bo_g) and integrated with the
+reference solver (NLGS, Quad < 1.666e-4) for ``develop_star`` √(H/g). It is cached under
+``results/benchmarks/states/`` by a hash of everything that made it, as an HDF5 file holding the
+engine state (positions m, velocities m/s, rad/s, contact impulses N·s/m and bonds).
+
+    python benchmarks/flow_states.py --n-free 1320 --length-d 20 --theta 20 --bog 0 --develop-star 5
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import os
+import time
+
+import h5py
+import numpy as np
+
+from chuteflow.config import ContactLawConfig, GeometryConfig, SolverConfig, config_hash
+from chuteflow.engine import ContactDynamics
+from chuteflow.engine.packing import make_packing, read_packing, write_packing
+
+CACHE = os.path.join("results", "benchmarks")
+DT = 2.0e-4
+
+
+def packing_for(n_free: int, length_d: float, seed: int = 1, cache: str = CACHE):
+    """The deposited packing of ``n_free`` grains on a box of ``length_d`` d (cached)."""
+    geom = GeometryConfig(n_free=int(n_free), length_d=float(length_d), seed=int(seed))
+    os.makedirs(os.path.join(cache, "packings"), exist_ok=True)
+    path = os.path.join(cache, "packings", f"packing_n{n_free}_{geom.hash()[:10]}.h5")
+    if not os.path.exists(path):
+        t0 = time.time()
+        write_packing(make_packing(geom, progress=False), path)
+        print(f"deposited {n_free} grains in {time.time() - t0:.0f} s", flush=True)
+    return read_packing(path, expect=geom)
+
+
+def make_engine(packing, theta_deg: float, bog: float, solver: SolverConfig,
+                contact: ContactLawConfig | None = None, dt: float = DT):
+    """A ContactDynamics on a fresh scene of ``packing`` tilted to θ (deg), adhesion Bo_g."""
+    geom = packing.geometry
+    th = math.radians(theta_deg)
+    contact = contact if contact is not None else ContactLawConfig(bog=bog)
+    return ContactDynamics(packing.scene(), (geom.g * math.sin(th), -geom.g * math.cos(th)), dt,
+                           contact, solver, d_ref=geom.d_mean, g_abs=geom.g)
+
+
+def flowing_state(n_free: int, length_d: float, theta_deg: float, bog: float,
+                  develop_star: float, seed: int = 1, cache: str = CACHE,
+                  method: str = "nlgs") -> dict:
+    """The engine state after ``develop_star`` √(H/g) of flow from rest (cached), integrated
+    with the default solver settings and ``method`` (the reference NLGS unless told)."""
+    packing = packing_for(n_free, length_d, seed, cache)
+    key = {"geometry": packing.geometry.hash(), "theta_deg": float(theta_deg), "bog": float(bog),
+           "develop_star": float(develop_star), "dt": DT,
+           "solver": dataclasses.asdict(SolverConfig(method=method))}
+    h = config_hash(key)[:12]
+    os.makedirs(os.path.join(cache, "states"), exist_ok=True)
+    path = os.path.join(cache, "states", f"state_n{n_free}_th{theta_deg:g}_bog{bog:g}_{h}.h5")
+    if os.path.exists(path):
+        with h5py.File(path, "r") as f:
+            return {k: f[k][()] for k in f.keys()}
+    eng = make_engine(packing, theta_deg, bog, SolverConfig(method=method))
+    t_unit = math.sqrt(packing.height / packing.geometry.g)
+    n = int(round(develop_star * t_unit / DT))
+    t0 = time.time()
+    done = 0
+    while done < n:
+        k = min(500, n - done)
+        eng.step(k)
+        done += k
+    state = eng.get_state()
+    with h5py.File(path + ".tmp", "w") as f:
+        for k, v in state.items():
+            f[k] = v
+        f.attrs["key_json"] = json.dumps(key, sort_keys=True)
+        f.attrs["mean_vx_star"] = float(np.mean(state["vx"][:n_free])
+                                        / math.sqrt(packing.geometry.g * packing.geometry.d_mean))
+    os.replace(path + ".tmp", path)
+    print(f"state {path}: {n} steps in {time.time() - t0:.0f} s", flush=True)
+    return state
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--n-free", type=int, required=True)
+    p.add_argument("--length-d", type=float, required=True)
+    p.add_argument("--theta", type=float, required=True, help="incline angle (deg)")
+    p.add_argument("--bog", type=float, required=True, help="granular Bond number")
+    p.add_argument("--develop-star", type=float, required=True, help="flow time, √(H/g)")
+    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--method", default="nlgs", help="solver used to develop the flow")
+    a = p.parse_args(argv)
+    flowing_state(a.n_free, a.length_d, a.theta, a.bog, a.develop_star, a.seed, method=a.method)
+
+
+if __name__ == "__main__":
+    main()

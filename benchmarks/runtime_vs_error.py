@@ -1,0 +1,216 @@
+"""Run time against error: what each solver setting costs and what it changes in the paper's numbers.
+
+Scenes (the quick preset's layer: 330 grains, L = 20 d, H ≈ 16 d; one packing per seed, so the
+seeds are independent realisations):
+
+* ``noncohesive``: (θ, Bo_g) = (22°, 0);
+* ``cohesive``: (28°, 20), a flow with a plug (the quick preset reaches it from a flowing state).
+
+For each scene and seed a *source* run (reference NLGS, Quad < 1.666e-4) is made from rest
+(noncohesive: 9000 steps at 22°; cohesive: 9000 steps at (26°, 7.5), then 9000 steps at (28°, 20)
+from its last frame). Every setting then runs ``--steps`` steps from the source's last frame (a
+common flowing state, ``start_from``) and is analysed by chuteflow.analysis.RunAnalysis from
+``--skip-star`` √(H/g) on, as the workflow analyses a run.
+
+The reference setting is the tightest: NNCG, Quad < 1e-6, overlap guard 1e-6 d, 20000 sweeps.
+For each quantity q the error of a setting is the difference of its seed mean from the
+reference's seed mean, in units of σ = √(Σ_seeds (err_s² + err_ref²)) / n_seeds (the block-
+bootstrap errors of the runs, which are independent trajectories after the first few √(H/g)),
+and also relative to the reference. Cost: wall seconds per simulated second (one core; the other
+core may be busy, as noted in the CSV's machine column).
+
+    python benchmarks/runtime_vs_error.py                       # every setting, 3 seeds
+    python benchmarks/runtime_vs_error.py --scenes noncohesive --seeds 1
+
+Writes results/bench/runtime_vs_error_runs.csv (one row per run), results/bench/
+runtime_vs_error.csv (one row per setting, scene and quantity) and the figure
+results/bench/runtime_vs_error.png. Runs are cached under results/bench/runs/.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+
+import h5py
+import numpy as np
+import pandas as pd
+
+from chuteflow.analysis import Frames, RunAnalysis
+from chuteflow.config import geometry_from_dict, run_from_dict
+from chuteflow.engine.packing import make_packing, write_packing
+from chuteflow.engine.run import Simulation
+
+QUANTITIES = ["u_max_star", "u_slip_star", "gdot_b_star", "phi_bulk", "I_mid", "Z", "Zc",
+              "Hc_star_0.01", "Hc_star_0.007", "Hc_star_0.005", "sigma_eta_star"]
+SCENES = {"noncohesive": [(22.0, 0.0)], "cohesive": [(26.0, 7.5), (28.0, 20.0)]}
+RUN = dict(dt=2e-4, record_every=100, checkpoint_every=3000, contact=dict(mu=0.2, k_r=5e-4),
+           regime=dict(window_star=8.0, min_time_star=30.0, steady_rel_change=0.1,
+                       early_stop=False))
+SOURCE_STEPS = 9000
+REFERENCE = "nncg_tol1e-06"
+SETTINGS = {
+    REFERENCE: dict(method="nncg", tol=1e-6, overlap_tol_d=1e-6, max_iterations=20000),
+    "nlgs_tol1.666e-04": dict(method="nlgs", tol=1.666e-4),
+    "nlgs_tol1e-03": dict(method="nlgs", tol=1e-3),
+    "nncg_tol1.666e-04": dict(method="nncg", tol=1.666e-4),
+    "nncg_tol5e-04": dict(method="nncg", tol=5e-4),
+    "nncg_tol1e-03": dict(method="nncg", tol=1e-3),
+}
+
+
+def packing_path(seed, root):
+    geom = geometry_from_dict(dict(n_free=330, length_d=20.0, seed=seed))
+    path = os.path.join(root, f"packing_seed{seed}.h5")
+    if not os.path.exists(path):
+        write_packing(make_packing(geom), path)
+    return path, geom
+
+
+def _run(pack, geom, theta, bog, solver, n_steps, out, start_from=None):
+    """Run once (cached); the wall time (s) is kept beside the run in ``<out>.wall.json``."""
+    if not os.path.exists(out) or not os.path.exists(out + ".wall.json"):
+        cfg = dict(RUN, theta_deg=theta, n_steps=n_steps, solver=solver)
+        cfg["contact"] = dict(RUN["contact"], bog=bog)
+        summary = Simulation(pack, run_from_dict(cfg), out, expect_geometry=geom,
+                             start_from=start_from).run(resume=False)
+        with open(out + ".wall.json", "w") as f:
+            json.dump({"wall_seconds": summary.wall_seconds,
+                       "machine": f"{platform.processor() or platform.machine()}"}, f)
+    return out
+
+
+def source_run(scene, seed, root):
+    """The common flowing state of a scene and seed (reference NLGS), as a run file."""
+    pack, geom = packing_path(seed, root)
+    prev = None
+    for k, (theta, bog) in enumerate(SCENES[scene]):
+        out = os.path.join(root, f"source_{scene}_seed{seed}_stage{k}.h5")
+        prev = _run(pack, geom, theta, bog, {}, SOURCE_STEPS, out, start_from=prev)
+    return prev
+
+
+def one_run(scene, seed, setting, steps, skip_star, root):
+    pack, geom = packing_path(seed, root)
+    theta, bog = SCENES[scene][-1]
+    out = os.path.join(root, f"{scene}_seed{seed}_{setting}_n{steps}.h5")
+    _run(pack, geom, theta, bog, SETTINGS[setting], steps, out,
+         start_from=source_run(scene, seed, root))
+    with open(out + ".wall.json") as f:
+        wall = float(json.load(f)["wall_seconds"])
+    with h5py.File(out, "r") as f:
+        a = dict(f.attrs)
+        sweeps = f["diagnostics/iterations"][()]
+        capped = int(a["unconverged_steps"])
+    t_unit = math.sqrt(float(a["height"]) / float(a["g"]))
+    ra = RunAnalysis(block_factor=2.0, n_boot=200, seed=12345).compute(
+        Frames.from_h5(out, t_min=skip_star * t_unit))
+    row = dict(scene=scene, seed=seed, setting=setting, theta_deg=theta, Bo_g=bog, steps=steps,
+               wall_s_per_simulated_s=wall / (steps * RUN["dt"]), mean_sweeps=sweeps.mean(),
+               capped_steps=capped, **SETTINGS[setting])
+    for q in QUANTITIES:
+        row[q] = ra.scalars[q]
+        row[q + "_err"] = ra.scalars.get(q + "_err", np.nan)
+    return row
+
+
+def errors(runs: pd.DataFrame) -> pd.DataFrame:
+    """Per (scene, setting, quantity): seed means, difference from the reference in σ."""
+    rows = []
+    for (scene, setting), s in runs.groupby(["scene", "setting"]):
+        ref = runs[(runs.scene == scene) & (runs.setting == REFERENCE)].set_index("seed")
+        s = s.set_index("seed")
+        seeds = s.index.intersection(ref.index)
+        if len(seeds) == 0:
+            continue
+        for q in QUANTITIES:
+            a, b = s.loc[seeds, q].to_numpy(float), ref.loc[seeds, q].to_numpy(float)
+            ea, eb = s.loc[seeds, q + "_err"].to_numpy(float), ref.loc[seeds, q + "_err"]
+            sigma = math.sqrt(np.nansum(ea**2 + np.asarray(eb, float)**2)) / len(seeds)
+            diff = float(np.mean(a) - np.mean(b))
+            rows.append(dict(scene=scene, setting=setting, quantity=q, n_seeds=len(seeds),
+                             value=float(np.mean(a)), reference=float(np.mean(b)),
+                             difference=diff, sigma=sigma,
+                             error_in_sigma=diff / sigma if sigma > 0 else np.nan,
+                             relative_error=diff / float(np.mean(b)) if np.mean(b) else np.nan,
+                             wall_s_per_simulated_s=float(s.loc[seeds,
+                                                                "wall_s_per_simulated_s"].mean()),
+                             mean_sweeps=float(s.loc[seeds, "mean_sweeps"].mean()),
+                             capped_steps=int(s.loc[seeds, "capped_steps"].sum())))
+    return pd.DataFrame(rows)
+
+
+def figure(err: pd.DataFrame, path: str):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    scenes = sorted(err.scene.unique())
+    fig, axes = plt.subplots(1, len(scenes), figsize=(5.5 * len(scenes), 4.2), squeeze=False)
+    for ax, scene in zip(axes[0], scenes):
+        e = err[(err.scene == scene) & (err.setting != REFERENCE)]
+        worst = e.assign(abs_z=e.error_in_sigma.abs()).groupby("setting").agg(
+            z=("abs_z", "max"), cost=("wall_s_per_simulated_s", "first"))
+        ref_cost = err[(err.scene == scene) & (err.setting == REFERENCE)][
+            "wall_s_per_simulated_s"]
+        for method, marker in (("nlgs", "o"), ("nncg", "s")):
+            w = worst[worst.index.str.startswith(method)]
+            ax.plot(w.cost, w.z, marker, ls="none", label=method)
+            for name, r in w.iterrows():
+                ax.annotate(name.split("_tol")[1], (r.cost, r.z), fontsize=7,
+                            xytext=(3, 3), textcoords="offset points")
+        # Pareto front: no other setting is both cheaper and more accurate
+        pts = worst.sort_values("cost")
+        front, best = [], np.inf
+        for name, r in pts.iterrows():
+            if r.z < best:
+                front.append((r.cost, r.z))
+                best = r.z
+        if front:
+            ax.plot(*zip(*front), "k--", lw=0.8, label="Pareto front")
+        if len(ref_cost):
+            ax.axvline(float(ref_cost.iloc[0]), color="grey", lw=0.8, ls=":",
+                       label="reference (tol 1e-6)")
+        ax.axhline(1.0, color="r", lw=0.8, label="1σ")
+        ax.set_xscale("log")
+        ax.set_xlabel("wall time per simulated second (s, one core)")
+        ax.set_ylabel("largest |error| over the quantities (σ)")
+        ax.set_title(scene)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=150)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scenes", nargs="+", default=list(SCENES), choices=list(SCENES))
+    ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
+    ap.add_argument("--settings", nargs="+", default=list(SETTINGS), choices=list(SETTINGS))
+    ap.add_argument("--steps", type=int, default=9000, help="steps per run (from the source)")
+    ap.add_argument("--skip-star", type=float, default=2.0,
+                    help="start of the analysed window, √(H/g) after the start")
+    ap.add_argument("--out", default=os.path.join("results", "bench"))
+    args = ap.parse_args(argv)
+    root = os.path.join(args.out, "runs")
+    os.makedirs(root, exist_ok=True)
+    rows = []
+    for scene in args.scenes:
+        for seed in args.seeds:
+            for setting in args.settings:
+                rows.append(one_run(scene, seed, setting, args.steps, args.skip_star, root))
+                runs = pd.DataFrame(rows)
+                runs["machine"] = f"{platform.machine()}, {os.cpu_count()} cores"
+                runs.to_csv(os.path.join(args.out, "runtime_vs_error_runs.csv"), index=False)
+                print(runs.iloc[-1][["scene", "seed", "setting", "wall_s_per_simulated_s",
+                                     "mean_sweeps", "u_max_star", "Z", "Zc"]].to_dict(),
+                      flush=True)
+    err = errors(pd.DataFrame(rows))
+    err.to_csv(os.path.join(args.out, "runtime_vs_error.csv"), index=False)
+    figure(err, os.path.join(args.out, "runtime_vs_error.png"))
+    with pd.option_context("display.width", 220, "display.max_rows", 500):
+        print(err.round(4).to_string(index=False))
+
+
+if __name__ == "__main__":
+    main()
