@@ -197,6 +197,57 @@ def test_pack_refuses_bad_input_before_writing(tmp_path, args, key):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.parametrize("text,key", [
+    ("run: 5\n", "'run'"),
+    ("geometry: [1, 2]\n", "'geometry'"),
+    ("run:\n  contact: 0.2\n", "'contact'"),
+    ("run:\n  n_steps: 1000000000000\n", "n_steps"),
+])
+def test_simulate_refuses_a_config_section_that_is_not_a_mapping(tiny_packing_file, tmp_path,
+                                                                  text, key):
+    """A section of the --config file that is not a mapping, or an absurd n_steps, is refused
+    by name (exit 2, no traceback, nothing written)."""
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text(text)
+    out = tmp_path / "out" / "r.h5"
+    out.parent.mkdir()
+    res = _cli("simulate", "--packing", str(tiny_packing_file), "--out", str(out), "--config",
+               str(cfg), "--quiet")
+    assert res.returncode == 2 and key in res.stderr and "Traceback" not in res.stderr
+    assert list(out.parent.iterdir()) == []
+
+
+def test_pack_refuses_an_unwritable_place_before_depositing():
+    """/proc takes no new files, even for root: refused at once, before the deposition."""
+    t0 = time.time()
+    res = _cli("pack", "--out", "/proc/chuteflow-packing.h5", "--quiet")
+    assert res.returncode == 2 and "cannot write in /proc" in res.stderr
+    assert time.time() - t0 < 60  # the default (paper-size) deposition would take minutes
+
+
+def test_ctrl_c_prints_one_line_and_keeps_the_checkpoint(tiny_packing_file, tmp_path):
+    """SIGINT (Ctrl-C): exit 130, one line naming the checkpoint step, no traceback; the same
+    command then resumes and completes."""
+    out = tmp_path / "run.h5"
+    args = [sys.executable, "-m", "chuteflow.cli", "simulate", "--packing",
+            str(tiny_packing_file), "--out", str(out), "--theta", "24", "--bog", "10",
+            "--n-steps", "20000", "--record-every", "50", "--checkpoint-every", "200", "--quiet"]
+    proc = subprocess.Popen(args, stderr=subprocess.PIPE, text=True)
+    ckpt = tmp_path / "run.h5.parts" / "checkpoint.h5"
+    t0 = time.time()
+    while not ckpt.exists() and proc.poll() is None and time.time() - t0 < 300:
+        time.sleep(0.01)
+    assert proc.poll() is None, "the run ended before it could be interrupted"
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130
+    assert "Traceback" not in err
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert len(lines) == 1 and "interrupted" in lines[0] and "resume" in lines[0]
+    assert "at step" in lines[0]
+    assert not out.exists() and ckpt.exists()
+
+
 def test_help_explains_units():
     res = _cli("simulate", "--help")
     assert res.returncode == 0

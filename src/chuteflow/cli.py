@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import tempfile
 import time
 
 import yaml
@@ -24,6 +25,30 @@ def _load_yaml(path):
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: expected a mapping at the top level")
     return data
+
+
+def _section(cfg: dict, name: str, where: str = "--config") -> dict:
+    """The mapping ``cfg[name]`` (a copy; {} when absent); anything else is a ConfigError."""
+    value = cfg.get(name, {})
+    if value is None:
+        return {}
+    if not isinstance(value, dict):
+        raise ConfigError(f"invalid section '{name}' in {where}: expected a mapping of "
+                          f"parameters, got {type(value).__name__} {value!r}")
+    return dict(value)
+
+
+def _check_writable(path: str) -> None:
+    """Refuse an output path whose directory is missing or cannot be written, before any work."""
+    out_dir = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(out_dir):
+        raise ConfigError(f"invalid parameter '--out': directory {out_dir} does not exist")
+    try:
+        with tempfile.NamedTemporaryFile(dir=out_dir, prefix=".chuteflow-write-test-"):
+            pass
+    except OSError as exc:
+        raise ConfigError(f"invalid parameter '--out': cannot write in {out_dir} "
+                          f"({exc.strerror or exc})") from exc
 
 
 def _parse_set(items):
@@ -59,7 +84,7 @@ def _geometry_args(p):
 
 
 def _geometry_from(args, cfg):
-    geo = dict(cfg.get("geometry", {}))
+    geo = _section(cfg, "geometry")
     for opt, key in (("n_free", "n_free"), ("length_d", "length_d"), ("d_mean", "d_mean"),
                      ("size_ratio", "size_ratio"), ("rho", "rho"), ("seed", "seed")):
         v = getattr(args, opt, None)
@@ -73,9 +98,7 @@ def cmd_pack(args) -> int:
 
     cfg = _merge(_load_yaml(args.config), _parse_set(args.set))
     geom = _geometry_from(args, cfg)
-    out_dir = os.path.dirname(os.path.abspath(args.out))
-    if not os.path.isdir(out_dir):
-        raise ConfigError(f"invalid parameter '--out': directory {out_dir} does not exist")
+    _check_writable(args.out)  # before the deposition, which can take minutes
     t0 = time.time()
     packing = make_packing(geom, progress=not args.quiet)
     write_packing(packing, args.out)
@@ -90,8 +113,8 @@ def cmd_simulate(args) -> int:
     from .engine.run import simulate
 
     cfg = _merge(_load_yaml(args.config), _parse_set(args.set))
-    run = dict(cfg.get("run", {}))
-    contact = dict(run.get("contact", {}))
+    run = _section(cfg, "run")
+    contact = _section(run, "contact", "the 'run' section")
     for opt, key, target in (("theta", "theta_deg", run), ("dt", "dt", run),
                              ("n_steps", "n_steps", run), ("record_every", "record_every", run),
                              ("checkpoint_every", "checkpoint_every", run),
@@ -104,22 +127,40 @@ def cmd_simulate(args) -> int:
         contact["e_t"] = args.restitution
     run["contact"] = contact
     if args.threads is not None:
-        run.setdefault("solver", {})["threads"] = args.threads
+        run["solver"] = _section(run, "solver", "the 'run' section")
+        run["solver"]["threads"] = args.threads
     run_cfg = run_from_dict(run)
-    expect = geometry_from_dict(cfg["geometry"]) if "geometry" in cfg else None
+    expect = geometry_from_dict(_section(cfg, "geometry")) if "geometry" in cfg else None
     if not os.path.exists(args.packing):
         raise ConfigError(f"invalid parameter '--packing': {args.packing} does not exist")
-    out_dir = os.path.dirname(os.path.abspath(args.out))
-    if not os.path.isdir(out_dir):
-        raise ConfigError(f"invalid parameter '--out': directory {out_dir} does not exist")
+    _check_writable(args.out)
     try:
         summary = simulate(args.packing, run_cfg, args.out, expect_geometry=expect,
                            progress=not args.quiet, resume=not args.no_resume,
                            start_from=args.start_from)
     except ValueError as exc:  # a packing of another geometry, a start_from run of another one
         raise ConfigError(str(exc)) from exc
+    except KeyboardInterrupt:
+        step = _checkpoint_step(args.out)
+        where = (f"the last checkpoint is at step {step}" if step is not None
+                 else "no checkpoint was written yet")
+        print(f"chuteflow simulate: interrupted; {where}; resume with the same command",
+              file=sys.stderr)
+        return 130
     print(summary.line())
     return 0
+
+
+def _checkpoint_step(out: str):
+    """The step of the run's last checkpoint (``<out>.parts/checkpoint.h5``), or None."""
+    import h5py
+
+    path = os.path.join(out + ".parts", "checkpoint.h5")
+    try:
+        with h5py.File(path, "r") as f:
+            return int(f.attrs["step"])
+    except (OSError, KeyError):
+        return None
 
 
 def build_parser() -> argparse.ArgumentParser:

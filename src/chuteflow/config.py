@@ -34,6 +34,7 @@ from typing import Any, Mapping
 
 SWEEP_ORDERS = ("top_down", "bottom_up", "key")
 SOLVER_METHODS = ("nlgs", "nncg")
+MAX_STEPS = 100_000_000  # 2e4 s of flow at the paper's Δt, 200× the paper's runs
 
 
 class ConfigError(ValueError):
@@ -282,7 +283,8 @@ class RunConfig:
     def validate(self) -> None:
         _check(0 < self.theta_deg < 90, "theta_deg", f"must be in (0°, 90°), got {self.theta_deg}")
         _check(self.dt > 0, "dt", f"Δt must be > 0 s, got {self.dt}")
-        _check(self.n_steps >= 1, "n_steps", f"must be ≥ 1, got {self.n_steps}")
+        _check(1 <= self.n_steps <= MAX_STEPS, "n_steps",
+               f"must be in [1, {MAX_STEPS:.0e}] (the paper runs 5e5), got {self.n_steps}")
         _check(self.record_every >= 1, "record_every", f"must be ≥ 1, got {self.record_every}")
         _check(self.checkpoint_every >= 1 and self.checkpoint_every % self.record_every == 0,
                "checkpoint_every",

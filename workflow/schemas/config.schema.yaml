@@ -51,7 +51,7 @@ $defs:
     additionalProperties: false
     properties:
       dt: {$ref: "#/$defs/positive"}
-      n_steps: {type: integer, minimum: 1}
+      n_steps: {type: integer, minimum: 1, maximum: 100000000}
       record_every: {type: integer, minimum: 1}
       checkpoint_every: {type: integer, minimum: 1}
       contact:
