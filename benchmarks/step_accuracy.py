@@ -1,0 +1,104 @@
+"""Accuracy of one step's solution against the converged one, for each solver setting.
+
+From a common flowing state (benchmarks/flow_states.py), the reference solver (NLGS, default
+tolerance) advances ``--states`` × ``--stride`` steps; every ``--stride`` steps the state is kept.
+From each kept state, one step is solved by every setting and by a converged reference (NNCG,
+Quad < 1e-10, overlap guard 1e-10 d, up to 200000 sweeps), and the end-of-step velocities are
+compared: rms and max over the free grains of |v − v_ref| in √(gd) (ω r counted with v). This
+is the solver's own error, free of the statistical noise of a flow average: it says how far from
+the solution of the same discrete problem each setting stops.
+
+    python benchmarks/step_accuracy.py --case 330,20,22,0,10
+    python benchmarks/step_accuracy.py --case 1320,20,20,0,5 --states 5
+
+Writes results/benchmarks/step_accuracy_<case>.csv (one row per setting) and prints it.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import time
+
+import numpy as np
+import pandas as pd
+
+from chuteflow.config import SolverConfig
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from flow_states import flowing_state, make_engine, packing_for  # noqa: E402
+
+SETTINGS = {
+    "nlgs_tol1.666e-04": dict(method="nlgs", tol=1.666e-4),
+    "nlgs_tol1e-03": dict(method="nlgs", tol=1e-3),
+    "nlgs_tol1e-05": dict(method="nlgs", tol=1e-5, max_iterations=20000),
+    "nncg_tol1.666e-04": dict(method="nncg", tol=1.666e-4),
+    "nncg_tol1e-03": dict(method="nncg", tol=1e-3),
+    "nncg_tol1e-05": dict(method="nncg", tol=1e-5, max_iterations=20000),
+}
+CONVERGED = dict(method="nncg", tol=1e-10, overlap_tol_d=1e-10, max_iterations=200000)
+
+
+def _velocities(eng):
+    s = eng.scene
+    nf = s.n_free
+    return np.c_[s.vx[:nf], s.vy[:nf], s.omega[:nf] * s.radius[:nf]]
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--case", default="330,20,22,0,10",
+                   help="n_free,L/d,theta,bog,develop_star (default %(default)s)")
+    p.add_argument("--states", type=int, default=10)
+    p.add_argument("--stride", type=int, default=20)
+    p.add_argument("--out", default=os.path.join("results", "benchmarks"))
+    a = p.parse_args(argv)
+    n, length, theta, bog, dev = (float(v) for v in a.case.split(","))
+    n = int(n)
+    packing = packing_for(n, length)
+    v_unit = math.sqrt(packing.geometry.g * packing.geometry.d_mean)
+    traj = make_engine(packing, theta, bog, SolverConfig())
+    traj.set_state(flowing_state(n, length, theta, bog, dev))
+    states = []
+    for _ in range(a.states):
+        traj.step(a.stride)
+        states.append(traj.get_state())
+    results = {name: [] for name in SETTINGS}
+    for st in states:
+        ref = make_engine(packing, theta, bog, SolverConfig(**CONVERGED))
+        ref.set_state(st)
+        d = ref.step(1)[0]
+        v_ref = _velocities(ref)
+        for name, kw in SETTINGS.items():
+            eng = make_engine(packing, theta, bog, SolverConfig(**kw))
+            eng.set_state(st)
+            eng.step(1)  # compile / warm
+            eng.set_state(st)
+            t0 = time.perf_counter()
+            dg = eng.step(1)[0]
+            wall = time.perf_counter() - t0
+            err = np.linalg.norm(_velocities(eng) - v_ref, axis=1) / v_unit
+            results[name].append(dict(rms=float(np.sqrt(np.mean(err**2))), max=float(err.max()),
+                                      sweeps=dg[0], quad=dg[2], ms=1e3 * wall,
+                                      ref_quad=d[2], capped=dg[0] >= kw.get(
+                                          "max_iterations", SolverConfig().max_iterations)))
+    rows = []
+    for name, res in results.items():
+        r = pd.DataFrame(res)
+        rows.append(dict(setting=name, n_free=n, theta_deg=theta, bog=bog, states=len(r),
+                         rms_velocity_error_star=r.rms.mean(),
+                         max_velocity_error_star=r["max"].max(),
+                         median_max_velocity_error_star=r["max"].median(),
+                         mean_sweeps=r.sweeps.mean(), capped_steps=int(r.capped.sum()),
+                         ms_per_step=r.ms.mean(), reference_quad_max=r.ref_quad.max()))
+    out = pd.DataFrame(rows)
+    os.makedirs(a.out, exist_ok=True)
+    tag = a.case.replace(",", "_")
+    out.to_csv(os.path.join(a.out, f"step_accuracy_{tag}.csv"), index=False)
+    with pd.option_context("display.width", 200, "display.max_columns", 20):
+        print(out.to_string(index=False))
+
+
+if __name__ == "__main__":
+    main()
