@@ -124,6 +124,94 @@ def test_no_attraction_before_touching():
     assert sc.y[0] == pytest.approx(free_fall_y(y0, 0.0, 100, eng.solver.theta), rel=1e-12)
 
 
+K_R = 5e-4
+L_R = K_R * 2 * R  # ℓ_r = k_r (r_i + r_j), the default basis
+
+
+def _pair_at_gap(gap, vy=0.0):
+    """A free disk of radius R above a glued one at surface gap ``gap`` (m), moving by vy."""
+    return Scene([0.02, 0.02], [0.1 + 2 * R + gap, 0.1], [R, R], n_free=1, box_length=0.05,
+                 vy=[vy])
+
+
+def test_approaching_within_the_rupture_length_no_attraction_until_touching_then_rupture():
+    """Default onset (``contact``): a disk approaching at 0 < gap < ℓ_r feels no adhesion until
+    it touches; once bonded it is held up to ℓ_r, and released beyond it (no gravity)."""
+    v = -0.1 * L_R / DT          # closes 0.1 ℓ_r per step
+    gap0 = 0.35 * L_R            # touches during the 4th step
+    sc = _pair_at_gap(gap0, v)
+    eng = engine(sc, gravity=(0.0, 0.0), contact=ContactLawConfig(bog=50.0, k_r=K_R))
+    for k in range(3):           # open steps: the disk keeps its velocity exactly
+        eng.step(1)
+        assert sc.vy[0] == v
+        assert sc.y[0] - 0.1 - 2 * R == pytest.approx(gap0 + (k + 1) * DT * v, abs=1e-15)
+        assert not np.any(eng.contacts.bonded)
+    eng.step(1)                  # closes exactly at the end of the step (gap anticipation)
+    assert sc.vy[0] == pytest.approx(-(gap0 + 3 * DT * v) / DT, rel=1e-9)
+    assert not np.any(eng.contacts.bonded)
+    eng.step(1)                  # now touching (e = 0): at rest, and bonded
+    assert abs(sc.vy[0]) < 1e-12
+    assert eng.contacts.bonded.tolist() == [1]
+    # pull it away: a bond survives an opening gap ≤ ℓ_r and breaks beyond
+    a_imp = 50.0 * sc.mass[0] * G * DT          # m_ij = m for a glued partner (1/m_j = 0)
+    sc.vy[0] = 0.5 * a_imp / sc.mass[0]         # less than the adhesion can stop: held
+    eng.step(1)
+    assert abs(sc.vy[0]) < 1e-12 and eng.contacts.bonded.tolist() == [1]
+    sc.y[0] += 0.5 * L_R                        # opened to ℓ_r / 2: still bonded, pulled back
+    eng.step(1)
+    assert eng.contacts.bonded.tolist() == [1] and sc.vy[0] < 0
+    sc.vy[0] = 0.0
+    sc.y[0] = 0.1 + 2 * R + 1.5 * L_R           # beyond ℓ_r: the bond is gone, no force
+    eng.step(1)
+    assert not np.any(eng.contacts.bonded) and sc.vy[0] == 0.0
+
+
+@pytest.mark.parametrize("onset", ["contact", "wet_thickness"])
+def test_adhesion_onset_within_the_wet_thickness(onset):
+    """Two grains at rest at a gap ℓ_r / 2, no gravity. ``wet_thickness`` (LMGC90): adhesive
+    at once, P_n = −A = −Bo_g m_ij g Δt, so u_n = −A W_nn = −2 Bo_g g Δt for two equal free
+    disks; ``contact``: no force until they touch."""
+    bog = 1.0
+    sc = Scene([0.02, 0.02], [0.1 + 2 * R + 0.5 * L_R, 0.1], [R, R], n_free=2, box_length=0.05)
+    eng = engine(sc, gravity=(0.0, 0.0),
+                 contact=ContactLawConfig(bog=bog, k_r=K_R, adhesion_onset=onset))
+    eng.step(1)
+    un = sc.vy[0] - sc.vy[1]
+    if onset == "contact":
+        assert un == 0.0
+    else:
+        assert un == pytest.approx(-2 * bog * G * DT, rel=1e-12)
+        assert eng.contacts.bonded.tolist() == [1]
+        assert eng.contacts.pn[0] == pytest.approx(-bog * sc.mass[0] * G * DT, rel=1e-12)
+
+
+def test_wet_thickness_bond_breaks_beyond_it_without_memory():
+    """``wet_thickness``: a pair at rest at a gap 1.5 ℓ_r is not adhesive (no memory either)."""
+    sc = Scene([0.02, 0.02], [0.1 + 2 * R + 1.5 * L_R, 0.1], [R, R], n_free=2, box_length=0.05)
+    eng = engine(sc, gravity=(0.0, 0.0),
+                 contact=ContactLawConfig(bog=5.0, k_r=K_R, adhesion_onset="wet_thickness"))
+    eng.step(3)
+    assert sc.vy[0] == 0.0 and sc.vy[1] == 0.0 and not np.any(eng.contacts.bonded)
+
+
+@pytest.mark.parametrize("bound", ["end_of_step", "next_prediction"])
+@pytest.mark.parametrize("theta", [0.5, 1.0])
+def test_open_contact_bound(bound, theta):
+    """A disk approaching a glued one, open at the predicted configuration (gap g_m > 0) but
+    closing within the step: u_n⁺ = −g_m/(θ Δt) (``end_of_step``: the gap is 0 at the end of
+    the step) or −g_m/Δt (``next_prediction``, LMGC90's: the next predicted gap is 0)."""
+    v = -0.02
+    gap0 = 0.6 * abs(v) * DT
+    sc = _pair_at_gap(gap0, v)
+    eng = engine(sc, gravity=(0.0, 0.0),
+                 solver=dataclasses.replace(TIGHT, theta=theta, open_contact_bound=bound))
+    eng.step(1)
+    g_m = gap0 + (1 - theta) * DT * v
+    assert g_m > 0
+    expected = -g_m / (DT if bound == "next_prediction" else theta * DT)
+    assert sc.vy[0] == pytest.approx(expected, rel=1e-10)
+
+
 @pytest.mark.parametrize("e", [0.0, 0.3, 0.8, 1.0])
 @pytest.mark.parametrize("ratio", [1.0, 0.6])
 def test_binary_collision_restitution(e, ratio):

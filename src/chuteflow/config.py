@@ -34,6 +34,8 @@ from typing import Any, Mapping
 
 SWEEP_ORDERS = ("top_down", "bottom_up", "key")
 SOLVER_METHODS = ("nlgs", "nncg")
+ADHESION_ONSETS = ("contact", "wet_thickness")
+OPEN_CONTACT_BOUNDS = ("end_of_step", "next_prediction")
 MAX_STEPS = 100_000_000  # 2e4 s of flow at the paper's Δt, 200× the paper's runs
 
 
@@ -156,6 +158,12 @@ class ContactLawConfig:
     e_n, e_t        normal and tangential restitution coefficients (paper: 0)
     bog             granular Bond number Bo_g; F_c = Bo_g m_ij g, m_ij = 2 (1/m_i + 1/m_j)⁻¹
     k_r             rupture length factor, ℓ_r = k_r × (diameter or radius, see module doc)
+    adhesion_onset  when a pair is adhesive: "contact" (default, the paper's Sec. II: a bond forms
+                    only at actual contact — gap ≤ 0 at the start of the step, or a compressive
+                    impulse at the previous step — and survives while that gap is ≤ ℓ_r);
+                    "wet_thickness" (LMGC90's IQS_WET_DS_CLB, docs/contact-law.md D1, D2, D4):
+                    adhesive whenever the gap at the predicted configuration is ≤ ℓ_r, touched
+                    before or not, with no memory
     """
 
     mu: float = 0.2
@@ -165,6 +173,7 @@ class ContactLawConfig:
     k_r: float = 5.0e-4
     rupture_length_basis: str = "diameter"
     friction_threshold: str = "shifted"
+    adhesion_onset: str = "contact"
 
     def validate(self) -> None:
         _check(self.mu >= 0, "mu", f"must be ≥ 0, got {self.mu}")
@@ -174,6 +183,8 @@ class ContactLawConfig:
         _check(self.k_r >= 0, "k_r", f"must be ≥ 0, got {self.k_r}")
         _check(self.rupture_length_basis in ("diameter", "radius"), "rupture_length_basis",
                f"must be 'diameter' or 'radius', got {self.rupture_length_basis!r}")
+        _check(self.adhesion_onset in ADHESION_ONSETS, "adhesion_onset",
+               f"must be one of {', '.join(ADHESION_ONSETS)}, got {self.adhesion_onset!r}")
         _check(self.friction_threshold in ("normal", "shifted"), "friction_threshold",
                f"must be 'normal' or 'shifted', got {self.friction_threshold!r}")
 
@@ -198,6 +209,11 @@ class SolverConfig:
     sweep_order     order of the Gauss–Seidel sweep: "top_down" (by height of the contact point),
                     "bottom_up", or "key" (pair order); the direction alternates every sweep
     threads         numba threads for the run (the kernels are serial today)
+    open_contact_bound  the Signorini bound of a contact open at the predicted configuration
+                    (gap g_m > 0): "end_of_step" (default), u_n⁺ ≥ −g_m/(θ Δt), so that the gap
+                    at the end of the step is ≥ 0; "next_prediction", u_n⁺ ≥ −g_m/Δt, LMGC90's
+                    (docs/contact-law.md, D3), so that the next step's predicted gap is ≥ 0. The
+                    two coincide at θ = 1
     method          the contact solver: "nlgs" (nonlinear Gauss–Seidel, the reference) or "nncg"
                     (the nonsmooth nonlinear conjugate gradient of Silcowitz, Niebe & Erleben
                     2010 over symmetric Gauss–Seidel sweeps); both stop on the same test (tol,
@@ -215,6 +231,7 @@ class SolverConfig:
     sweep_order: str = "top_down"
     threads: int = 1
     method: str = "nlgs"
+    open_contact_bound: str = "end_of_step"
 
     def validate(self) -> None:
         _check(0.5 <= self.theta <= 1.0, "theta", f"must be in [0.5, 1], got {self.theta}")
@@ -227,6 +244,9 @@ class SolverConfig:
         _check(self.alert_d > 0, "alert_d", "must be > 0")
         _check(self.verlet_skin_d > 0, "verlet_skin_d", "must be > 0")
         _check(self.threads >= 1, "threads", "must be ≥ 1")
+        _check(self.open_contact_bound in OPEN_CONTACT_BOUNDS, "open_contact_bound",
+               f"must be one of {', '.join(OPEN_CONTACT_BOUNDS)}, got "
+               f"{self.open_contact_bound!r}")
         _check(self.method in SOLVER_METHODS, "method",
                f"must be one of {', '.join(SOLVER_METHODS)}, got {self.method!r}")
         _check(self.sweep_order in SWEEP_ORDERS, "sweep_order",

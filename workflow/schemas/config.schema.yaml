@@ -63,6 +63,7 @@ $defs:
           k_r: {$ref: "#/$defs/nonneg"}
           rupture_length_basis: {enum: [diameter, radius]}
           friction_threshold: {enum: [normal, shifted]}
+          adhesion_onset: {enum: [contact, wet_thickness]}
       solver:
         type: object
         additionalProperties: false
@@ -77,6 +78,7 @@ $defs:
           verlet_skin_d: {$ref: "#/$defs/positive"}
           threads: {type: integer, minimum: 1}
           method: {enum: [nlgs, nncg]}
+          open_contact_bound: {enum: [end_of_step, next_prediction]}
           sweep_order: {enum: [top_down, bottom_up, key]}
       regime:
         type: object

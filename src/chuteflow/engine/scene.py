@@ -137,6 +137,7 @@ class ContactDynamics:
             v.theta, v.tol, v.max_iterations, v.min_iterations, v.overlap_tol_d * self.d_ref,
             v.relaxation, v.alert_d * self.d_ref, v.verlet_skin_d * self.d_ref,
             SWEEP_ORDERS.index(v.sweep_order), SOLVER_METHODS.index(v.method),
+            c.adhesion_onset == "wet_thickness", v.open_contact_bound == "next_prediction",
             self.contacts.key, self.contacts.pn, self.contacts.pt, self.contacts.bonded,
             self._nb_i, self._nb_j, self._ref_x, self._ref_y,
             diag, 0,

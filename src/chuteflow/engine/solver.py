@@ -36,7 +36,10 @@ not chatter) and u_t^free the relative velocity without the contact's own impuls
 Adhesive bond (hysteresis of Fig. 1a): a bond forms only at actual contact — the gap at the start
 of the step is ≤ 0, or the contact carried a compressive impulse at the previous step — and then
 survives while the gap stays ≤ ℓ_r. Two grains approaching each other do not attract until they
-touch.
+touch. With ``adhesion_onset = wet_thickness`` (LMGC90's IQS_WET_DS_CLB) a pair is adhesive
+whenever its gap at the predicted configuration is ≤ ℓ_r, touched or not, without memory; with
+``open_contact_bound = next_prediction`` (LMGC90's) an open contact's bound is −g_m/Δt instead
+of −g_m/(θ Δt). docs/contact-law.md states both laws rule by rule.
 
 Gauss–Seidel and its convergence norms
 --------------------------------------
@@ -282,6 +285,7 @@ def advance(
     theta, tol, max_iterations, min_iterations, overlap_tol, relaxation, alert, skin,
     sweep_order,                         # 0 top-down, 1 bottom-up, 2 detection (key) order
     method,                              # index into config.SOLVER_METHODS: 0 nlgs, 1 nncg
+    wet_onset, next_prediction_bound,    # contact.adhesion_onset, solver.open_contact_bound
     c_key, c_pn, c_pt, c_bond,           # persistent contact state, sorted by key
     nb_i, nb_j, ref_x, ref_y,            # Verlet list and the positions it was built at
     diag, diag_row,                      # (rows, N_DIAG) float64 output, first row to fill
@@ -384,8 +388,11 @@ def advance(
                 old_pt = c_pt[k]
                 old_bond = c_bond[k] != 0
             lr = rupture_factor * (radius[i] + radius[j])
-            touching = gn <= 0.0 or old_pn > 0.0
-            bonded = bog > 0.0 and gn <= lr and (old_bond or touching)
+            if wet_onset:  # LMGC90's wet thickness: the predicted gap alone decides
+                bonded = bog > 0.0 and gm <= lr
+            else:
+                touching = gn <= 0.0 or old_pn > 0.0
+                bonded = bog > 0.0 and gn <= lr and (old_bond or touching)
             a_imp = 0.0
             if bonded:
                 mij = 2.0 / (1.0 / mass[i] + 1.0 / mass[j])
@@ -412,7 +419,7 @@ def advance(
             ut0 = (-(vx[i] - vx[j]) * nyc + (vy[i] - vy[j]) * nxc
                    - (radius[i] * omega[i] + radius[j] * omega[j]))
             if gm > 0.0:
-                bn[c] = -gm / (theta * dt)
+                bn[c] = -gm / (dt if next_prediction_bound else theta * dt)
             else:
                 bn[c] = e_n * max(-un0, 0.0)
             bt[c] = -e_t * ut0
