@@ -27,9 +27,12 @@ CACHE = os.path.join("results", "benchmarks")
 DT = 2.0e-4
 
 
-def packing_for(n_free: int, length_d: float, seed: int = 1, cache: str = CACHE):
-    """The deposited packing of ``n_free`` grains on a box of ``length_d`` d (cached)."""
-    geom = GeometryConfig(n_free=int(n_free), length_d=float(length_d), seed=int(seed))
+def packing_for(n_free: int, length_d: float, seed: int = 1, cache: str = CACHE,
+                geometry: dict | None = None):
+    """The deposited packing of ``n_free`` grains on a box of ``length_d`` d (cached);
+    ``geometry``: further GeometryConfig keys (e.g. size_ratio)."""
+    geom = GeometryConfig(n_free=int(n_free), length_d=float(length_d), seed=int(seed),
+                          **(geometry or {}))
     os.makedirs(os.path.join(cache, "packings"), exist_ok=True)
     path = os.path.join(cache, "packings", f"packing_n{n_free}_{geom.hash()[:10]}.h5")
     if not os.path.exists(path):
@@ -57,7 +60,9 @@ def flowing_state(n_free: int, length_d: float, theta_deg: float, bog: float,
     packing = packing_for(n_free, length_d, seed, cache)
     key = {"geometry": packing.geometry.hash(), "theta_deg": float(theta_deg), "bog": float(bog),
            "develop_star": float(develop_star), "dt": DT,
-           "solver": dataclasses.asdict(SolverConfig(method=method))}
+           # the default solver, named by method and tolerance only (so that a new solver
+           # option with a default that keeps the physics does not invalidate the cache)
+           "solver": {"method": method, "tol": SolverConfig().tol}}
     h = config_hash(key)[:12]
     os.makedirs(os.path.join(cache, "states"), exist_ok=True)
     path = os.path.join(cache, "states", f"state_n{n_free}_th{theta_deg:g}_bog{bog:g}_{h}.h5")

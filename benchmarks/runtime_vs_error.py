@@ -88,7 +88,8 @@ def source_run(scene, seed, root):
     prev = None
     for k, (theta, bog) in enumerate(SCENES[scene]):
         out = os.path.join(root, f"source_{scene}_seed{seed}_stage{k}.h5")
-        prev = _run(pack, geom, theta, bog, {}, SOURCE_STEPS, out, start_from=prev)
+        prev = _run(pack, geom, theta, bog, {"method": "nlgs"}, SOURCE_STEPS, out,
+                    start_from=prev)
     return prev
 
 

@@ -58,7 +58,7 @@ def main(argv=None):
     n = int(n)
     packing = packing_for(n, length)
     v_unit = math.sqrt(packing.geometry.g * packing.geometry.d_mean)
-    traj = make_engine(packing, theta, bog, SolverConfig())
+    traj = make_engine(packing, theta, bog, SolverConfig(method="nlgs"))
     traj.set_state(flowing_state(n, length, theta, bog, dev))
     states = []
     for _ in range(a.states):

@@ -212,6 +212,23 @@ def test_open_contact_bound(bound, theta):
     assert sc.vy[0] == pytest.approx(expected, rel=1e-10)
 
 
+@pytest.mark.parametrize("theta", [0.5, 1.0])
+def test_a_pair_closing_within_one_step_from_beyond_the_alert_distance_is_not_missed(theta):
+    """A disk at 50 √(gd) (≈ 0.44 d per step), 0.3 d from a glued one: the pair is beyond the
+    alert distance (0.05 d) at the start of the step but closes within it, so it must be a
+    contact of that step: the disk stops at contact (e = 0), no overlap."""
+    v = -50 * math.sqrt(G * 2 * R)
+    gap0 = 0.3 * 2 * R
+    sc = _pair_at_gap(gap0, v)
+    eng = engine(sc, gravity=(0.0, 0.0), solver=dataclasses.replace(TIGHT, theta=theta))
+    eng.step(1)
+    assert sc.y[0] - 0.1 - 2 * R == pytest.approx(0.0, abs=1e-12 * R)  # closed exactly
+    if theta == 1.0:  # (θ = ½ leaves its documented overlap (1 − θ) Δt |u_n| at the next step)
+        diag = eng.step(2)
+        assert diag[:, 4].max() < 1e-12 * R  # largest overlap
+        assert abs(sc.vy[0]) < 1e-9 * abs(v)  # stopped by the glued disk
+
+
 @pytest.mark.parametrize("e", [0.0, 0.3, 0.8, 1.0])
 @pytest.mark.parametrize("ratio", [1.0, 0.6])
 def test_binary_collision_restitution(e, ratio):

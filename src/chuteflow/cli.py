@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 import tempfile
 import time
@@ -134,13 +135,18 @@ def cmd_simulate(args) -> int:
     if not os.path.exists(args.packing):
         raise ConfigError(f"invalid parameter '--packing': {args.packing} does not exist")
     _check_writable(args.out)
+    # Ctrl-C (SIGINT) asks the run to stop at its next chunk boundary, never inside a write
+    interrupted = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: interrupted.append(signum))
     try:
         summary = simulate(args.packing, run_cfg, args.out, expect_geometry=expect,
                            progress=not args.quiet, resume=not args.no_resume,
-                           start_from=args.start_from)
+                           start_from=args.start_from, stop_requested=lambda: bool(interrupted))
     except ValueError as exc:  # a packing of another geometry, a start_from run of another one
         raise ConfigError(str(exc)) from exc
-    except KeyboardInterrupt:
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if summary is None:  # stopped by Ctrl-C (a run that completed meanwhile is reported)
         step = _checkpoint_step(args.out)
         where = (f"the last checkpoint is at step {step}" if step is not None
                  else "no checkpoint was written yet")

@@ -214,10 +214,12 @@ class SolverConfig:
                     at the end of the step is ≥ 0; "next_prediction", u_n⁺ ≥ −g_m/Δt, LMGC90's
                     (docs/contact-law.md, D3), so that the next step's predicted gap is ≥ 0. The
                     two coincide at θ = 1
-    method          the contact solver: "nlgs" (nonlinear Gauss–Seidel, the reference) or "nncg"
-                    (the nonsmooth nonlinear conjugate gradient of Silcowitz, Niebe & Erleben
-                    2010 over symmetric Gauss–Seidel sweeps); both stop on the same test (tol,
-                    overlap_tol_d), see engine.solver
+    method          the contact solver: "nncg" (default; the nonsmooth nonlinear conjugate
+                    gradient of Silcowitz, Niebe & Erleben 2010 over symmetric Gauss–Seidel
+                    sweeps) or "nlgs" (nonlinear Gauss–Seidel, LMGC90's, the reference); both
+                    stop on the same test (tol, overlap_tol_d), see engine.solver. At the same
+                    tol, nncg stops closer to the converged solution in 2–3× fewer sweeps
+                    (benchmarks/step_accuracy.py, README "Speed")
     """
 
     theta: float = 1.0
@@ -230,7 +232,7 @@ class SolverConfig:
     verlet_skin_d: float = 0.5
     sweep_order: str = "top_down"
     threads: int = 1
-    method: str = "nlgs"
+    method: str = "nncg"
     open_contact_bound: str = "end_of_step"
 
     def validate(self) -> None:

@@ -105,7 +105,10 @@ def make_packing(geom: GeometryConfig, progress: bool = False) -> Packing:
                   geom.n_free, box_length, rho=geom.rho)
     engine = ContactDynamics(
         scene, (0.0, -geom.g * geom.deposit_gravity_factor), geom.deposit_dt,
-        ContactLawConfig(), SolverConfig(tol=geom.deposit_solver_tol), d_ref=geom.d_mean,
+        # the deposition keeps the reference solver, so that a geometry (and its hash) names
+        # one packing whatever the run's solver
+        ContactLawConfig(), SolverConfig(tol=geom.deposit_solver_tol, method="nlgs"),
+        d_ref=geom.d_mean,
         g_abs=geom.g)
     v_rest = geom.deposit_rest_velocity_star * math.sqrt(geom.g * geom.d_mean)
     chunk = 100

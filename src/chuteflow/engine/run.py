@@ -221,11 +221,14 @@ class Simulation:
         self.engine.set_state(state)
 
     # ---------------------------------------------------------------- main loop
-    def run(self, progress: bool = False, resume: bool = True, stop_after_steps=None) -> RunSummary:
+    def run(self, progress: bool = False, resume: bool = True, stop_after_steps=None,
+            stop_requested=None) -> RunSummary | None:
         """Integrate ``cfg.n_steps`` steps (or until the regime is certain).
 
-        ``stop_after_steps`` (tests only): return after that many steps, leaving the
-        checkpoint and segments in place as a killed run would.
+        ``stop_after_steps`` (tests only): return None after that many steps, leaving the
+        checkpoint and segments in place as a killed run would. ``stop_requested``: a callable
+        polled between chunks of ``record_every`` steps; when it returns True the run returns
+        None at once, leaving its last checkpoint in place (a Ctrl-C in the CLI).
         """
         cfg = self.cfg
         try:
@@ -273,7 +276,8 @@ class Simulation:
             if early is not None:
                 stop_reason = early[1]
                 break
-            if stop_after_steps is not None and steps_this_call >= stop_after_steps:
+            if ((stop_after_steps is not None and steps_this_call >= stop_after_steps)
+                    or (stop_requested is not None and stop_requested())):
                 if bar is not None:
                     bar.close()
                 return None
@@ -366,8 +370,10 @@ class Simulation:
 
 
 def simulate(packing_path, cfg: RunConfig, out_path, expect_geometry=None, progress=False,
-             resume=True, start_from=None) -> RunSummary:
-    """Run ``cfg`` on a packing and write ``out_path`` (see :class:`Simulation`)."""
+             resume=True, start_from=None, stop_requested=None) -> RunSummary | None:
+    """Run ``cfg`` on a packing and write ``out_path`` (see :class:`Simulation`); None when
+    ``stop_requested`` stopped it."""
     return Simulation(packing_path, cfg, out_path, expect_geometry,
-                      start_from=start_from).run(progress=progress, resume=resume)
+                      start_from=start_from).run(progress=progress, resume=resume,
+                                                 stop_requested=stop_requested)
 

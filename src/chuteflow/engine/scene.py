@@ -117,6 +117,7 @@ class ContactDynamics:
         self._nb_j = np.zeros(0, dtype=np.int64)
         self._ref_x = np.zeros(0)
         self._ref_y = np.zeros(0)
+        self._nb_extra = 0.0  # reach (m) of the neighbour list (built on the first step)
         self.n_rebuilds = 0
         self._mass = scene.mass
         self._inv_mass = scene.inv_mass
@@ -139,11 +140,11 @@ class ContactDynamics:
             SWEEP_ORDERS.index(v.sweep_order), SOLVER_METHODS.index(v.method),
             c.adhesion_onset == "wet_thickness", v.open_contact_bound == "next_prediction",
             self.contacts.key, self.contacts.pn, self.contacts.pt, self.contacts.bonded,
-            self._nb_i, self._nb_j, self._ref_x, self._ref_y,
+            self._nb_i, self._nb_j, self._ref_x, self._ref_y, self._nb_extra,
             diag, 0,
         )
         (key, pn, pt, bonded, nx, ny, gap,
-         self._nb_i, self._nb_j, self._ref_x, self._ref_y, nreb) = out
+         self._nb_i, self._nb_j, self._ref_x, self._ref_y, self._nb_extra, nreb) = out
         self.contacts = ContactState(key, pn, pt, bonded, nx, ny, gap)
         self.n_rebuilds += nreb
         return diag

@@ -115,12 +115,14 @@ N_F = 16  # 128 bytes a contact (two cache lines); column 15 is padding
 
 
 @njit(cache=True)
-def _sweep(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, forward):
+def _sweep(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, forward,
+           accumulate=False):
     """One Gauss–Seidel sweep over the contacts packed in sweep order (module docstring).
 
     vel: (N, 3) velocities (vx, vy, ω), updated in place; s_i, s_j: (nc,) grain indices; s_f:
     (nc, N_F) per-contact data (columns F_*); s_p: (nc, 2) impulses (P_n, P_t) (N·s/m), updated
-    in place; dp: (nc, 2) receives each contact's impulse change in this sweep.
+    in place; dp: (nc, 2) receives each contact's impulse change in this sweep (added to it
+    when ``accumulate``).
     Returns (Σ|W ΔP|², Σ|W P|², max |W ΔP|², max violation (m/s)), velocities in m/s.
     """
     nc = s_i.shape[0]
@@ -140,8 +142,7 @@ def _sweep(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, forwar
         un = dvx * nxc + dvy * nyc
         ut = -dvx * nyc + dvy * nxc - (f[F_RI] * vel[i, 2] + f[F_RJ] * vel[j, 2])
         viol = f[F_BN] - un
-        if viol > max_viol:
-            max_viol = viol
+        max_viol = max(max_viol, viol)
         a_imp = f[F_A]
         pn_old = s_p[c, 0]
         pt_old = s_p[c, 1]
@@ -162,25 +163,28 @@ def _sweep(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, forwar
         pt_new = min(max(pt_new, -s), s)
         dpn = pn_new - pn_old
         dpt = pt_new - pt_old
-        dp[c, 0] = dpn
-        dp[c, 1] = dpt
-        if dpn != 0.0 or dpt != 0.0:
-            px = dpn * nxc - dpt * nyc
-            py = dpn * nyc + dpt * nxc
-            vel[i, 0] += f[F_MI] * px
-            vel[i, 1] += f[F_MI] * py
-            vel[i, 2] -= f[F_KI] * dpt
-            vel[j, 0] -= f[F_MJ] * px
-            vel[j, 1] -= f[F_MJ] * py
-            vel[j, 2] -= f[F_KJ] * dpt
-            s_p[c, 0] = pn_new
-            s_p[c, 1] = pt_new
+        if accumulate:
+            dp[c, 0] += dpn
+            dp[c, 1] += dpt
+        else:
+            dp[c, 0] = dpn
+            dp[c, 1] = dpt
+        # no branch on a zero change: updating anyway is cheaper than a mispredicted branch
+        px = dpn * nxc - dpt * nyc
+        py = dpn * nyc + dpt * nxc
+        vel[i, 0] += f[F_MI] * px
+        vel[i, 1] += f[F_MI] * py
+        vel[i, 2] -= f[F_KI] * dpt
+        vel[j, 0] -= f[F_MJ] * px
+        vel[j, 1] -= f[F_MJ] * py
+        vel[j, 2] -= f[F_KJ] * dpt
+        s_p[c, 0] = pn_new
+        s_p[c, 1] = pt_new
         dvn = f[F_WNN] * dpn
         dvt = f[F_WTT] * dpt
         dv2 = dvn * dvn + dvt * dvt
         sum_dv2 += dv2
-        if dv2 > max_dv:
-            max_dv = dv2
+        max_dv = max(max_dv, dv2)
         wrn = f[F_WNN] * pn_new
         wrt = f[F_WTT] * pt_new
         sum_wr2 += wrn * wrn + wrt * wrt
@@ -244,16 +248,16 @@ def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_i
     dp = np.zeros((nc, 2))
     nncg = method == 1
     dir_p = np.zeros((nc, 2)) if nncg else np.zeros((0, 2))
-    half = np.zeros((nc, 2)) if nncg else np.zeros((0, 2))
     prev_dv2 = 0.0
     while it < max_iterations and nc > 0:
         sum_dv2, sum_wr2, max_dv, max_viol = _sweep(
             vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, nncg or it % 2 == 0)
         it += 1
         if nncg and it < max_iterations:
-            half[:, :] = dp
+            # dp becomes Δ_k, the change over both sweeps; the stopping test and β use the
+            # backward sweep's own change
             sum_dv2, sum_wr2, max_dv, max_viol = _sweep(
-                vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, False)
+                vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, False, True)
             it += 1
         if sum_wr2 > 0.0:
             quad = math.sqrt(sum_dv2 / sum_wr2)
@@ -271,7 +275,6 @@ def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_i
             prev_dv2 = sum_dv2
             if beta > 1.0:
                 beta = 0.0
-            dp += half   # Δ_k, the change over both sweeps (at the cap: only one, then stop)
             _momentum(vel, s_i, s_j, s_f, s_p, dp, dir_p, beta)
     return it, quad, residual, max_viol
 
@@ -287,14 +290,15 @@ def advance(
     method,                              # index into config.SOLVER_METHODS: 0 nlgs, 1 nncg
     wet_onset, next_prediction_bound,    # contact.adhesion_onset, solver.open_contact_bound
     c_key, c_pn, c_pt, c_bond,           # persistent contact state, sorted by key
-    nb_i, nb_j, ref_x, ref_y,            # Verlet list and the positions it was built at
+    nb_i, nb_j, ref_x, ref_y, nb_extra,  # Verlet list, the positions it was built at, its reach
     diag, diag_row,                      # (rows, N_DIAG) float64 output, first row to fill
 ):
     """Advance the scene by ``n_steps`` steps of ``dt`` (s). See the module docstring.
 
     Modifies x, y, angle, vx, vy, omega in place and writes one diagnostics row per step.
     Returns the new contact state and neighbour list:
-    (c_key, c_pn, c_pt, c_bond, c_nx, c_ny, c_gap, nb_i, nb_j, ref_x, ref_y, n_rebuilds).
+    (c_key, c_pn, c_pt, c_bond, c_nx, c_ny, c_gap, nb_i, nb_j, ref_x, ref_y, nb_extra,
+    n_rebuilds); nb_extra (m) is the reach the neighbour list was built with.
     c_pn, c_pt are impulses (N·s/m) of the last step; c_gap the gap (m) at its start.
     ``rupture_factor`` gives ℓ_r = rupture_factor · (r_i + r_j).
     """
@@ -309,19 +313,23 @@ def advance(
     n_rebuilds = 0
     for step in range(n_steps):
         # ---- neighbour list (Verlet, rebuilt when a grain may have moved half the skin) ----
-        need = nb_i.shape[0] == 0 and n > 1
-        if not need:
-            dmax = 0.0
-            for a in range(n_free):
+        # A pair is a contact of the step when its predicted gap is below alert + Δt |v_i − v_j|
+        # (so that a fast pair closing within the step is never missed). The list, built with
+        # the reach nb_extra, holds every such pair while 2 max_a(|q_a − q_a,ref| + (1 − θ) Δt
+        # |v_a|) + 2 Δt max_a |v_a| ≤ nb_extra − alert; it is rebuilt when that fails.
+        vmax = 0.0
+        dmax = 0.0
+        for a in range(n_free):
+            sp = math.sqrt(vx[a] * vx[a] + vy[a] * vy[a])
+            vmax = max(vmax, sp)
+            if nb_i.shape[0] > 0:
                 ddx = minimum_image(x[a] - ref_x[a], box_length)
                 ddy = y[a] - ref_y[a]
-                sp = math.sqrt(vx[a] * vx[a] + vy[a] * vy[a])
-                dd = math.sqrt(ddx * ddx + ddy * ddy) + (1.0 - theta) * dt * sp
-                if dd > dmax:
-                    dmax = dd
-            need = 2.0 * dmax > skin
+                dmax = max(dmax, math.sqrt(ddx * ddx + ddy * ddy) + (1.0 - theta) * dt * sp)
+        need = (nb_i.shape[0] == 0 and n > 1) or 2.0 * dmax + 2.0 * dt * vmax > nb_extra - alert
         if need:
-            nb_i, nb_j = build_neighbor_list(x, y, radius, n_free, box_length, alert + skin)
+            nb_extra = alert + skin + 2.0 * (2.0 - theta) * dt * vmax
+            nb_i, nb_j = build_neighbor_list(x, y, radius, n_free, box_length, nb_extra)
             ref_x = x.copy()
             ref_y = y.copy()
             n_rebuilds += 1
@@ -344,7 +352,8 @@ def advance(
             dym = dyn + h1 * (vy[i] - vy[j])
             dm = math.sqrt(dxm * dxm + dym * dym)
             gm = dm - radius[i] - radius[j]
-            if gm < alert or gn < alert:
+            reach = alert + dt * math.sqrt((vx[i] - vx[j]) ** 2 + (vy[i] - vy[j]) ** 2)
+            if gm < reach or gn < alert:
                 sel[nc] = p
                 gm_all[nc] = gm
                 gn_all[nc] = gn
@@ -536,4 +545,5 @@ def advance(
         c_nx = cnx
         c_ny = cny
         c_gap = cgap
-    return c_key, c_pn, c_pt, c_bond, c_nx, c_ny, c_gap, nb_i, nb_j, ref_x, ref_y, n_rebuilds
+    return (c_key, c_pn, c_pt, c_bond, c_nx, c_ny, c_gap, nb_i, nb_j, ref_x, ref_y, nb_extra,
+            n_rebuilds)
