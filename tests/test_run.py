@@ -314,3 +314,19 @@ def test_start_from_refuses_a_run_of_another_packing(reference_run, tmp_path):
     with pytest.raises(ValueError, match="does not exist"):
         Simulation(other, run_from_dict(RUN), out, start_from=tmp_path / "missing.h5")
     assert not out.exists() and not (tmp_path / "r.h5.parts").exists()
+
+
+@pytest.mark.parametrize("theta,bog,e,key", [
+    (26.0, 10.0, 0.0, "theta_deg"),
+    (24.0, 7.5, 0.0, "bog"),
+    (24.0, 10.0, 0.5, "e_n"),
+])
+def test_a_run_file_in_another_runs_slot_is_refused(reference_run, theta, bog, e, key):
+    """The analysis checks the file against the run it stands for (issue 12, item 3): the
+    reference run is θ = 24°, Bo_g = 10, e = 0."""
+    from chuteflow.analysis import check_run_identity
+
+    path, _ = reference_run
+    assert float(check_run_identity(path, 24.0, 10.0, 0.0)["theta_deg"]) == 24.0
+    with pytest.raises(ValueError, match=f"has {key} = "):
+        check_run_identity(path, theta, bog, e)

@@ -14,7 +14,8 @@ import h5py  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from chuteflow.analysis import Frames, RunAnalysis, write_run_tables  # noqa: E402
+from chuteflow.analysis import (Frames, RunAnalysis, check_run_identity,  # noqa: E402
+                                write_run_tables)
 from chuteflow.analysis.surface import surface_grains  # noqa: E402
 
 sm = snakemake  # noqa: F821
@@ -25,8 +26,9 @@ regimes = settings.pop("regimes", ["steady"])
 cutoffs = [float(c) for c in settings.pop("cutoffs", [0.01, 0.007, 0.005])]
 path = sm.input.run
 
+# the file must be the run it stands for (θ, Bo_g, e), before anything is written
+a = check_run_identity(path, meta["theta_deg"], meta["bog"], meta["e"])
 with h5py.File(path, "r") as f:
-    a = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
     time_s = f["frames/time"][()]
     vx = f["frames/vx"][()]
 H, g, d = float(a["height"]), float(a["g"]), float(a["d_mean"])

@@ -15,13 +15,14 @@ grain mass m = ρ π d²/4, times / √(H/g). See each module for its convention
 """
 from .bootstrap import bootstrap_error, integrated_autocorr_time
 from .contacts import Coordination
-from .frames import Frames, Units
+from .frames import Frames, Units, check_run_identity
 from .plug import BottomSlip, PlugAnalysis
 from .profiles import LayerProfiles
 from .run import RunAnalysis
 from .surface import SurfaceRoughness
 from .tables import read_table, write_run_tables
 
-__all__ = ["Frames", "Units", "LayerProfiles", "PlugAnalysis", "BottomSlip",
+__all__ = ["Frames", "Units", "check_run_identity", "LayerProfiles", "PlugAnalysis",
+           "BottomSlip",
            "SurfaceRoughness", "Coordination", "RunAnalysis", "write_run_tables", "read_table",
            "bootstrap_error", "integrated_autocorr_time"]

@@ -41,7 +41,32 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Frames", "Units", "file_sha256"]
+__all__ = ["Frames", "Units", "file_sha256", "check_run_identity"]
+
+
+def check_run_identity(path, theta_deg: float, bog: float, e: float | None = None,
+                       rel: float = 1e-9) -> dict:
+    """Refuse a run file that is not the run it stands for (a file copied into another run's
+    slot): its attributes ``theta_deg`` (deg), ``bog`` and, when given, ``e_n`` must match.
+
+    Returns the file's attributes (str values decoded). Raises ValueError naming the file, the
+    attribute, the file's value and the expected one.
+    """
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
+    expected = {"theta_deg": theta_deg, "bog": bog}
+    if e is not None:
+        expected["e_n"] = e
+    for key, want in expected.items():
+        if key not in attrs:
+            raise ValueError(f"{path}: the run file has no attribute '{key}'")
+        have = float(attrs[key])
+        if not math.isclose(have, float(want), rel_tol=rel, abs_tol=rel):
+            raise ValueError(f"{path}: this run file has {key} = {have:g}, but the run it "
+                             f"stands for has {key} = {float(want):g} (a file of another run?)")
+    return attrs
 
 
 def file_sha256(path, chunk=1 << 22) -> str:
