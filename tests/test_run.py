@@ -330,3 +330,95 @@ def test_a_run_file_in_another_runs_slot_is_refused(reference_run, theta, bog, e
     assert float(check_run_identity(path, 24.0, 10.0, 0.0)["theta_deg"]) == 24.0
     with pytest.raises(ValueError, match=f"has {key} = "):
         check_run_identity(path, theta, bog, e)
+
+
+# ---------------------------------------------------------------- ownership and resume (issue 12)
+def test_a_live_owner_locks_the_output_and_a_dead_one_is_taken_over(tiny_packing_file, tmp_path):
+    out = tmp_path / "run.h5"
+    lock = tmp_path / "run.h5.lock"
+    import socket
+    lock.write_text(f"{os.getpid()} {socket.gethostname()}\n")  # this process: alive
+    with pytest.raises(ValueError, match="being written by another run"):
+        Simulation(tiny_packing_file, run_from_dict(dict(RUN, n_steps=100)), out).run()
+    assert not out.exists() and lock.exists()
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    lock.write_text(f"{dead.pid} {socket.gethostname()}\n")  # a finished process: gone
+    s = Simulation(tiny_packing_file, run_from_dict(dict(RUN, n_steps=100)), out).run()
+    assert s.steps_done == 100 and out.exists() and not lock.exists()
+
+
+def test_two_cli_runs_on_one_output_the_second_is_refused(tiny_packing_file, tmp_path):
+    out = tmp_path / "tw.h5"
+    base = [sys.executable, "-m", "chuteflow.cli", "simulate", "--packing",
+            str(tiny_packing_file), "--out", str(out), "--bog", "2.5", "--n-steps", "20000",
+            "--record-every", "100", "--checkpoint-every", "500", "--quiet"]
+    first = subprocess.Popen(base + ["--theta", "24"])
+    try:
+        t0 = time.time()
+        while not (tmp_path / "tw.h5.lock").exists() and time.time() - t0 < 120:
+            time.sleep(0.01)
+        res = subprocess.run(base + ["--theta", "22"], capture_output=True, text=True)
+        assert res.returncode == 2 and "being written by another run" in res.stderr
+    finally:
+        first.kill()
+        first.wait()
+
+
+def test_a_longer_run_resumes_the_checkpoint_of_a_shorter_one(reference_run, tiny_packing_file,
+                                                              tmp_path):
+    """Interrupted at 300 of 600 steps, the same run asked for 800 steps and another
+    checkpoint interval goes on from step 300, and ends as an uninterrupted 800-step run."""
+    ref = tmp_path / "ref800.h5"
+    simulate(tiny_packing_file, run_from_dict(dict(RUN, n_steps=800)), ref)
+    out = tmp_path / "run.h5"
+    assert Simulation(tiny_packing_file, run_from_dict(RUN), out).run(
+        stop_after_steps=300) is None
+    longer = Simulation(tiny_packing_file,
+                        run_from_dict(dict(RUN, n_steps=800, checkpoint_every=100)), out)
+    longer.run()
+    assert longer.resumed_from_step == 200  # the last checkpoint of the short run
+    a, b = _read_all(ref), _read_all(out)
+    for k, v in a.items():
+        if k != "attrs":
+            np.testing.assert_array_equal(b[k], v, err_msg=k)
+
+
+def test_a_checkpoint_of_another_configuration_is_refused_or_discarded(tiny_packing_file,
+                                                                       tmp_path):
+    out = tmp_path / "run.h5"
+    Simulation(tiny_packing_file, run_from_dict(RUN), out).run(stop_after_steps=200)
+    other = run_from_dict(dict(RUN, theta_deg=22.0))
+    with pytest.raises(ValueError, match="another configuration"):
+        Simulation(tiny_packing_file, other, out).run()
+    assert (tmp_path / "run.h5.parts" / "checkpoint.h5").exists()  # kept
+    s = Simulation(tiny_packing_file, other, out).run(foreign_checkpoint="discard")
+    assert s.steps_done == 600
+    with h5py.File(out) as f:
+        assert f.attrs["theta_deg"] == 22.0
+        assert json.loads(f.attrs["config_json"])["run"]["theta_deg"] == 22.0
+
+
+def test_a_run_killed_while_assembling_an_early_stop_ends_where_it_would_have(
+        tiny_packing_file, tmp_path, monkeypatch):
+    cfg = run_from_dict(dict(theta_deg=5.0, n_steps=200000, record_every=100,
+                             checkpoint_every=10000,
+                             regime={"window_star": 2.0, "min_time_star": 4.0}))
+    ref = simulate(tiny_packing_file, cfg, tmp_path / "ref.h5")
+    assert ref.stopped_early
+    out = tmp_path / "run.h5"
+
+    def killed(self, *args, **kwargs):
+        raise KeyboardInterrupt("killed during the assembly")
+
+    with monkeypatch.context() as m:
+        m.setattr(Simulation, "_assemble", killed)
+        with pytest.raises(KeyboardInterrupt):
+            simulate(tiny_packing_file, cfg, out)
+    assert not out.exists()
+    s = simulate(tiny_packing_file, cfg, out)
+    assert s.steps_done == ref.steps_done and s.stopped_early
+    a, b = _read_all(tmp_path / "ref.h5"), _read_all(out)
+    for k, v in a.items():
+        if k != "attrs":
+            np.testing.assert_array_equal(b[k], v, err_msg=k)

@@ -17,6 +17,7 @@ cfg["solver"] = dict(cfg["solver"], threads=int(sm.threads))
 run_cfg = run_from_dict(cfg)
 geom = geometry_from_dict(sm.params.geometry)
 start = list(sm.input.start)
+# a checkpoint left by an earlier configuration of this run id is discarded, with a line here
 summary = simulate(sm.input.packing, run_cfg, sm.output[0], expect_geometry=geom,
-                   start_from=start[0] if start else None)
+                   start_from=start[0] if start else None, foreign_checkpoint="discard")
 print(summary.line())

@@ -18,6 +18,8 @@ import json
 import math
 import os
 import shutil
+import socket
+import sys
 import time
 from dataclasses import dataclass
 
@@ -81,6 +83,17 @@ def _full_config(cfg: RunConfig, packing: Packing, start: dict | None = None) ->
     return out
 
 
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` exists on this host."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
 def read_start_state(run_path, packing: Packing) -> tuple[dict, dict]:
     """The last recorded frame of the run file ``run_path``, as the initial state of a new run.
 
@@ -139,6 +152,13 @@ class Simulation:
         hashed = json.loads(json.dumps(self.full_config))
         hashed["run"]["solver"].pop("threads", None)
         self.hash = config_hash(hashed)
+        # the trajectory's hash: neither the run's length nor the checkpoint interval changes
+        # the steps it is made of, so a checkpoint of the same trajectory can be resumed by a
+        # longer run, or one that checkpoints at another interval
+        hashed["run"].pop("n_steps", None)
+        hashed["run"].pop("checkpoint_every", None)
+        self.trajectory_hash = config_hash(hashed)
+        self.lock_path = self.out_path + ".lock"
         geom = self.packing.geometry
         th = math.radians(cfg.theta_deg)
         self.g = geom.g
@@ -181,25 +201,55 @@ class Simulation:
                                 else np.zeros((0, len(DIAGNOSTICS))))
         _commit(path)
 
-    def _write_checkpoint(self, step: int, n_segments: int):
+    def _write_checkpoint(self, step: int, n_segments: int, early=None):
         path = os.path.join(self.parts, "checkpoint.h5")
         with _atomic_h5(path) as f:
             f.attrs["config_hash"] = self.hash
+            f.attrs["trajectory_hash"] = self.trajectory_hash
             f.attrs["step"] = step
             f.attrs["n_segments"] = n_segments
+            # an early stop is part of the state: a run killed while it assembles its file
+            # resumes straight into the assembly, ending where the uninterrupted run ends
+            f.attrs["early_regime"] = "" if early is None else early[0]
+            f.attrs["early_reason"] = "" if early is None else early[1]
             for k, v in self.engine.get_state().items():
                 f[k] = v
         _commit(path)
 
-    def _try_resume(self):
+    def _try_resume(self, foreign: str):
+        """(step, n_segments, early) of the checkpoint in ``<out>.parts`` if this run can go
+        on from it, else None. A checkpoint of another trajectory (another configuration), or
+        one this run cannot extend, is refused (``foreign="refuse"``, a ValueError naming it
+        and what to do) or discarded with a message (``"discard"``)."""
         path = os.path.join(self.parts, "checkpoint.h5")
         if not os.path.exists(path):
             return None
         with h5py.File(path, "r") as f:
-            if f.attrs["config_hash"] != self.hash:
+            a = f.attrs
+            same = a["config_hash"] == self.hash
+            step, nseg = int(a["step"]), int(a["n_segments"])
+            early = (str(a["early_regime"]), str(a["early_reason"])) if a.get(
+                "early_regime", "") else None
+            why = None
+            if not same:
+                if a.get("trajectory_hash", "") != self.trajectory_hash:
+                    why = "it is a checkpoint of another configuration"
+                elif early is not None:
+                    why = f"that run stopped early at step {step}"
+                elif step > self.cfg.n_steps:
+                    why = f"it is at step {step}, beyond this run's n_steps {self.cfg.n_steps}"
+                elif step % self.cfg.record_every != 0:
+                    why = (f"its last frame (step {step}) is not on this run's record_every "
+                           f"{self.cfg.record_every} grid")
+            if why is not None:
+                msg = (f"{self.parts}: cannot resume from its checkpoint ({why}); "
+                       f"delete {self.parts} or run without resuming to start afresh")
+                if foreign == "refuse":
+                    raise ValueError(msg)
+                print(f"discarding the checkpoint in {self.parts} ({why}); starting afresh",
+                      file=sys.stderr)
                 return None
             state = {k: f[k][()] for k in f.keys()}
-            step, nseg = int(f.attrs["step"]), int(f.attrs["n_segments"])
         for k in range(nseg):
             if not os.path.exists(os.path.join(self.parts, f"segment_{k:05d}.h5")):
                 return None
@@ -209,7 +259,7 @@ class Simulation:
                 vx = f["frames/vx"][()]
                 self._t_rec.extend(f["frames/time"][()].tolist())
                 self._mean_v.extend(vx.mean(axis=1).tolist() if vx.size else [0.0] * len(vx))
-        return step, nseg
+        return step, nseg, early
 
     def _apply_start(self):
         state = self.engine.get_state()
@@ -222,9 +272,57 @@ class Simulation:
 
     # ---------------------------------------------------------------- main loop
     def run(self, progress: bool = False, resume: bool = True, stop_after_steps=None,
-            stop_requested=None) -> RunSummary | None:
+            stop_requested=None, foreign_checkpoint: str = "refuse") -> RunSummary | None:
+        """See :meth:`_run`. The run owns ``<out>.lock`` (its pid and host) while it runs: a
+        second run on the same output is refused while the owner lives (a ValueError naming
+        it), and takes the lock over when the owner is gone (a killed run)."""
+        self._acquire_lock()
+        try:
+            return self._run(progress, resume, stop_after_steps, stop_requested,
+                             foreign_checkpoint)
+        finally:
+            self._release_lock()
+
+    def _acquire_lock(self):
+        me = f"{os.getpid()} {socket.gethostname()}"
+        for _ in range(2):
+            try:
+                fd = os.open(self.lock_path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+            except FileExistsError:
+                try:
+                    with open(self.lock_path) as f:
+                        pid_s, _, host = f.read().strip().partition(" ")
+                    pid = int(pid_s)
+                except (OSError, ValueError):
+                    pid, host = -1, ""
+                if host == socket.gethostname() and pid > 0 and _alive(pid):
+                    raise ValueError(f"{self.out_path} is being written by another run "
+                                     f"(pid {pid}, lock {self.lock_path}); refused")
+                if host and host != socket.gethostname():
+                    raise ValueError(f"{self.out_path} is locked by a run on host {host} "
+                                     f"(pid {pid}); delete {self.lock_path} if it is gone")
+                os.remove(self.lock_path)  # the owner is gone: take the lock over
+                continue
+            with os.fdopen(fd, "w") as f:
+                f.write(me + "\n")
+            return
+        raise ValueError(f"could not take the lock {self.lock_path}")
+
+    def _release_lock(self):
+        try:
+            os.remove(self.lock_path)
+        except FileNotFoundError:
+            pass
+
+    def _run(self, progress, resume, stop_after_steps, stop_requested,
+             foreign_checkpoint) -> RunSummary | None:
         """Integrate ``cfg.n_steps`` steps (or until the regime is certain).
 
+        ``foreign_checkpoint``: what to do with a checkpoint in ``<out>.parts`` that this run
+        cannot go on from (another configuration; see :meth:`_try_resume`): "refuse" (a
+        ValueError) or "discard" (start afresh, with a line on stderr). A checkpoint of the
+        same trajectory is resumed even when n_steps grew or checkpoint_every changed; after
+        the run, ``resumed_from_step`` says where it started.
         ``stop_after_steps`` (tests only): return None after that many steps, leaving the
         checkpoint and segments in place as a killed run would. ``stop_requested``: a callable
         polled between chunks of ``record_every`` steps; when it returns True the run returns
@@ -239,7 +337,8 @@ class Simulation:
         t0 = time.time()
         self._t_rec, self._mean_v = [], []
         self._new_buffers()
-        resumed = self._try_resume() if resume else None
+        resumed = self._try_resume(foreign_checkpoint) if resume else None
+        early = None
         if resumed is None:
             shutil.rmtree(self.parts, ignore_errors=True)
             os.makedirs(self.parts)
@@ -248,15 +347,16 @@ class Simulation:
                 self._apply_start()
             self._record(0)
         else:
-            step, nseg = resumed
-        stop_reason, early = "completed n_steps", None
+            step, nseg, early = resumed
+        self.resumed_from_step = step  # 0 for a fresh start
+        stop_reason = "completed n_steps" if early is None else early[1]
         bar = None
         if progress:
             from tqdm import tqdm
             bar = tqdm(total=cfg.n_steps, initial=step, unit="step", mininterval=2.0,
                        desc=os.path.basename(self.out_path))
         steps_this_call = 0
-        while step < cfg.n_steps:
+        while step < cfg.n_steps and early is None:
             n = min(cfg.record_every - step % cfg.record_every, cfg.n_steps - step)
             self._diag.append(self.engine.step(n))
             step += n
@@ -272,7 +372,7 @@ class Simulation:
                 self._write_segment(nseg)
                 nseg += 1
                 self._new_buffers()
-                self._write_checkpoint(step, nseg)
+                self._write_checkpoint(step, nseg, early)
             if early is not None:
                 stop_reason = early[1]
                 break
@@ -370,10 +470,12 @@ class Simulation:
 
 
 def simulate(packing_path, cfg: RunConfig, out_path, expect_geometry=None, progress=False,
-             resume=True, start_from=None, stop_requested=None) -> RunSummary | None:
+             resume=True, start_from=None, stop_requested=None,
+             foreign_checkpoint="refuse") -> RunSummary | None:
     """Run ``cfg`` on a packing and write ``out_path`` (see :class:`Simulation`); None when
     ``stop_requested`` stopped it."""
     return Simulation(packing_path, cfg, out_path, expect_geometry,
                       start_from=start_from).run(progress=progress, resume=resume,
-                                                 stop_requested=stop_requested)
+                                                 stop_requested=stop_requested,
+                                                 foreign_checkpoint=foreign_checkpoint)
 
