@@ -422,3 +422,32 @@ def test_a_run_killed_while_assembling_an_early_stop_ends_where_it_would_have(
     for k, v in a.items():
         if k != "attrs":
             np.testing.assert_array_equal(b[k], v, err_msg=k)
+
+
+def test_missing_or_corrupt_data_is_refused_by_name(reference_run, tmp_path):
+    """issue 12, item 4: a run file without its contacts, or with a corrupted chunk of
+    frames/time (every dataset has a Fletcher32 checksum), is refused naming the file and
+    what is wrong; the intact file reads."""
+    import shutil
+
+    from chuteflow.analysis import Frames
+
+    src, _ = reference_run
+    Frames.from_h5(src)
+    no_contacts = tmp_path / "no_contacts.h5"
+    shutil.copy(src, no_contacts)
+    with h5py.File(no_contacts, "a") as f:
+        del f["contacts"]
+    with pytest.raises(ValueError, match="'contacts/offset' is missing"):
+        Frames.from_h5(no_contacts)
+    corrupt = tmp_path / "corrupt.h5"
+    shutil.copy(src, corrupt)
+    with h5py.File(corrupt, "r") as f:
+        ds = f["frames/time"]
+        assert ds.fletcher32
+        info = ds.id.get_chunk_info(0)
+    with open(corrupt, "r+b") as fh:  # zero part of the stored chunk
+        fh.seek(info.byte_offset + info.size // 2)
+        fh.write(b"\0" * max(1, info.size // 4))
+    with pytest.raises(ValueError, match=r"corrupt\.h5: cannot read the run file"):
+        Frames.from_h5(corrupt)

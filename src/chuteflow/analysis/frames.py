@@ -44,6 +44,54 @@ import numpy as np
 __all__ = ["Frames", "Units", "file_sha256", "check_run_identity"]
 
 
+_FRAME_DATASETS = ("x", "y", "vx", "vy")
+_CONTACT_DATASETS = ("i", "j", "fn", "ft", "nx", "ny", "bonded")
+_REQUIRED_ATTRS = ("n_free", "L", "g", "d_mean", "theta_deg")
+
+
+def _validate_structure(f, path, contacts: bool = True) -> None:
+    """Check an open run file against docs/run-format.md (what :class:`Frames` reads): the
+    attributes, the datasets and their shapes. A ValueError names the file, the dataset or
+    attribute, and what is wrong."""
+    fmt = f.attrs.get("format")
+    if isinstance(fmt, bytes):
+        fmt = fmt.decode()
+    if fmt is not None and fmt != "chuteflow-run":
+        raise ValueError(f"{path}: format attribute is {fmt!r}, not 'chuteflow-run'")
+    for k in _REQUIRED_ATTRS:
+        if k not in f.attrs:
+            raise ValueError(f"{path}: attribute '{k}' is missing (run format v1)")
+    n_free = int(f.attrs["n_free"])
+
+    def need(name):
+        if name not in f:
+            raise ValueError(f"{path}: dataset '{name}' is missing (run format v1)")
+        return f[name]
+
+    n_frames = need("frames/time").shape[0]
+    for k in _FRAME_DATASETS:
+        shape = need(f"frames/{k}").shape
+        if shape != (n_frames, n_free):
+            raise ValueError(f"{path}: dataset 'frames/{k}' has shape {shape}, expected "
+                             f"({n_frames}, {n_free}) (frames × free grains)")
+    n_grains = need("grains/radius").shape[0]
+    for k in ("fixed", "x0", "y0"):
+        if need(f"grains/{k}").shape != (n_grains,):
+            raise ValueError(f"{path}: dataset 'grains/{k}' has shape {f['grains/' + k].shape}, "
+                             f"expected ({n_grains},) like grains/radius")
+    if contacts:
+        off = need("contacts/offset")
+        if off.shape != (n_frames + 1,):
+            raise ValueError(f"{path}: dataset 'contacts/offset' has shape {off.shape}, "
+                             f"expected ({n_frames + 1},) (frames + 1)")
+        n_rows = int(off[-1]) if n_frames >= 0 and off.shape[0] else 0
+        for k in _CONTACT_DATASETS:
+            shape = need(f"contacts/{k}").shape
+            if shape != (n_rows,):
+                raise ValueError(f"{path}: dataset 'contacts/{k}' has shape {shape}, expected "
+                                 f"({n_rows},) (contacts/offset[-1])")
+
+
 def check_run_identity(path, theta_deg: float, bog: float, e: float | None = None,
                        rel: float = 1e-9) -> dict:
     """Refuse a run file that is not the run it stands for (a file copied into another run's
@@ -256,7 +304,16 @@ class Frames:
         import h5py
 
         path = Path(path)
-        with h5py.File(path, "r") as f:
+        try:
+            with h5py.File(path, "r") as f:
+                _validate_structure(f, path, contacts)
+                return cls._read(f, path, t_min, t_max, contacts)
+        except OSError as exc:  # an unreadable file, or an HDF5 checksum that fails
+            raise ValueError(f"{path}: cannot read the run file: {exc}") from exc
+
+    @classmethod
+    def _read(cls, f, path, t_min, t_max, contacts) -> "Frames":
+        if True:
             a = f.attrs
             fmt = a.get("format")
             if isinstance(fmt, bytes):
@@ -294,7 +351,7 @@ class Frames:
                 theta=math.radians(float(a["theta_deg"])), rho=float(a.get("rho", 1.0)),
                 source=str(path),
             )
-            if contacts and "contacts" in f:
+            if contacts:
                 off = f["contacts/offset"][f0:f1 + 1].astype(np.int64)
                 r0, r1 = int(off[0]), int(off[-1])
                 kw["offset"] = off - r0

@@ -42,7 +42,8 @@ UNITS = {
     "L": "m", "dt": "s", "g": "m/s^2", "rho": "kg/m^3", "d_mean": "m", "theta_deg": "deg",
     "diagnostics": DIAGNOSTIC_UNITS,
 }
-_COMPRESS = {"compression": "gzip", "compression_opts": 4, "shuffle": True}
+# every dataset of a run file carries a Fletcher32 checksum: a corrupted chunk fails to read
+_COMPRESS = {"compression": "gzip", "compression_opts": 4, "shuffle": True, "fletcher32": True}
 
 
 @dataclass
@@ -447,9 +448,11 @@ class Simulation:
             for k in FRAME_FIELDS:
                 f.create_dataset(f"frames/{k}", data=frames[k],
                                  chunks=(1, max(nf, 1)) if frames[k].size else None, **_COMPRESS)
-            f["frames/time"] = frames["time"]
-            f["frames/step"] = frames["step"].astype(np.int64)
-            f["contacts/offset"] = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+            f.create_dataset("frames/time", data=frames["time"], chunks=True, **_COMPRESS)
+            f.create_dataset("frames/step", data=frames["step"].astype(np.int64), chunks=True,
+                             **_COMPRESS)
+            f.create_dataset("contacts/offset", chunks=True, **_COMPRESS,
+                             data=np.concatenate([[0], np.cumsum(counts)]).astype(np.int64))
             for k in CONTACT_FIELDS:
                 data = contacts[k]
                 if k == "bonded":
