@@ -141,6 +141,16 @@ def test_a_block_with_start_from_continues_its_source_run(smoke):
     assert phase.loc[hot, "start"] == src and phase.loc[src, "start"] == "rest"
 
 
+def test_a_moved_result_tree_is_up_to_date(smoke, tmp_path):
+    """issue 12, item 10: the code inputs are relative paths, so a checkout with its results
+    copied elsewhere (mtimes kept, as cp -a or rsync -a do) has nothing to rerun."""
+    wd, env = smoke
+    moved = tmp_path / "elsewhere" / "wf"
+    shutil.copytree(wd, moved, symlinks=True, copy_function=shutil.copy2)
+    p = _smk(moved, "-n", "--config", "preset=smoke", env=env)
+    assert "Nothing to be done" in p.stdout + p.stderr, p.stdout
+
+
 def test_touching_a_figure_module_reruns_only_that_figure(smoke):
     wd, env = smoke
     p = _smk(wd, "-n", "--config", "preset=smoke", env=env)

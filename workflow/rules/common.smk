@@ -4,6 +4,7 @@
 # job, with a message naming the key (schema path, then chuteflow.config's own checks).
 import copy
 import math
+import os
 from pathlib import Path
 
 from snakemake.exceptions import WorkflowError
@@ -226,8 +227,10 @@ def packing_mem_mb(wildcards, attempt):
 
 
 def src_file(rel):
-    """Absolute path of a file of the repository next to the Snakefile (code inputs)."""
-    return str(Path(workflow.basedir) / rel)
+    """A file of the repository next to the Snakefile (code inputs), as a path relative to the
+    working directory: a checkout or result tree moved or copied elsewhere names the same
+    inputs, so nothing reruns for the move."""
+    return os.path.relpath(Path(workflow.basedir) / rel)
 
 
 
@@ -268,7 +271,8 @@ FIGURE_CODE = [src_file(f"src/chuteflow/figures/{m}.py") for m in ("style", "dat
 # simulations never depend on them. (Engine code is deliberately not an input of `simulate`: a
 # refactor must not silently restart a campaign of 50-hour runs. The run files record the
 # chuteflow version; rerun with `--forcerun simulate` after a change of the physics.)
-ANALYSIS_CODE = sorted(str(p) for p in (Path(workflow.basedir) / "src/chuteflow/analysis").glob("*.py"))
+ANALYSIS_CODE = sorted(src_file(p.relative_to(workflow.basedir))
+                       for p in (Path(workflow.basedir) / "src/chuteflow/analysis").glob("*.py"))
 FITS_CODE = [src_file(f"src/chuteflow/{m}.py") for m in ("fits", "model")]
 
 
