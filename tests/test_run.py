@@ -451,3 +451,33 @@ def test_missing_or_corrupt_data_is_refused_by_name(reference_run, tmp_path):
         fh.write(b"\0" * max(1, info.size // 4))
     with pytest.raises(ValueError, match=r"corrupt\.h5: cannot read the run file"):
         Frames.from_h5(corrupt)
+
+
+@pytest.fixture
+def tiny_filesystem(tmp_path):
+    """A 300 kB tmpfs (root only; skipped where mounting is not allowed)."""
+    mnt = tmp_path / "tinyfs"
+    mnt.mkdir()
+    res = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=300k", "tmpfs", str(mnt)],
+                         capture_output=True, text=True)
+    if res.returncode != 0:
+        pytest.skip(f"cannot mount a small tmpfs here: {res.stderr.strip()}")
+    try:
+        yield mnt
+    finally:
+        subprocess.run(["umount", "-l", str(mnt)], capture_output=True)
+
+
+def test_a_full_disk_is_one_line_and_leaves_no_file(tiny_packing_file, tiny_filesystem):
+    """issue 12, item 6: no space left: exit ≠ 0, one line naming the path, no traceback, no
+    crash, and no file that looks complete."""
+    out = tiny_filesystem / "run.h5"
+    res = _cli("simulate", "--packing", str(tiny_packing_file), "--out", str(out), "--theta",
+               "24", "--bog", "2", "--n-steps", "4000", "--record-every", "20",
+               "--checkpoint-every", "1000", "--quiet")
+    assert res.returncode not in (0, -11, 139)
+    lines = [line for line in res.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and "No space left on device" in lines[0]
+    assert str(tiny_filesystem) in lines[0] and "Traceback" not in res.stderr
+    assert not out.exists()
+    assert not list(tiny_filesystem.glob("**/*.tmp"))

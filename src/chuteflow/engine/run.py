@@ -14,6 +14,8 @@ the same output bit for bit as an uninterrupted run. At the end the segments are
 """
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import math
 import os
@@ -68,8 +70,29 @@ class RunSummary:
                 f"the iteration limit; {self.wall_seconds:.1f} s")
 
 
+@contextlib.contextmanager
 def _atomic_h5(path: str):
-    return h5py.File(path + ".tmp", "w")
+    """An HDF5 file built in memory and written to ``<path>.tmp`` with plain file I/O when the
+    block ends (then :func:`_commit` renames it). A full disk or any other write error is an
+    OSError naming the path, raised before anything is renamed, with the partial ``.tmp``
+    removed (HDF5's own failing writes end in a crash, not an error)."""
+    f = h5py.File(io.BytesIO(), "w")
+    try:
+        yield f
+        f.flush()
+        image = f.id.get_file_image()
+    finally:
+        f.close()
+    tmp = path + ".tmp"
+    try:
+        with open(tmp, "wb") as fh:
+            fh.write(image)
+            fh.flush()
+            os.fsync(fh.fileno())
+    except OSError as exc:
+        with contextlib.suppress(OSError):
+            os.remove(tmp)
+        raise OSError(exc.errno, f"{exc.strerror}: cannot write {path}") from None
 
 
 def _commit(path: str):
