@@ -58,6 +58,7 @@ SETTINGS = {
     "nncg_tol1.666e-04": dict(method="nncg", tol=1.666e-4),
     "nncg_tol5e-04": dict(method="nncg", tol=5e-4),
     "nncg_tol1e-03": dict(method="nncg", tol=1e-3),
+    "nncg_tol1e-05": dict(method="nncg", tol=1e-5, max_iterations=20000),
 }
 
 
@@ -147,6 +148,7 @@ def figure(err: pd.DataFrame, path: str):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
     scenes = sorted(err.scene.unique())
     fig, axes = plt.subplots(1, len(scenes), figsize=(5.5 * len(scenes), 4.2), squeeze=False)
     for ax, scene in zip(axes[0], scenes):
@@ -175,6 +177,8 @@ def figure(err: pd.DataFrame, path: str):
                        label="reference (tol 1e-6)")
         ax.axhline(1.0, color="r", lw=0.8, label="1σ")
         ax.set_xscale("log")
+        ax.xaxis.set_major_formatter(matplotlib.ticker.ScalarFormatter())
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.set_xlabel("wall time per simulated second (s, one core)")
         ax.set_ylabel("largest |error| over the quantities (σ)")
         ax.set_title(scene)
