@@ -160,20 +160,22 @@ def threads_of(rid):
 # mem_mb), which act as the per-job limits (a partition's wall-time limit, say). A simulation that
 # hits its time limit is not lost: the retry resumes from its last checkpoint (<run.h5>.parts/).
 #
-# Time: t_step(N) = 7.1 ms x (N / 330)^1.7 per step, one thread, from benchmarks/engine_benchmark.py
-# on this project's machine (7.1 ms/step at 330 grains, 74.6 ms at 1320: more contacts, and more
-# solver sweeps in a deeper layer). runtime = 3 x n_steps x t_step(N) + 5 min (start-up, numba
+# Time: t_step(N) = 2.5 ms x (N / 330)^1.56 per step, one thread, the default solver (nncg), from
+# benchmarks/engine_benchmark.py on this project's machine (results/benchmarks/engine.csv, boxes
+# with the paper's H/L: 2.5 ms/step at 330 grains, 21 ms at 1320, 189 ms at 5280: more contacts,
+# and more sweeps in a deeper layer). runtime = 3 x n_steps x t_step(N) + 5 min (start-up, numba
 # cache); no credit is taken for threads. Packing: deposit_max_steps x t_step(N) + 5 min, without
 # the safety factor (deposition mostly stops early, at rest, and its looser solver tolerance makes
 # a step ~4.6x cheaper); packings are not resumable, so their cap is a hard limit.
 # Memory: the run holds its frames (6 float64 per grain) and contacts (~2 per grain, 8 fields)
 # twice while it assembles run.h5, plus 12 diagnostics per step:
 # mem_mb = 1.5 x (500 + 2 x n_frames x 176 N / 1e6 + 2 x n_steps x 96 / 1e6).
-# Simulations ask for: smoke 5 min (cap) / 754 MB; quick 13 min / 791 MB; paper 2880 min (the cap;
-# the raw estimate is ~4.6 days of one core per run, so a paper run needs several attempts, each
-# resuming from its checkpoint: raise `retries`, or the cap where partitions allow) / 3686 MB.
-SIM_MS_PER_STEP_330 = 7.1
-SIM_COST_EXPONENT = 1.7
+# Simulations ask for: smoke 5 min (cap); quick ~7 min; paper 2880 min (the cap; the raw estimate
+# is ~3.3 days of one core per run (26 h measured, times the safety factor), so a paper run needs
+# several attempts, each resuming from its checkpoint: raise `retries`, or the cap where
+# partitions allow).
+SIM_MS_PER_STEP_330 = 2.5
+SIM_COST_EXPONENT = 1.56
 SIM_TIME_SAFETY = 3.0
 SIM_STARTUP_MIN = 5
 
