@@ -11,7 +11,8 @@ Every scene starts from a deposited packing (benchmarks/flow_states.py, cached) 
 * ``size_ratio3``: d_max/d_min = 3 (its own packing) at (22°, 0);
 * ``ejected``: at (22°, 5), one grain thrown up from 20 d above the surface at 10 √(gd);
 * ``fast_boundary``: at (22°, 0), ten grains crossing x = L at 50 √(gd);
-* ``rest``: θ = 10° (below the angle of repose), 10⁴ steps: no drift, no creep.
+* ``rest``: θ = 10° (below the angle of repose), 10⁴ steps: no drift, no creep (the largest
+  displacement over the second half of the run, after the tilted pile has settled).
 
 For each scene: finite state, largest overlap and largest violation (in d), mean and max
 sweeps, fraction of steps at the sweep cap, and the largest grain displacement (in d).
@@ -82,13 +83,21 @@ def run_scene(name, n_free, length_d, steps, method, seed=1):
                           ContactLawConfig(bog=bog, e_n=e, e_t=e), solver, d_ref=d, g_abs=g)
     x0, y0 = scene.x.copy(), scene.y.copy()
     n = steps * factor
-    t0 = time.perf_counter()
-    diag = np.concatenate([eng.step(min(1000, n - k)) for k in range(0, n, 1000)])
-    wall = time.perf_counter() - t0
     nf = scene.n_free
-    dx = (scene.x[:nf] - x0[:nf] + 0.5 * scene.box_length) % scene.box_length \
-        - 0.5 * scene.box_length
-    disp = np.hypot(dx, scene.y[:nf] - y0[:nf])
+
+    def displacement(xa, ya):
+        dx = (scene.x[:nf] - xa[:nf] + 0.5 * scene.box_length) % scene.box_length \
+            - 0.5 * scene.box_length
+        return np.hypot(dx, scene.y[:nf] - ya[:nf])
+
+    t0 = time.perf_counter()
+    diag = [eng.step(n // 2)]
+    xh, yh = scene.x.copy(), scene.y.copy()
+    diag.append(eng.step(n - n // 2))
+    wall = time.perf_counter() - t0
+    diag = np.concatenate(diag)
+    disp = displacement(x0, y0)
+    disp_half = displacement(xh, yh)
     it = diag[:, COL["iterations"]]
     finite = all(np.all(np.isfinite(getattr(scene, k))) for k in ("x", "y", "vx", "vy", "omega"))
     return dict(scene=name, n_free=nf, theta_deg=theta, bog=bog, e=e, dt=dt, steps=n,
@@ -98,6 +107,7 @@ def run_scene(name, n_free, length_d, steps, method, seed=1):
                 mean_sweeps=float(it.mean()), max_sweeps=int(it.max()),
                 fraction_capped=float(np.mean(it >= solver.max_iterations)),
                 max_displacement_over_d=float(disp.max() / d),
+                max_displacement_second_half_over_d=float(disp_half.max() / d),
                 final_mean_velocity_star=float(np.mean(scene.vx[:nf]) / math.sqrt(g * d)),
                 ms_per_step=1e3 * wall / n)
 

@@ -66,6 +66,7 @@ def stress() -> str:
     s = pd.read_csv(os.path.join(B, "stress.csv"))
     return s[["scene", "finite", "largest_overlap_over_d", "largest_violation_over_d",
               "mean_sweeps", "max_sweeps", "fraction_capped", "max_displacement_over_d",
+              "max_displacement_second_half_over_d",
               "ms_per_step"]].to_markdown(index=False, floatfmt=".3g")
 
 
