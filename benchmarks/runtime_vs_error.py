@@ -171,16 +171,18 @@ def figure(err: pd.DataFrame, path: str):
                 front.append((r.cost, r.z))
                 best = r.z
         if front:
-            ax.plot(*zip(*front), "k--", lw=0.8, label="Pareto front")
+            ax.plot(*zip(*front), "k--", lw=0.8, marker="o", mfc="none", ms=11,
+                    label="Pareto front")
         if len(ref_cost):
             ax.axvline(float(ref_cost.iloc[0]), color="grey", lw=0.8, ls=":",
                        label="reference (tol 1e-6)")
         ax.axhline(1.0, color="r", lw=0.8, label="1σ")
         ax.set_xscale("log")
-        ax.xaxis.set_major_formatter(matplotlib.ticker.ScalarFormatter())
+        ax.xaxis.set_major_locator(matplotlib.ticker.LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+        ax.xaxis.set_major_formatter(matplotlib.ticker.FormatStrFormatter("%g"))
         ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.set_xlabel("wall time per simulated second (s, one core)")
-        ax.set_ylabel("largest |error| over the quantities (σ)")
+        ax.set_ylabel("largest |error| over the quantities\n(σ of the bootstrap errors)")
         ax.set_title(scene)
         ax.legend(fontsize=7)
     fig.tight_layout()
