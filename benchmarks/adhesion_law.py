@@ -28,16 +28,18 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import sys
 
 import h5py
 import numpy as np
 import pandas as pd
 from scipy import stats
 
-from chuteflow.analysis import Frames, RunAnalysis
-from chuteflow.config import geometry_from_dict, run_from_dict
-from chuteflow.engine.packing import make_packing, write_packing
+from chuteflow.config import run_from_dict
 from chuteflow.engine.run import Simulation
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from flow_states import analysed_scalars, seed_packing  # noqa: E402
 
 THETA, BOG = 26.0, 5.0
 RUN = dict(dt=2e-4, n_steps=18000, record_every=100, checkpoint_every=4500, theta_deg=THETA,
@@ -57,14 +59,6 @@ SETTINGS = {
 }
 QUANTITIES = ["Z", "Zc", "Z_bonded", "u_slip_star", "u_max_star", "phi_bulk", "I_mid"]
 EPS = [0.0, 1e-6, 1e-3, 1e-2]
-
-
-def packing_path(seed, root):
-    geom = geometry_from_dict(dict(n_free=330, length_d=20.0, seed=seed))
-    path = os.path.join(root, f"packing_seed{seed}.h5")
-    if not os.path.exists(path):
-        write_packing(make_packing(geom), path)
-    return path, geom
 
 
 def tensile_counts(path, t_min):
@@ -91,7 +85,7 @@ def tensile_counts(path, t_min):
 
 
 def one_run(seed, setting, root):
-    pack, geom = packing_path(seed, root)
+    pack, geom = seed_packing(seed, root)
     out = os.path.join(root, f"seed{seed}_{setting}.h5")
     solver, contact = SETTINGS[setting]
     if not os.path.exists(out):
@@ -99,14 +93,8 @@ def one_run(seed, setting, root):
         Simulation(pack, run_from_dict(cfg), out, expect_geometry=geom).run()
     with h5py.File(out, "r") as f:
         height, g = float(f.attrs["height"]), float(f.attrs["g"])
-    t_min = WINDOW_STAR * math.sqrt(height / g)
-    ra = RunAnalysis(block_factor=2.0, n_boot=200, seed=12345).compute(
-        Frames.from_h5(out, t_min=t_min))
-    row = dict(seed=seed, setting=setting)
-    for q in QUANTITIES:
-        row[q] = ra.scalars[q]
-        row[q + "_err"] = ra.scalars.get(q + "_err", np.nan)
-    row.update(tensile_counts(out, t_min))
+    row = dict(seed=seed, setting=setting, **analysed_scalars(out, QUANTITIES, WINDOW_STAR))
+    row.update(tensile_counts(out, WINDOW_STAR * math.sqrt(height / g)))
     return row
 
 

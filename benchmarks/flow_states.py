@@ -1,4 +1,5 @@
-"""Common flowing states for the solver benchmarks: every solver setting starts from the same one.
+"""Common flowing states for the solver benchmarks (every solver setting starts from the same one),
+and the packings and analysis the benchmarks share.
 
 A state is a packing (deposited as the workflow does) tilted to (θ, Bo_g) and integrated with the
 reference solver (NLGS, Quad < 1.666e-4) for ``develop_star`` √(H/g). It is cached under
@@ -10,7 +11,6 @@ engine state (positions m, velocities m/s, rad/s, contact impulses N·s/m and bo
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import math
 import os
@@ -19,7 +19,9 @@ import time
 import h5py
 import numpy as np
 
-from chuteflow.config import ContactLawConfig, GeometryConfig, SolverConfig, config_hash
+from chuteflow.analysis import Frames, RunAnalysis
+from chuteflow.config import (ContactLawConfig, GeometryConfig, SolverConfig, config_hash,
+                              geometry_from_dict)
 from chuteflow.engine import ContactDynamics
 from chuteflow.engine.packing import make_packing, read_packing, write_packing
 
@@ -40,6 +42,30 @@ def packing_for(n_free: int, length_d: float, seed: int = 1, cache: str = CACHE,
         write_packing(make_packing(geom, progress=False), path)
         print(f"deposited {n_free} grains in {time.time() - t0:.0f} s", flush=True)
     return read_packing(path, expect=geom)
+
+
+def seed_packing(seed: int, root: str, n_free: int = 330, length_d: float = 20.0):
+    """(path, GeometryConfig) of the packing of one seed (an independent realisation) on the
+    quick preset's layer unless told, deposited into ``root`` once."""
+    geom = geometry_from_dict(dict(n_free=n_free, length_d=length_d, seed=seed))
+    path = os.path.join(root, f"packing_seed{seed}.h5")
+    if not os.path.exists(path):
+        write_packing(make_packing(geom), path)
+    return path, geom
+
+
+def analysed_scalars(path: str, quantities, t_min_star: float) -> dict:
+    """The run's scalars ``quantities`` and their block-bootstrap errors (``<q>_err``), analysed
+    from ``t_min_star`` √(H/g) on with the quick preset's bootstrap settings."""
+    with h5py.File(path, "r") as f:
+        t_unit = math.sqrt(float(f.attrs["height"]) / float(f.attrs["g"]))
+    ra = RunAnalysis(block_factor=2.0, n_boot=200, seed=12345).compute(
+        Frames.from_h5(path, t_min=t_min_star * t_unit))
+    out = {}
+    for q in quantities:
+        out[q] = ra.scalars[q]
+        out[q + "_err"] = ra.scalars.get(q + "_err", np.nan)
+    return out
 
 
 def make_engine(packing, theta_deg: float, bog: float, solver: SolverConfig,

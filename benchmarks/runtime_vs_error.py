@@ -33,15 +33,17 @@ import json
 import math
 import os
 import platform
+import sys
 
 import h5py
 import numpy as np
 import pandas as pd
 
-from chuteflow.analysis import Frames, RunAnalysis
-from chuteflow.config import geometry_from_dict, run_from_dict
-from chuteflow.engine.packing import make_packing, write_packing
+from chuteflow.config import run_from_dict
 from chuteflow.engine.run import Simulation
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from flow_states import analysed_scalars, seed_packing  # noqa: E402
 
 QUANTITIES = ["u_max_star", "u_slip_star", "gdot_b_star", "phi_bulk", "I_mid", "Z", "Zc",
               "Hc_star_0.01", "Hc_star_0.007", "Hc_star_0.005", "sigma_eta_star"]
@@ -62,14 +64,6 @@ SETTINGS = {
 }
 
 
-def packing_path(seed, root):
-    geom = geometry_from_dict(dict(n_free=330, length_d=20.0, seed=seed))
-    path = os.path.join(root, f"packing_seed{seed}.h5")
-    if not os.path.exists(path):
-        write_packing(make_packing(geom), path)
-    return path, geom
-
-
 def _run(pack, geom, theta, bog, solver, n_steps, out, start_from=None):
     """Run once (cached); the wall time (s) is kept beside the run in ``<out>.wall.json``."""
     if not os.path.exists(out) or not os.path.exists(out + ".wall.json"):
@@ -85,7 +79,7 @@ def _run(pack, geom, theta, bog, solver, n_steps, out, start_from=None):
 
 def source_run(scene, seed, root):
     """The common flowing state of a scene and seed (reference NLGS), as a run file."""
-    pack, geom = packing_path(seed, root)
+    pack, geom = seed_packing(seed, root)
     prev = None
     for k, (theta, bog) in enumerate(SCENES[scene]):
         out = os.path.join(root, f"source_{scene}_seed{seed}_stage{k}.h5")
@@ -95,7 +89,7 @@ def source_run(scene, seed, root):
 
 
 def one_run(scene, seed, setting, steps, skip_star, root):
-    pack, geom = packing_path(seed, root)
+    pack, geom = seed_packing(seed, root)
     theta, bog = SCENES[scene][-1]
     out = os.path.join(root, f"{scene}_seed{seed}_{setting}_n{steps}.h5")
     _run(pack, geom, theta, bog, SETTINGS[setting], steps, out,
@@ -103,18 +97,12 @@ def one_run(scene, seed, setting, steps, skip_star, root):
     with open(out + ".wall.json") as f:
         wall = float(json.load(f)["wall_seconds"])
     with h5py.File(out, "r") as f:
-        a = dict(f.attrs)
         sweeps = f["diagnostics/iterations"][()]
-        capped = int(a["unconverged_steps"])
-    t_unit = math.sqrt(float(a["height"]) / float(a["g"]))
-    ra = RunAnalysis(block_factor=2.0, n_boot=200, seed=12345).compute(
-        Frames.from_h5(out, t_min=skip_star * t_unit))
+        capped = int(f.attrs["unconverged_steps"])
     row = dict(scene=scene, seed=seed, setting=setting, theta_deg=theta, Bo_g=bog, steps=steps,
                wall_s_per_simulated_s=wall / (steps * RUN["dt"]), mean_sweeps=sweeps.mean(),
                capped_steps=capped, **SETTINGS[setting])
-    for q in QUANTITIES:
-        row[q] = ra.scalars[q]
-        row[q + "_err"] = ra.scalars.get(q + "_err", np.nan)
+    row.update(analysed_scalars(out, QUANTITIES, skip_star))
     return row
 
 

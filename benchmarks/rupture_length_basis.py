@@ -22,18 +22,19 @@ under results/benchmarks/rupture_length_basis/ (a rerun only analyses).
 from __future__ import annotations
 
 import argparse
-import math
 import os
+import sys
 
 import h5py
 import numpy as np
 import pandas as pd
 from scipy import stats
 
-from chuteflow.analysis import Frames, RunAnalysis
-from chuteflow.config import geometry_from_dict, run_from_dict
-from chuteflow.engine.packing import make_packing, read_packing, write_packing
+from chuteflow.config import run_from_dict
 from chuteflow.engine.run import Simulation
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from flow_states import analysed_scalars, seed_packing  # noqa: E402
 
 QUANTITIES = ["u_max_star", "u_slip_star", "gdot_b_star", "phi_bulk", "I_mid", "Z", "Zc",
               "sigma_eta_star", "l_x_star"]
@@ -44,32 +45,18 @@ RUN = dict(dt=2e-4, n_steps=18000, record_every=100, checkpoint_every=4500,
 WINDOW_STAR = 18.0
 
 
-def packing_path(seed, root):
-    geom = geometry_from_dict(dict(n_free=330, length_d=20.0, seed=seed))
-    path = os.path.join(root, f"packing_seed{seed}.h5")
-    if not os.path.exists(path):
-        write_packing(make_packing(geom), path)
-    return path, geom
-
-
 def one_run(seed, theta, bog, basis, root):
-    pack, geom = packing_path(seed, root)
+    pack, geom = seed_packing(seed, root)
     out = os.path.join(root, f"seed{seed}_theta{theta:g}_bog{bog:g}_{basis}.h5")
     if not os.path.exists(out):
         cfg = dict(RUN, theta_deg=theta)
         cfg["contact"] = dict(RUN["contact"], bog=bog, rupture_length_basis=basis)
         Simulation(pack, run_from_dict(cfg), out, expect_geometry=geom).run()
     with h5py.File(out, "r") as f:
-        attrs = dict(f.attrs)
-    t_min = WINDOW_STAR * math.sqrt(float(attrs["height"]) / float(attrs["g"]))
-    ra = RunAnalysis(block_factor=2.0, n_boot=200, seed=12345).compute(
-        Frames.from_h5(out, t_min=t_min))
-    regime = attrs.get("regime")
+        regime = f.attrs.get("regime")
     row = dict(seed=seed, theta_deg=theta, Bo_g=bog, basis=basis,
                regime=regime.decode() if isinstance(regime, bytes) else regime)
-    for q in QUANTITIES:
-        row[q] = ra.scalars[q]
-        row[q + "_err"] = ra.scalars.get(q + "_err", np.nan)
+    row.update(analysed_scalars(out, QUANTITIES, WINDOW_STAR))
     return row
 
 

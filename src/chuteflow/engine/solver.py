@@ -114,6 +114,20 @@ N_F = 16  # 128 bytes a contact (two cache lines); column 15 is padding
 
 
 
+@njit(cache=True, inline="always")
+def _push(vel, i, j, f, dpn, dpt):
+    """Apply the impulse increment (dpn, dpt) (N·s/m) of a contact, in its frame f (a row of
+    s_f), to the velocities of i (+) and j (−): vel += M⁻¹ H ΔP."""
+    px = dpn * f[F_NX] - dpt * f[F_NY]
+    py = dpn * f[F_NY] + dpt * f[F_NX]
+    vel[i, 0] += f[F_MI] * px
+    vel[i, 1] += f[F_MI] * py
+    vel[i, 2] -= f[F_KI] * dpt
+    vel[j, 0] -= f[F_MJ] * px
+    vel[j, 1] -= f[F_MJ] * py
+    vel[j, 2] -= f[F_KJ] * dpt
+
+
 @njit(cache=True)
 def _sweep(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, forward,
            accumulate=False):
@@ -170,14 +184,7 @@ def _sweep(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, forwar
             dp[c, 0] = dpn
             dp[c, 1] = dpt
         # no branch on a zero change: updating anyway is cheaper than a mispredicted branch
-        px = dpn * nxc - dpt * nyc
-        py = dpn * nyc + dpt * nxc
-        vel[i, 0] += f[F_MI] * px
-        vel[i, 1] += f[F_MI] * py
-        vel[i, 2] -= f[F_KI] * dpt
-        vel[j, 0] -= f[F_MJ] * px
-        vel[j, 1] -= f[F_MJ] * py
-        vel[j, 2] -= f[F_KJ] * dpt
+        _push(vel, i, j, f, dpn, dpt)
         s_p[c, 0] = pn_new
         s_p[c, 1] = pt_new
         dvn = f[F_WNN] * dpn
@@ -205,19 +212,7 @@ def _momentum(vel, s_i, s_j, s_f, s_p, dp, dir_p, beta):
         dir_p[c, 1] = dpt + dp[c, 1]
         if dpn == 0.0 and dpt == 0.0:
             continue
-        i = s_i[c]
-        j = s_j[c]
-        f = s_f[c]
-        nxc = f[F_NX]
-        nyc = f[F_NY]
-        px = dpn * nxc - dpt * nyc
-        py = dpn * nyc + dpt * nxc
-        vel[i, 0] += f[F_MI] * px
-        vel[i, 1] += f[F_MI] * py
-        vel[i, 2] -= f[F_KI] * dpt
-        vel[j, 0] -= f[F_MJ] * px
-        vel[j, 1] -= f[F_MJ] * py
-        vel[j, 2] -= f[F_KJ] * dpt
+        _push(vel, s_i[c], s_j[c], s_f[c], dpn, dpt)
         s_p[c, 0] += dpn
         s_p[c, 1] += dpt
 
@@ -481,14 +476,7 @@ def advance(
             f[F_KJ] = radius[j] * inv_inertia[j]
             s_p[kk, 0] = pn[c]
             s_p[kk, 1] = pt[c]
-            px = pn[c] * f[F_NX] - pt[c] * f[F_NY]
-            py = pn[c] * f[F_NY] + pt[c] * f[F_NX]
-            vel[i, 0] += f[F_MI] * px
-            vel[i, 1] += f[F_MI] * py
-            vel[i, 2] -= f[F_KI] * pt[c]
-            vel[j, 0] -= f[F_MJ] * px
-            vel[j, 1] -= f[F_MJ] * py
-            vel[j, 2] -= f[F_KJ] * pt[c]
+            _push(vel, i, j, f, pn[c], pt[c])  # the warm start
         # ---- nonlinear Gauss–Seidel ----
         it, quad, residual, max_viol = _solve(
             vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_iterations,
