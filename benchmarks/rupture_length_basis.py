@@ -1,4 +1,4 @@
-"""Does the rupture-length basis matter? (NOTES.md erratum 2: ℓ_r = k_r × mean *radius* or mean
+"""Does the rupture-length basis matter? (the paper, Sec. II: ℓ_r = k_r × mean *radius* or mean
 *diameter* of the contacting grains.)
 
 Paired runs on the quick preset's layer (330 grains, L = 20 d, H ≈ 16 d), one packing per seed, at

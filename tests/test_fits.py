@@ -218,7 +218,7 @@ def test_paper_reference_values():
         "k_Hc_0.005": 0.10, "k_rumpf_Z": 0.21, "k_rumpf_Zc": 0.067, "lambda_slip": 2.0}
 
 
-# ---------------------------------------------------------------- trends (NOTES.md)
+# ---------------------------------------------------------------- trends (Secs. IV–V)
 def test_linear_slopes_recover_partial_slopes_and_their_errors():
     rng = np.random.default_rng(3)
     bog = np.repeat([0.0, 5.0, 10.0, 20.0], 6)

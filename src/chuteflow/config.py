@@ -6,7 +6,8 @@ plain dictionaries (YAML / JSON / CLI) by :func:`geometry_from_dict` and :func:`
 which refuse unknown keys and out-of-range values with a :class:`ConfigError` naming the key,
 before anything is computed or written.
 
-Two choices the paper leaves open (NOTES.md, errata 2 and 4) are parameters here:
+Two choices the paper leaves open (Sec. II's ℓ_r = k_r d with d "the mean radius"; the Coulomb
+threshold of a bonded contact, not stated with Fig. 1b) are parameters here:
 
 ``rupture_length_basis``
     ``"diameter"`` (default): ℓ_r = k_r (r_i + r_j), k_r times the mean *diameter* of the pair,

@@ -50,8 +50,8 @@ PAPER_REFERENCE_VALUES = {
     "k_rumpf_Zc": 0.067,     # eq. (19) with Z_c
     "lambda_slip": 2.0,      # λ_slip/d for γ̇_b/√(g/d) ≲ 1.6, Sec. V E
 }
-#: The appendix's predicted plug H_c/d = 18.4 (eq. 17, H ≈ 54 d, Bo_g = 30, θ = 24.5°; NOTES.md
-#: erratum 1). A reference mark of Fig. 19 only; not a fitted quantity, so not in the table above.
+#: The appendix's predicted plug H_c/d = 18.4 (eq. 17, H ≈ 54 d, Bo_g = 30, θ = 24.5°; the
+#: appendix's "τ_c = 0.012 (mg/d) Bo_g" is read as 0.12, which gives the 18.4 it quotes). A reference mark of Fig. 19 only; not a fitted quantity, so not in the table above.
 PAPER_APPENDIX_HC_STAR = 18.4
 
 
@@ -263,7 +263,7 @@ def global_fits(runs, cutoffs=(0.01, 0.007, 0.005), phi=None, mu_s=None, gdot_ma
     return res
 
 
-#: The trends the paper reports (NOTES.md, "trends"), as (key, measured column, regressors,
+#: The trends the paper reports (Secs. IV–V, Figs. 6–8, 14–15), as (key, measured column, regressors,
 #: coefficient tested, runs used, the paper's sign, description). Runs used: "all" steady runs,
 #: "Bo0" (Bo_g = 0 only) or "cohesive" (Bo_g > 0 only: Fig. 14 shows Z and Z_c of cohesive runs;
 #: Z_c is 0 by definition without adhesion). The paper's signs are reference values for the

@@ -1,6 +1,7 @@
 """The continuum model of Ma et al. (2026), Sec. III: dimensionless, vectorised.
 
-Every function takes and returns dimensionless numpy arrays (NOTES.md erratum 6),
+Every function takes and returns dimensionless numpy arrays (eqs. 7–11 are consistent in 2D,
+with ρ a mass per unit area and τ_c a force per unit length),
 broadcasting over its arguments. Normalisations:
 
 * lengths by the mean diameter d, or by the layer thickness H where the paper does

@@ -153,7 +153,7 @@ write_markdown(sm.output.comparison_md, "Comparison with the paper",
 trends = fits.trend_table(used)
 trends.to_csv(sm.output.trends_csv, index=False)
 write_markdown(sm.output.trends_md, "Trends",
-               "Each trend the paper reports (NOTES.md), measured over the steady, analysed "
+               "Each trend the paper reports (Secs. IV-V), measured over the steady, analysed "
                "campaign runs of one layer (column `geometry`: the one with most such runs; the "
                "paper's trends are at one depth). `slope`: the partial slope of an ordinary "
                "least-squares fit of the quantity on Bo_g and θ (degrees), or on θ alone over the "

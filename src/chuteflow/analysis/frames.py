@@ -28,7 +28,8 @@ Normalisations used by every analysis (the paper's):
 * lengths / d, with d = ``d_mean`` the mean grain diameter;
 * velocities / √(g d); shear rates / √(g/d);
 * stresses / (m g / d) with the 2D mean grain mass m = ρ π d² / 4 (per unit depth), i.e. the
-  stress unit is ρ g π d / 4 (NOTES.md, erratum 5);
+  stress unit is ρ g π d / 4 (the paper gives no ρ; every quantity it reports is normalised, so
+  chuteflow uses the 2D mass and any consistent density);
 * times / √(H/g) with H the measured flow height (see :mod:`chuteflow.analysis.profiles`).
 """
 from __future__ import annotations
