@@ -151,6 +151,23 @@ def test_a_moved_result_tree_is_up_to_date(smoke, tmp_path):
     assert "Nothing to be done" in p.stdout + p.stderr, p.stdout
 
 
+def test_checkpoint_interval_and_threads_rerun_nothing(smoke):
+    """issue 12, item 2: neither changes a result, so neither reruns a simulation."""
+    wd, env = smoke
+    cfg_path = wd / "config.yaml"
+    original = cfg_path.read_text()
+    cfg = yaml.safe_load(original)
+    run = cfg["presets"]["smoke"]["run"]
+    run["checkpoint_every"] = run["checkpoint_every"] // 2
+    run["solver"]["threads"] = 2
+    try:
+        cfg_path.write_text(yaml.safe_dump(cfg, sort_keys=False))
+        p = _smk(wd, "-n", "--config", "preset=smoke", env=env)
+    finally:
+        cfg_path.write_text(original)
+    assert "Nothing to be done" in p.stdout + p.stderr, p.stdout
+
+
 def test_touching_a_figure_module_reruns_only_that_figure(smoke):
     wd, env = smoke
     p = _smk(wd, "-n", "--config", "preset=smoke", env=env)

@@ -5,6 +5,7 @@
 import copy
 import math
 import os
+import types
 from pathlib import Path
 
 from snakemake.exceptions import WorkflowError
@@ -144,6 +145,22 @@ RESTITUTION_IDS = [r for r in RUN_IDS if RUNS[r]["study"] == "restitution"]
 # (regime not in analysis.regimes, or a window too short) gets its scalar row with the regime, the
 # reason and NaN measurements, and header-only profile / correlation / PDF tables.
 RUN_TABLES = ["scalars", "profiles", "correlation", "eta_pdf", "timeseries", "snapshot"]
+
+
+def physics_params(rid):
+    """The run configuration of ``rid`` without the keys that do not change its result
+    (checkpoint_every, solver.threads): as a tracked parameter, changing those reruns nothing."""
+    cfg = copy.deepcopy(RUNS[rid]["run"])
+    cfg.pop("checkpoint_every", None)
+    cfg.get("solver", {}).pop("threads", None)
+    return cfg
+
+
+def io_params(rid):
+    """What the run needs besides its physics. A SimpleNamespace, not a builtin value, so that
+    Snakemake does not track it for reruns (it compares the repr of builtin parameter values
+    only), and picklable, so that the script receives it."""
+    return types.SimpleNamespace(checkpoint_every=int(RUNS[rid]["run"]["checkpoint_every"]))
 
 
 def run_dir(rid):

@@ -12,7 +12,9 @@ rule simulate:
     output:
         f"{RESULTS}/runs/{{rid}}/run.h5",
     params:
-        run=lambda wc: RUNS[wc.rid]["run"],
+        # the physics only: a changed checkpoint interval or thread count reruns nothing
+        run=lambda wc: physics_params(wc.rid),
+        io=lambda wc: io_params(wc.rid),
         geometry=lambda wc: GEOMETRIES[RUNS[wc.rid]["geometry"]],
     log:
         f"{RESULTS}/logs/simulate/{{rid}}.log",

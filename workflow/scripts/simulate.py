@@ -12,7 +12,7 @@ from chuteflow.config import geometry_from_dict, run_from_dict  # noqa: E402
 from chuteflow.engine.run import simulate  # noqa: E402
 
 sm = snakemake  # noqa: F821
-cfg = dict(sm.params.run)
+cfg = dict(sm.params.run, checkpoint_every=sm.params.io.checkpoint_every)
 cfg["solver"] = dict(cfg["solver"], threads=int(sm.threads))
 run_cfg = run_from_dict(cfg)
 geom = geometry_from_dict(sm.params.geometry)
