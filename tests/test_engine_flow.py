@@ -134,3 +134,13 @@ def test_nncg_never_exceeds_the_sweep_cap(tiny_packing):
     eng.set_state(state)
     diag = eng.step(20)
     assert diag[:, 0].max() == 7
+    # a step stopped at the cap ends on a sweep's impulses, which are admissible
+    ct = eng.contact_table()
+    assert np.all(ct["fn"] >= -1e-15)
+    assert np.all(np.abs(ct["ft"]) <= 0.2 * np.maximum(ct["fn"], 0) * (1 + 1e-12) + 1e-15)
+    for cap in (6, 8):  # an even cap: the last sweep completes a pair
+        eng.set_state(state)
+        eng.solver = SolverConfig(method="nncg", tol=1e-14, max_iterations=cap)
+        ct = (eng.step(3), eng.contact_table())[1]
+        assert np.all(ct["fn"] >= -1e-15)
+        assert np.all(np.abs(ct["ft"]) <= 0.2 * np.maximum(ct["fn"], 0) * (1 + 1e-12) + 1e-15)

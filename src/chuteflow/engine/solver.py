@@ -265,7 +265,7 @@ def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_i
             residual = np.inf
         if it >= min_iterations and quad < tol and max_viol < viol_tol:
             break
-        if nncg:
+        if nncg and it < max_iterations:  # (at the cap the step ends on a sweep's impulses)
             beta = sum_dv2 / prev_dv2 if prev_dv2 > 0.0 else 0.0
             prev_dv2 = sum_dv2
             if beta > 1.0:
