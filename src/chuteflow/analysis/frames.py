@@ -59,6 +59,9 @@ def _validate_structure(f, path, contacts: bool = True) -> None:
         fmt = fmt.decode()
     if fmt is not None and fmt != "chuteflow-run":
         raise ValueError(f"{path}: format attribute is {fmt!r}, not 'chuteflow-run'")
+    ver = int(f.attrs.get("format_version", 1))
+    if ver != 1:
+        raise ValueError(f"{path}: run format version {ver} is not supported (need 1)")
     for k in _REQUIRED_ATTRS:
         if k not in f.attrs:
             raise ValueError(f"{path}: attribute '{k}' is missing (run format v1)")
@@ -85,7 +88,7 @@ def _validate_structure(f, path, contacts: bool = True) -> None:
         if off.shape != (n_frames + 1,):
             raise ValueError(f"{path}: dataset 'contacts/offset' has shape {off.shape}, "
                              f"expected ({n_frames + 1},) (frames + 1)")
-        n_rows = int(off[-1]) if n_frames >= 0 and off.shape[0] else 0
+        n_rows = int(off[-1])
         for k in _CONTACT_DATASETS:
             shape = need(f"contacts/{k}").shape
             if shape != (n_rows,):
@@ -314,62 +317,53 @@ class Frames:
 
     @classmethod
     def _read(cls, f, path, t_min, t_max, contacts) -> "Frames":
-        if True:
-            a = f.attrs
-            fmt = a.get("format")
-            if isinstance(fmt, bytes):
-                fmt = fmt.decode()
-            if fmt is not None and fmt != "chuteflow-run":
-                raise ValueError(f"{path}: format attribute is {fmt!r}, not 'chuteflow-run'")
-            ver = int(a.get("format_version", 1))
-            if ver != 1:
-                raise ValueError(f"{path}: run format version {ver} is not supported (need 1)")
-            n_free = int(a["n_free"])
-            time = f["frames/time"][()]
-            sel = np.ones(time.shape, bool)
-            if t_min is not None:
-                sel &= time >= t_min
-            if t_max is not None:
-                sel &= time <= t_max
-            idx = np.flatnonzero(sel)
-            if idx.size == 0:
-                raise ValueError(f"{path}: no frame in the window [{t_min}, {t_max}] "
-                                 f"(times {time.min() if time.size else 'none'} .. "
-                                 f"{time.max() if time.size else 'none'} s)")
-            f0, f1 = int(idx[0]), int(idx[-1]) + 1
-            radius = f["grains/radius"][()]
-            fixed = f["grains/fixed"][()].astype(bool)
-            x0, y0 = f["grains/x0"][()], f["grains/y0"][()]
-            if fixed[:n_free].any() or not fixed[n_free:].all():
-                raise ValueError(f"{path}: grains/fixed must be False for the first n_free={n_free} "
-                                 "grains and True for the rest (run format v1)")
-            kw = dict(
-                x=f["frames/x"][f0:f1], y=f["frames/y"][f0:f1],
-                vx=f["frames/vx"][f0:f1], vy=f["frames/vy"][f0:f1],
-                radius=radius[:n_free], x_fixed=x0[n_free:], y_fixed=y0[n_free:],
-                r_fixed=radius[n_free:],
-                L=float(a["L"]), time=time[f0:f1], g=float(a["g"]), d_mean=float(a["d_mean"]),
-                theta=math.radians(float(a["theta_deg"])), rho=float(a.get("rho", 1.0)),
-                source=str(path),
-            )
-            if contacts:
-                off = f["contacts/offset"][f0:f1 + 1].astype(np.int64)
-                r0, r1 = int(off[0]), int(off[-1])
-                kw["offset"] = off - r0
-                for name in ("i", "j", "fn", "ft", "nx", "ny", "bonded"):
-                    kw[name] = f[f"contacts/{name}"][r0:r1]
-            attrs = {}
-            for k, v in a.items():
-                if isinstance(v, bytes):
-                    v = v.decode()
-                if isinstance(v, np.generic):
-                    v = v.item()
-                if isinstance(v, (str, int, float, bool)):
-                    attrs[k] = v
-            attrs["window_t_min"] = float(time[f0])
-            attrs["window_t_max"] = float(time[f1 - 1])
-            attrs["n_frames_in_file"] = int(time.size)
-            kw["attrs"] = attrs
+        a = f.attrs
+        n_free = int(a["n_free"])
+        time = f["frames/time"][()]
+        sel = np.ones(time.shape, bool)
+        if t_min is not None:
+            sel &= time >= t_min
+        if t_max is not None:
+            sel &= time <= t_max
+        idx = np.flatnonzero(sel)
+        if idx.size == 0:
+            raise ValueError(f"{path}: no frame in the window [{t_min}, {t_max}] "
+                             f"(times {time.min() if time.size else 'none'} .. "
+                             f"{time.max() if time.size else 'none'} s)")
+        f0, f1 = int(idx[0]), int(idx[-1]) + 1
+        radius = f["grains/radius"][()]
+        fixed = f["grains/fixed"][()].astype(bool)
+        x0, y0 = f["grains/x0"][()], f["grains/y0"][()]
+        if fixed[:n_free].any() or not fixed[n_free:].all():
+            raise ValueError(f"{path}: grains/fixed must be False for the first n_free={n_free} "
+                             "grains and True for the rest (run format v1)")
+        kw = dict(
+            x=f["frames/x"][f0:f1], y=f["frames/y"][f0:f1],
+            vx=f["frames/vx"][f0:f1], vy=f["frames/vy"][f0:f1],
+            radius=radius[:n_free], x_fixed=x0[n_free:], y_fixed=y0[n_free:],
+            r_fixed=radius[n_free:],
+            L=float(a["L"]), time=time[f0:f1], g=float(a["g"]), d_mean=float(a["d_mean"]),
+            theta=math.radians(float(a["theta_deg"])), rho=float(a.get("rho", 1.0)),
+            source=str(path),
+        )
+        if contacts:
+            off = f["contacts/offset"][f0:f1 + 1].astype(np.int64)
+            r0, r1 = int(off[0]), int(off[-1])
+            kw["offset"] = off - r0
+            for name in ("i", "j", "fn", "ft", "nx", "ny", "bonded"):
+                kw[name] = f[f"contacts/{name}"][r0:r1]
+        attrs = {}
+        for k, v in a.items():
+            if isinstance(v, bytes):
+                v = v.decode()
+            if isinstance(v, np.generic):
+                v = v.item()
+            if isinstance(v, (str, int, float, bool)):
+                attrs[k] = v
+        attrs["window_t_min"] = float(time[f0])
+        attrs["window_t_max"] = float(time[f1 - 1])
+        attrs["n_frames_in_file"] = int(time.size)
+        kw["attrs"] = attrs
         return cls(**kw)
 
     def config(self) -> dict:
