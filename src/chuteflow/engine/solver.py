@@ -199,22 +199,27 @@ def _sweep(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, forwar
 
 
 @njit(cache=True)
-def _momentum(vel, s_i, s_j, s_f, s_p, dp, dir_p, beta):
-    """The NNCG momentum step, in one pass over the contacts.
+def _momentum(vel, vel_start, s_p, dp, dir_p, dir_v, beta):
+    """The NNCG momentum step, without a pass over the grains of each contact.
 
-    With ΔP = dp the last sweep's change (already in s_p and vel): P += β p, vel += M⁻¹ H (β p),
-    and the direction becomes p ← β p + ΔP. Impulses N·s/m, velocities m/s.
+    With ΔP = dp the pair's change (already in s_p) and ΔV = vel − vel_start the velocity change
+    it made (M⁻¹ H ΔP, already in vel): P += β p, vel += β u, and the direction becomes
+    p ← β p + ΔP, u ← β u + ΔV, where u = M⁻¹ H p is the direction's velocity change, kept per
+    grain so that the step costs two streaming passes instead of a scatter per contact.
+    Impulses N·s/m, velocities m/s.
     """
-    for c in range(s_i.shape[0]):
+    for c in range(s_p.shape[0]):
         dpn = beta * dir_p[c, 0]
         dpt = beta * dir_p[c, 1]
-        dir_p[c, 0] = dpn + dp[c, 0]
-        dir_p[c, 1] = dpt + dp[c, 1]
-        if dpn == 0.0 and dpt == 0.0:
-            continue
-        _push(vel, s_i[c], s_j[c], s_f[c], dpn, dpt)
         s_p[c, 0] += dpn
         s_p[c, 1] += dpt
+        dir_p[c, 0] = dpn + dp[c, 0]
+        dir_p[c, 1] = dpt + dp[c, 1]
+    for a in range(vel.shape[0]):
+        for k in range(3):
+            du = beta * dir_v[a, k]
+            dir_v[a, k] = du + (vel[a, k] - vel_start[a, k])
+            vel[a, k] += du
 
 
 @njit(cache=True)
@@ -243,6 +248,8 @@ def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_i
     dp = np.zeros((nc, 2))
     nncg = method == 1
     dir_p = np.zeros((nc, 2)) if nncg else np.zeros((0, 2))
+    dir_v = np.zeros(vel.shape) if nncg else np.zeros((0, 3))
+    vel_start = vel.copy() if nncg else np.zeros((0, 3))
     prev_dv2 = 0.0
     while it < max_iterations and nc > 0:
         sum_dv2, sum_wr2, max_dv, max_viol = _sweep(
@@ -270,7 +277,8 @@ def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_i
             prev_dv2 = sum_dv2
             if beta > 1.0:
                 beta = 0.0
-            _momentum(vel, s_i, s_j, s_f, s_p, dp, dir_p, beta)
+            _momentum(vel, vel_start, s_p, dp, dir_p, dir_v, beta)
+            vel_start[:, :] = vel
     return it, quad, residual, max_viol
 
 
