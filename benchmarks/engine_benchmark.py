@@ -6,10 +6,15 @@ Cases: N ≈ 330, 1320 and 5280 free grains on boxes L = 80 d √(N/5280) (H/L a
 (θ = 24°, Bo_g = 30). Each case deposits its packing and lets the flow develop for
 ``--develop-star`` √(H/g) (benchmarks/flow_states.py, cached; the state is integrated with
 ``--develop-method``), then every solver times ``--steps`` steps from that same state.
-Writes results/benchmarks/engine.csv (one row per case and solver) and prints it.
+Writes results/benchmarks/engine.csv (one row per case, solver and strips × threads) and prints it.
 
     python benchmarks/engine_benchmark.py                          # every case
-    python benchmarks/engine_benchmark.py --cases 330,20,20,0 --steps 200
+    python benchmarks/engine_benchmark.py --cases 330,20,20,0,10,200
+    python benchmarks/engine_benchmark.py --methods nncg --parallel 1:1 2:1 2:2 --repeats 3
+
+``--parallel strips:threads ...``: the sweep split into strips (solver.strips) and swept by that
+many threads. The virtual machine's speed drifts by up to 1.5× within minutes, so the settings
+are timed in turn, ``--repeats`` times, and each row keeps its fastest repeat.
 
 ns per contact-sweep = wall time / Σ_steps (sweeps × contacts in the solver's list): the whole
 step's cost spread over the sweeps (so it includes the work outside the sweeps).
@@ -47,6 +52,7 @@ def bench(n_free, length_d, theta_deg, bog, develop_star, steps, solver, develop
     eng = make_engine(packing, theta_deg, bog, solver)
     eng.set_state(state)
     eng.step(1)  # compile outside the timing
+    eng.set_state(state)
     t0 = time.perf_counter()
     diag = eng.step(steps)
     wall = time.perf_counter() - t0
@@ -55,6 +61,7 @@ def bench(n_free, length_d, theta_deg, bog, develop_star, steps, solver, develop
     ncs = diag[:, COL["n_solver_contacts"]]
     return {
         "n_free": n_free, "theta_deg": theta_deg, "bog": bog, "method": solver.method,
+        "strips": solver.strips, "threads": solver.threads,
         "L_over_d": packing.box_length / geom.d_mean, "H_over_d": packing.height / geom.d_mean,
         "developed_star": develop_star, "developed_with": develop_method, "steps_timed": steps,
         "mean_velocity_star": float(np.mean(scene.vx[:scene.n_free])
@@ -83,8 +90,11 @@ def main(argv=None):
     p.add_argument("--tol", type=float, default=SolverConfig().tol)
     p.add_argument("--develop-method", default="nlgs",
                    help="solver that develops the common flowing state")
+    p.add_argument("--parallel", nargs="+", default=["1:1"], metavar="STRIPS:THREADS")
+    p.add_argument("--repeats", type=int, default=1)
     p.add_argument("--out", default=os.path.join("results", "benchmarks", "engine.csv"))
     args = p.parse_args(argv)
+    settings = [(m, *map(int, st.split(":"))) for m in args.methods for st in args.parallel]
     cases = CASES
     if args.cases:
         cases = []
@@ -94,11 +104,22 @@ def main(argv=None):
                           int(v[5]) if len(v) > 5 else 200))
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
     old = pd.read_csv(args.out) if os.path.exists(args.out) else None
+    if old is not None:
+        for col in ("strips", "threads"):  # rows written before the strips existed
+            old[col] = old[col].fillna(1).astype(int) if col in old else 1
     rows = []
     for case in cases:
-        for method in args.methods:
-            row = bench(*case, SolverConfig(tol=args.tol, method=method), args.develop_method)
-            row.update(machine=f"{platform.processor() or platform.machine()}, "
+        best = {}
+        for _ in range(args.repeats):
+            for method, strips, threads in settings:
+                row = bench(*case, SolverConfig(tol=args.tol, method=method, strips=strips,
+                                                threads=threads), args.develop_method)
+                if (method, strips, threads) not in best or \
+                        row["ms_per_step"] < best[method, strips, threads]["ms_per_step"]:
+                    best[method, strips, threads] = row
+        for row in best.values():
+            row.update(repeats=args.repeats,
+                       machine=f"{platform.processor() or platform.machine()}, "
                                f"{os.cpu_count()} cores", chuteflow=__version__,
                        date=time.strftime("%Y-%m-%d"))
             rows.append(row)
@@ -106,7 +127,8 @@ def main(argv=None):
                   flush=True)
             new = pd.DataFrame(rows)
             if old is not None:  # keep the rows of other cases
-                key = ["n_free", "L_over_d", "theta_deg", "bog", "method", "tol"]
+                key = ["n_free", "L_over_d", "theta_deg", "bog", "method", "strips", "threads",
+                       "tol"]
                 keep = old.merge(new[key].drop_duplicates(), on=key, how="left",
                                  indicator=True)["_merge"] == "left_only"
                 new = pd.concat([old[keep.to_numpy()], new], ignore_index=True)

@@ -21,6 +21,8 @@ def test_diameters_from_mean_and_ratio():
     ({"solver": {"tol": 0}}, "tol"),
     ({"solver": {"relaxation": 2.0}}, "relaxation"),
     ({"solver": {"max_iter": 10}}, "max_iter"),
+    ({"solver": {"strips": 0}}, "strips"),
+    ({"solver": {"strips": 2.5}}, "strips"),
     ({"regime": {"early_stop": "yes"}}, "early_stop"),
     ({"contact": 3}, "contact"),
 ])

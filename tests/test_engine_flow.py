@@ -144,3 +144,66 @@ def test_nncg_never_exceeds_the_sweep_cap(tiny_packing):
         ct = (eng.step(3), eng.contact_table())[1]
         assert np.all(ct["fn"] >= -1e-15)
         assert np.all(np.abs(ct["ft"]) <= 0.2 * np.maximum(ct["fn"], 0) * (1 + 1e-12) + 1e-15)
+
+
+def test_split_strips_groups_contacts_by_strip_and_keeps_the_sweep_order():
+    """Known input: 6 grains on a box of 1 m, 2 strips [0, ½), [½, 1)."""
+    from chuteflow.engine.solver import _split_strips
+    x = np.array([0.1, 0.2, 0.6, 0.7, 0.95, 0.05])
+    ci = np.array([0, 2, 0, 3, 4, 1, 2])
+    cj = np.array([1, 3, 2, 4, 5, 5, 3])
+    order = np.array([6, 5, 4, 3, 2, 1, 0])  # the sweep order
+    out, bounds = _split_strips(order, ci, cj, x, 2, 1.0)
+    # strip 0: contacts (1, 5) and (0, 1), in that (sweep) order; strip 1: (2, 3), (3, 4),
+    # (2, 3); across: (4, 5) over the periodic boundary and (0, 2) over x = ½
+    np.testing.assert_array_equal(bounds, [0, 2, 5, 7])
+    np.testing.assert_array_equal(out, [5, 0, 6, 3, 1, 4, 2])
+    one, b1 = _split_strips(order, ci, cj, x, 1, 1.0)
+    np.testing.assert_array_equal(one, order)
+    np.testing.assert_array_equal(b1, [0, 7, 7])
+
+
+def _strip_engine(tiny_packing, state, gravity, d, **solver):
+    sc = tiny_packing.scene()
+    eng = ContactDynamics(sc, gravity, 2e-4, ContactLawConfig(bog=3.0), SolverConfig(**solver),
+                          d_ref=d, g_abs=9.8)
+    eng.parallel_min_contacts = 0  # the parallel path even on this small scene
+    eng.set_state(state)
+    return sc, eng
+
+
+def test_strips_in_parallel_give_the_serial_result_bit_for_bit(tiny_packing):
+    state, _, gravity, d = _flowing(tiny_packing, 3.0)
+    runs = []
+    for threads in (1, 2):
+        sc, eng = _strip_engine(tiny_packing, state, gravity, d, strips=2, threads=threads)
+        diag = eng.step(30)
+        runs.append((np.c_[sc.x, sc.y, sc.vx, sc.vy, sc.omega], eng.contacts.pn, diag))
+    np.testing.assert_array_equal(runs[0][0], runs[1][0])
+    np.testing.assert_array_equal(runs[0][1], runs[1][1])
+    np.testing.assert_array_equal(runs[0][2], runs[1][2])
+
+
+@pytest.mark.parametrize("method", SOLVER_METHODS)
+def test_strips_solve_the_same_step_problem(tiny_packing, method):
+    """Only the sweep order changes with the strips: one step solved to Quad < 1e-12 with 1, 2
+    and 3 strips gives the same velocities to 1e-8 √(gd)."""
+    state, _, gravity, d = _flowing(tiny_packing, 3.0)
+    out = []
+    for strips in (1, 2, 3):
+        sc, eng = _strip_engine(tiny_packing, state, gravity, d, strips=strips, threads=2,
+                                method=method, tol=1e-12, max_iterations=100000,
+                                overlap_tol_d=1e-12)
+        diag = eng.step(1)[0]
+        assert diag[0] < 100000 and diag[2] < 1e-12
+        out.append(np.c_[sc.vx, sc.vy, sc.omega * sc.radius])
+    for v in out[1:]:
+        np.testing.assert_allclose(v, out[0], rtol=0, atol=1e-8 * math.sqrt(9.8 * d))
+    # and the order did change: at a loose tolerance the two differ
+    loose = []
+    for strips in (1, 2):
+        sc, eng = _strip_engine(tiny_packing, state, gravity, d, strips=strips, method=method,
+                                tol=1e-2)
+        eng.step(1)
+        loose.append(sc.vx.copy())
+    assert np.any(loose[0] != loose[1])

@@ -209,7 +209,13 @@ class SolverConfig:
     verlet_skin_d   neighbour lists are rebuilt when a grain has moved more than half this skin
     sweep_order     order of the Gauss–Seidel sweep: "top_down" (by height of the contact point),
                     "bottom_up", or "key" (pair order); the direction alternates every sweep
-    threads         numba threads for the run (the kernels are serial today)
+    threads         numba threads for the run: with strips ≥ 2, the strips are swept in
+                    parallel, one thread each (threads beyond strips stay idle); the result does
+                    not depend on threads (engine.solver, "Strips")
+    strips          the sweep is split into this many vertical strips of the box, in [1, 64]
+                    (default 1: one serial sweep); contacts within a strip are swept strip by
+                    strip, those across strips after them. Changes the sweep order, so the
+                    result within the tolerance; 2 strips cost ≈ 5 % more sweeps
     open_contact_bound  the Signorini bound of a contact open at the predicted configuration
                     (gap g_m > 0): "end_of_step" (default), u_n⁺ ≥ −g_m/(θ Δt), so that the gap
                     at the end of the step is ≥ 0; "next_prediction", u_n⁺ ≥ −g_m/Δt, LMGC90's
@@ -235,6 +241,7 @@ class SolverConfig:
     threads: int = 1
     method: str = "nncg"
     open_contact_bound: str = "end_of_step"
+    strips: int = 1
 
     def validate(self) -> None:
         _check(0.5 <= self.theta <= 1.0, "theta", f"must be in [0.5, 1], got {self.theta}")
@@ -247,6 +254,8 @@ class SolverConfig:
         _check(self.alert_d > 0, "alert_d", "must be > 0")
         _check(self.verlet_skin_d > 0, "verlet_skin_d", "must be > 0")
         _check(self.threads >= 1, "threads", "must be ≥ 1")
+        _check(isinstance(self.strips, int) and 1 <= self.strips <= 64, "strips",
+               f"must be an integer in [1, 64], got {self.strips!r}")
         _check(self.open_contact_bound in OPEN_CONTACT_BOUNDS, "open_contact_bound",
                f"must be one of {', '.join(OPEN_CONTACT_BOUNDS)}, got "
                f"{self.open_contact_bound!r}")

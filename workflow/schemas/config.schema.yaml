@@ -77,6 +77,7 @@ $defs:
           alert_d: {$ref: "#/$defs/positive"}
           verlet_skin_d: {$ref: "#/$defs/positive"}
           threads: {type: integer, minimum: 1}
+          strips: {type: integer, minimum: 1, maximum: 64}
           method: {enum: [nlgs, nncg]}
           open_contact_bound: {enum: [end_of_step, next_prediction]}
           sweep_order: {enum: [top_down, bottom_up, key]}

@@ -8,6 +8,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 
 from ..config import SOLVER_METHODS, SWEEP_ORDERS, ContactLawConfig, SolverConfig
@@ -125,10 +126,16 @@ class ContactDynamics:
         c = contact
         self._rupture_factor = c.k_r if c.rupture_length_basis == "diameter" else 0.5 * c.k_r
 
+    # below this many contacts a strip, starting the threads costs more than the sweep saves;
+    # the result does not depend on it (the strips share no grain)
+    parallel_min_contacts = 500
+
     def step(self, n_steps: int = 1) -> np.ndarray:
         """Advance ``n_steps`` steps; returns the (n_steps, len(DIAGNOSTICS)) diagnostics."""
         s, c, v = self.scene, self.contact, self.solver
         diag = np.zeros((n_steps, N_DIAG))
+        if v.threads > 1:
+            numba.set_num_threads(min(v.threads, numba.config.NUMBA_NUM_THREADS))
         out = advance(
             s.x, s.y, s.angle, s.vx, s.vy, s.omega,
             s.radius, self._mass, self._inv_mass, self._inv_inertia, s.n_free, s.box_length,
@@ -139,6 +146,7 @@ class ContactDynamics:
             v.relaxation, v.alert_d * self.d_ref, v.verlet_skin_d * self.d_ref,
             SWEEP_ORDERS.index(v.sweep_order), SOLVER_METHODS.index(v.method),
             c.adhesion_onset == "wet_thickness", v.open_contact_bound == "next_prediction",
+            v.strips, self.parallel_min_contacts * v.strips if v.threads > 1 else 2 ** 62,
             self.contacts.key, self.contacts.pn, self.contacts.pt, self.contacts.bonded,
             self._nb_i, self._nb_j, self._ref_x, self._ref_y, self._nb_extra,
             diag, 0,

@@ -66,6 +66,17 @@ Two solvers share these sweeps and this test (``solver.method``):
   step is taken only after a pair that has not converged, so the impulses a step ends with are
   those of a sweep, admissible, and a converged step is a fixed point of the same sweep: the
   two methods solve the same discrete problem (tested to 1e-8 √(gd) on a flowing pile).
+Strips (``solver.strips``, two threads and more)
+------------------------------------------------
+With strips = k > 1 the box is cut into k vertical strips of width L/k; a contact whose two
+grains lie in one strip (at the start of the step) belongs to it, any other (across a strip
+boundary, the periodic one included) to a last group. A forward sweep visits the strips, each in
+the sweep order, then the crossing contacts; a backward sweep the reverse. Strips share no
+grain, so they may be swept at the same time: with ``threads`` > 1 they are, one thread a strip,
+and the result is bit for bit that of one thread (tested). Only the order of the sweep changes
+with k, so k = 2 converges to the same solution within the tolerance as k = 1, in a few per cent
+more sweeps (benchmarks/engine_benchmark.py). ``threads`` beyond ``strips`` stay idle.
+
 The overlap guard is the max-norm check that catches the known failure of mean norms (a newly
 formed contact left unresolved while the average has converged).
 """
@@ -74,7 +85,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from .partition import build_neighbor_list
 from .space import minimum_image, wrap
@@ -130,8 +141,9 @@ def _push(vel, i, j, f, dpn, dpt):
 
 @njit(cache=True)
 def _sweep(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, forward,
-           accumulate=False):
-    """One Gauss–Seidel sweep over the contacts packed in sweep order (module docstring).
+           accumulate, start, stop):
+    """One Gauss–Seidel sweep over the contacts start..stop−1, packed in sweep order (module
+    docstring), forward or backward.
 
     vel: (N, 3) velocities (vx, vy, ω), updated in place; s_i, s_j: (nc,) grain indices; s_f:
     (nc, N_F) per-contact data (columns F_*); s_p: (nc, 2) impulses (P_n, P_t) (N·s/m), updated
@@ -139,13 +151,12 @@ def _sweep(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, forwar
     when ``accumulate``).
     Returns (Σ|W ΔP|², Σ|W P|², max |W ΔP|², max violation (m/s)), velocities in m/s.
     """
-    nc = s_i.shape[0]
     sum_dv2 = 0.0
     sum_wr2 = 0.0
     max_dv = 0.0
     max_viol = 0.0
-    for kk in range(nc):
-        c = kk if forward else nc - 1 - kk
+    for kk in range(stop - start):
+        c = start + kk if forward else stop - 1 - kk
         i = s_i[c]
         j = s_j[c]
         f = s_f[c]
@@ -198,6 +209,68 @@ def _sweep(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, forwar
     return sum_dv2, sum_wr2, max_dv, max_viol
 
 
+
+@njit(cache=True, parallel=True)
+def _sweep_strips_parallel(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation,
+                           forward, accumulate, bounds, part):
+    """The strips' sweeps (contacts bounds[d]..bounds[d+1]−1 for strip d), one thread each;
+    strips share no grain, so the result is that of the serial loop. part[d] receives strip d's
+    (Σ|W ΔP|², Σ|W P|², max |W ΔP|², max violation)."""
+    for d in prange(bounds.shape[0] - 2):
+        r = _sweep(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, forward,
+                   accumulate, bounds[d], bounds[d + 1])
+        part[d, 0] = r[0]
+        part[d, 1] = r[1]
+        part[d, 2] = r[2]
+        part[d, 3] = r[3]
+
+
+@njit(cache=True)
+def _sweep_all(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, forward,
+               accumulate, bounds, part, parallel):
+    """One sweep over every contact, strip-split (module docstring): forward, the strips and
+    then the contacts that cross strips (bounds[-2]..bounds[-1]−1); backward, the reverse. The
+    strips run in parallel when ``parallel``, with the same result. Returns the sweep's
+    (Σ|W ΔP|², Σ|W P|², max |W ΔP|², max violation), combined in a fixed order."""
+    n_strips = bounds.shape[0] - 2
+    nc = s_i.shape[0]
+    if not forward:
+        r = _sweep(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, forward,
+                   accumulate, bounds[n_strips], nc)
+        part[n_strips, 0] = r[0]
+        part[n_strips, 1] = r[1]
+        part[n_strips, 2] = r[2]
+        part[n_strips, 3] = r[3]
+    if parallel:
+        _sweep_strips_parallel(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation,
+                               forward, accumulate, bounds, part)
+    else:
+        for d in range(n_strips):
+            r = _sweep(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, forward,
+                       accumulate, bounds[d], bounds[d + 1])
+            part[d, 0] = r[0]
+            part[d, 1] = r[1]
+            part[d, 2] = r[2]
+            part[d, 3] = r[3]
+    if forward:
+        r = _sweep(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, forward,
+                   accumulate, bounds[n_strips], nc)
+        part[n_strips, 0] = r[0]
+        part[n_strips, 1] = r[1]
+        part[n_strips, 2] = r[2]
+        part[n_strips, 3] = r[3]
+    sum_dv2 = 0.0
+    sum_wr2 = 0.0
+    max_dv = 0.0
+    max_viol = 0.0
+    for d in range(n_strips + 1):
+        sum_dv2 += part[d, 0]
+        sum_wr2 += part[d, 1]
+        max_dv = max(max_dv, part[d, 2])
+        max_viol = max(max_viol, part[d, 3])
+    return sum_dv2, sum_wr2, max_dv, max_viol
+
+
 @njit(cache=True)
 def _momentum(vel, vel_start, s_p, dp, dir_p, dir_v, beta):
     """The NNCG momentum step, without a pass over the grains of each contact.
@@ -224,7 +297,7 @@ def _momentum(vel, vel_start, s_p, dp, dir_p, dir_v, beta):
 
 @njit(cache=True)
 def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_iterations,
-           min_iterations, viol_tol, method):
+           min_iterations, viol_tol, method, bounds, parallel):
     """Solve one step's contact problem by Gauss–Seidel sweeps (see the module docstring).
 
     method 0 (``nlgs``): one sweep per iteration, the direction alternating (symmetric GS).
@@ -246,20 +319,23 @@ def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_i
     max_viol = 0.0
     it = 0
     dp = np.zeros((nc, 2))
+    part = np.zeros((bounds.shape[0] - 1, 4))
     nncg = method == 1
     dir_p = np.zeros((nc, 2)) if nncg else np.zeros((0, 2))
     dir_v = np.zeros(vel.shape) if nncg else np.zeros((0, 3))
     vel_start = vel.copy() if nncg else np.zeros((0, 3))
     prev_dv2 = 0.0
     while it < max_iterations and nc > 0:
-        sum_dv2, sum_wr2, max_dv, max_viol = _sweep(
-            vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, nncg or it % 2 == 0)
+        sum_dv2, sum_wr2, max_dv, max_viol = _sweep_all(
+            vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, nncg or it % 2 == 0,
+            False, bounds, part, parallel)
         it += 1
         if nncg and it < max_iterations:
             # dp becomes Δ_k, the change over both sweeps; the stopping test and β use the
             # backward sweep's own change
-            sum_dv2, sum_wr2, max_dv, max_viol = _sweep(
-                vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, False, True)
+            sum_dv2, sum_wr2, max_dv, max_viol = _sweep_all(
+                vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, False, True,
+                bounds, part, parallel)
             it += 1
         if sum_wr2 > 0.0:
             quad = math.sqrt(sum_dv2 / sum_wr2)
@@ -282,6 +358,39 @@ def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_i
     return it, quad, residual, max_viol
 
 
+
+@njit(cache=True)
+def _split_strips(order, ci, cj, x, n_strips, box_length):
+    """Regroup the contacts of ``order`` (sweep order) by strip: x ∈ [0, L) is cut into
+    ``n_strips`` equal strips; a contact whose grains lie in the same strip belongs to it, any
+    other (across a strip boundary, the periodic one included) to the last group. Each group
+    keeps the sweep order. Returns (order, bounds): group d is order[bounds[d]:bounds[d + 1]],
+    the crossing contacts are the last group (d = n_strips)."""
+    nc = order.shape[0]
+    bounds = np.zeros(n_strips + 2, dtype=np.int64)
+    if n_strips == 1:
+        bounds[1] = nc
+        bounds[2] = nc
+        return order, bounds
+    group = np.empty(nc, dtype=np.int64)
+    for kk in range(nc):
+        c = order[kk]
+        si = min(max(int(x[ci[c]] / box_length * n_strips), 0), n_strips - 1)
+        sj = min(max(int(x[cj[c]] / box_length * n_strips), 0), n_strips - 1)
+        g = si if si == sj else n_strips
+        group[kk] = g
+        bounds[g + 1] += 1
+    for g in range(n_strips + 1):
+        bounds[g + 1] += bounds[g]
+    fill = bounds[:-1].copy()
+    out = np.empty(nc, dtype=np.int64)
+    for kk in range(nc):
+        g = group[kk]
+        out[fill[g]] = order[kk]
+        fill[g] += 1
+    return out, bounds
+
+
 @njit(cache=True)
 def advance(
     x, y, angle, vx, vy, omega,          # state (N,) — modified in place
@@ -292,6 +401,7 @@ def advance(
     sweep_order,                         # 0 top-down, 1 bottom-up, 2 detection (key) order
     method,                              # index into config.SOLVER_METHODS: 0 nlgs, 1 nncg
     wet_onset, next_prediction_bound,    # contact.adhesion_onset, solver.open_contact_bound
+    n_strips, parallel_from,             # solver.strips; strips in parallel from this many contacts
     c_key, c_pn, c_pt, c_bond,           # persistent contact state, sorted by key
     nb_i, nb_j, ref_x, ref_y, nb_extra,  # Verlet list, the positions it was built at, its reach
     diag, diag_row,                      # (rows, N_DIAG) float64 output, first row to fill
@@ -445,6 +555,7 @@ def advance(
             order = np.argsort(height)
         else:
             order = np.arange(nc)
+        order, bounds = _split_strips(order, ci, cj, x, n_strips, box_length)
         # ---- free velocities, warm start, and the contacts packed in sweep order ----
         for a in range(n):
             vx0[a] = vx[a]
@@ -488,7 +599,8 @@ def advance(
         # ---- nonlinear Gauss–Seidel ----
         it, quad, residual, max_viol = _solve(
             vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_iterations,
-            min_iterations, overlap_tol / (theta * dt), method)
+            min_iterations, overlap_tol / (theta * dt), method, bounds,
+            n_strips > 1 and nc >= parallel_from)
         for kk in range(nc):
             c = order[kk]
             pn[c] = s_p[kk, 0]
