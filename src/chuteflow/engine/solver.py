@@ -392,6 +392,30 @@ def _split_strips(order, ci, cj, x, n_strips, box_length):
 
 
 @njit(cache=True)
+def _grain_slots(x, n_strips, box_length):
+    """Row of each grain in the solver's velocity array: the grains of strip 0 first, then
+    those of strip 1, … (in index order within a strip; the identity for one strip), so that
+    threads sweeping different strips never write to the same cache line."""
+    n = x.shape[0]
+    slot = np.empty(n, dtype=np.int64)
+    if n_strips == 1:
+        for a in range(n):
+            slot[a] = a
+        return slot
+    count = np.zeros(n_strips + 1, dtype=np.int64)
+    strip = np.empty(n, dtype=np.int64)
+    for a in range(n):
+        strip[a] = min(max(int(x[a] / box_length * n_strips), 0), n_strips - 1)
+        count[strip[a] + 1] += 1
+    for k in range(n_strips):
+        count[k + 1] += count[k]
+    for a in range(n):
+        slot[a] = count[strip[a]]
+        count[strip[a]] += 1
+    return slot
+
+
+@njit(cache=True)
 def advance(
     x, y, angle, vx, vy, omega,          # state (N,) — modified in place
     radius, mass, inv_mass, inv_inertia, n_free, box_length,
@@ -556,17 +580,18 @@ def advance(
         else:
             order = np.arange(nc)
         order, bounds = _split_strips(order, ci, cj, x, n_strips, box_length)
+        slot = _grain_slots(x, n_strips, box_length)
         # ---- free velocities, warm start, and the contacts packed in sweep order ----
         for a in range(n):
             vx0[a] = vx[a]
             vy0[a] = vy[a]
             om0[a] = omega[a]
-            vel[a, 0] = vx[a]
-            vel[a, 1] = vy[a]
-            vel[a, 2] = omega[a]
+            vel[slot[a], 0] = vx[a]
+            vel[slot[a], 1] = vy[a]
+            vel[slot[a], 2] = omega[a]
         for a in range(n_free):
-            vel[a, 0] += dt * gx
-            vel[a, 1] += dt * gy
+            vel[slot[a], 0] += dt * gx
+            vel[slot[a], 1] += dt * gy
         s_i = np.empty(nc, dtype=np.int64)
         s_j = np.empty(nc, dtype=np.int64)
         s_f = np.zeros((nc, N_F))
@@ -575,8 +600,8 @@ def advance(
             c = order[kk]
             i = ci[c]
             j = cj[c]
-            s_i[kk] = i
-            s_j[kk] = j
+            s_i[kk] = slot[i]
+            s_j[kk] = slot[j]
             f = s_f[kk]
             f[F_NX] = cnx[c]
             f[F_NY] = cny[c]
@@ -595,7 +620,7 @@ def advance(
             f[F_KJ] = radius[j] * inv_inertia[j]
             s_p[kk, 0] = pn[c]
             s_p[kk, 1] = pt[c]
-            _push(vel, i, j, f, pn[c], pt[c])  # the warm start
+            _push(vel, slot[i], slot[j], f, pn[c], pt[c])  # the warm start
         # ---- nonlinear Gauss–Seidel ----
         it, quad, residual, max_viol = _solve(
             vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_iterations,
@@ -606,9 +631,9 @@ def advance(
             pn[c] = s_p[kk, 0]
             pt[c] = s_p[kk, 1]
         for a in range(n):
-            vx[a] = vel[a, 0]
-            vy[a] = vel[a, 1]
-            omega[a] = vel[a, 2]
+            vx[a] = vel[slot[a], 0]
+            vy[a] = vel[slot[a], 1]
+            omega[a] = vel[slot[a], 2]
         # ---- positions ----
         ke = 0.0
         sum_vx = 0.0
