@@ -174,7 +174,8 @@ presets:
       record_every: 500
       checkpoint_every: 50000
       contact: {mu: 0.2, k_r: 5.0e-4}
-      solver: {threads: 2}
+      # two strips swept by two threads: 1.5x faster per run at 5280 grains (README, "Two cores")
+      solver: {threads: 2, strips: 2}
       regime: {window_star: 20.0, min_time_star: 200.0}
     campaign:
       - {geometry: main, bog: [0], e: [0.0],

@@ -54,13 +54,16 @@ def seed_packing(seed: int, root: str, n_free: int = 330, length_d: float = 20.0
     return path, geom
 
 
-def analysed_scalars(path: str, quantities, t_min_star: float) -> dict:
+def analysed_scalars(path: str, quantities, t_min_star: float,
+                     t_max_star: float | None = None) -> dict:
     """The run's scalars ``quantities`` and their block-bootstrap errors (``<q>_err``), analysed
-    from ``t_min_star`` √(H/g) on with the quick preset's bootstrap settings."""
+    from ``t_min_star`` √(H/g) on (up to ``t_max_star`` if given) with the quick preset's
+    bootstrap settings."""
     with h5py.File(path, "r") as f:
         t_unit = math.sqrt(float(f.attrs["height"]) / float(f.attrs["g"]))
     ra = RunAnalysis(block_factor=2.0, n_boot=200, seed=12345).compute(
-        Frames.from_h5(path, t_min=t_min_star * t_unit))
+        Frames.from_h5(path, t_min=t_min_star * t_unit,
+                       t_max=None if t_max_star is None else t_max_star * t_unit))
     out = {}
     for q in quantities:
         out[q] = ra.scalars[q]

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from chuteflow.analysis import Coordination, Frames, RunAnalysis, bootstrap_error
-from chuteflow.analysis.bootstrap import (block_weights, check_window, integrated_autocorr_time)
+from chuteflow.stats import (block_weights, check_window, integrated_autocorr_time)
 from test_analysis_synth import D, ar1, square_lattice
 
 

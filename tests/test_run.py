@@ -1,5 +1,6 @@
 """Runs: the HDF5 file, checkpoints and resume after SIGKILL, early stop, regime rule, CLI."""
 import json
+import math
 import os
 import signal
 import subprocess
@@ -11,7 +12,7 @@ import numpy as np
 import pytest
 
 from chuteflow.config import RegimeConfig, run_from_dict
-from chuteflow.engine.regime import certain_regime, classify
+from chuteflow.engine.regime import certain_regime, classify, precision_reached
 from chuteflow.engine.run import Simulation, simulate
 
 RUN = dict(theta_deg=24.0, dt=2e-4, n_steps=600, record_every=50, checkpoint_every=200,
@@ -148,6 +149,92 @@ def test_early_stop_rule_on_synthetic_velocities():
     assert (start_up[-1] - start_up[-101]) / start_up[-1] > REG.steady_rel_change
     assert certain_regime(t, start_up, REG) is None
     assert certain_regime(t, 0.05 * t**2, REG)[0] == "accelerating"
+
+
+def _first_stop(t, v, n_c, cfg, every=10):
+    """The first frame count at which the precision stop fires, checked every ``every`` frames
+    as a run checks it at each record."""
+    for k in range(every, t.size + 1, every):
+        if precision_reached(t[:k], v[:k], n_c[:k], cfg) is not None:
+            return k
+    return None
+
+
+@pytest.mark.parametrize("rho", [0.0, 0.8])
+def test_precision_stop_fires_when_the_error_of_the_mean_reaches_the_target(rho):
+    """Known answer: an AR(1) series of mean 5 and standard deviation 0.5 (ρ = 0: white) has
+    τ_int = (1 + ρ) / (2 (1 − ρ)) frames, so the relative error of its F-frame mean is
+    0.1 √(2 τ_int / F); a 1 % target is reached at F* = 200 τ_int frames (100 for white noise,
+    900 for ρ = 0.8). The stop must fire near F* (τ and σ are estimated from the data), not
+    before the averaging start, and never on a trend or without a target."""
+    rng = np.random.default_rng(3)
+    n = 4000
+    e = rng.standard_normal(n) * math.sqrt(1 - rho**2)
+    x = np.empty(n)
+    x[0] = rng.standard_normal()
+    for k in range(1, n):
+        x[k] = rho * x[k - 1] + e[k]
+    t0 = 20.0
+    n_pre = 200  # frames before the average starts (a start-up, far from the mean)
+    t = np.arange(n_pre + n) * 0.1  # frames every 0.1 √(H/g)
+    v = np.r_[np.linspace(0.0, 5.0, n_pre), 5.0 + 0.5 * x]
+    n_c = np.full(t.size, 400.0)  # a steady contact count (its error is 0)
+    cfg = RegimeConfig(window_star=5.0, steady_rel_change=0.05, min_time_star=1.0,
+                       target_rel_error=0.01, average_from_star=t0)
+    f_star = 200.0 * (1 + rho) / (2 * (1 - rho))
+    k = _first_stop(t, v, n_c, cfg)
+    assert k is not None
+    frames_averaged = k - n_pre
+    assert 0.6 * f_star <= frames_averaged <= 1.5 * f_star
+    regime, reason = precision_reached(t[:k], v[:k], n_c[:k], cfg)
+    assert regime == "steady" and "precision stop" in reason
+    # the contact count counts too: a noisy one (20 % relative, white) needs 400 frames
+    noisy = 400.0 * (1 + 0.2 * rng.standard_normal(t.size))
+    k2 = _first_stop(t, v, noisy, cfg)
+    both = max(400.0, f_star)
+    assert k2 is not None and 0.6 * both <= k2 - n_pre <= 1.5 * both
+    # off without a target; never on a series still rising (not steady)
+    assert precision_reached(t, v, n_c, RegimeConfig(window_star=5.0)) is None
+    assert _first_stop(t, 5.0 + 0.1 * t + 0.5 * np.r_[np.zeros(n_pre), x], n_c, cfg) is None
+
+
+PRECISE = dict(theta_deg=22.0, n_steps=12000, record_every=50, checkpoint_every=1000,
+               regime={"window_star": 5.0, "min_time_star": 10.0, "average_from_star": 10.0})
+
+
+@pytest.mark.slow
+def test_a_precision_stop_ends_a_steady_run_early_on_the_same_trajectory(tiny_packing_file,
+                                                                          tmp_path):
+    """The tiny pile at 22° flows steadily over 10–40 √(H/g); with a 3 % target the run stops
+    before its n_steps, as steady, with the reason; its frames are, bit for bit, the first
+    frames of the full-length run (the target changes when a run stops, not its steps); and a
+    run killed on the way resumes to the same stop."""
+    full_out = tmp_path / "full.h5"
+    simulate(tiny_packing_file, run_from_dict(PRECISE), full_out)
+    precise = dict(PRECISE, regime=dict(PRECISE["regime"], target_rel_error=0.03))
+    out = tmp_path / "precise.h5"
+    s = simulate(tiny_packing_file, run_from_dict(precise), out)
+    assert s.regime == "steady" and s.stopped_early and s.steps_done < PRECISE["n_steps"]
+    full, got = _read_all(full_out), _read_all(out)
+    assert got["attrs"]["stop_reason"].startswith("precision stop")
+    assert full["attrs"]["stop_reason"] == "completed n_steps"
+    k = got["frames/x"].shape[0]
+    assert k < full["frames/x"].shape[0]
+    for name in ("frames/x", "frames/y", "frames/vx", "frames/omega"):
+        np.testing.assert_array_equal(got[name], full[name][:k], err_msg=name)
+    assert (Simulation(tiny_packing_file, run_from_dict(precise), tmp_path / "a.h5")
+            .trajectory_hash == Simulation(tiny_packing_file, run_from_dict(PRECISE),
+                                           tmp_path / "b.h5").trajectory_hash)
+    # killed before the stop, then resumed: the same stop, the same file
+    again = tmp_path / "again.h5"
+    assert Simulation(tiny_packing_file, run_from_dict(precise), again).run(
+        stop_after_steps=4000) is None
+    Simulation(tiny_packing_file, run_from_dict(precise), again).run()
+    resumed = _read_all(again)
+    assert resumed["attrs"]["stop_reason"] == got["attrs"]["stop_reason"]
+    for name, v in got.items():
+        if name != "attrs":
+            np.testing.assert_array_equal(resumed[name], v, err_msg=name)
 
 
 def _cli(*args):

@@ -276,6 +276,11 @@ class RegimeConfig:
                          "accelerating"
     early_stop           stop a run once its regime is certain (no flow for two windows after
                          min_time_star; or accelerating with V above accelerating_velocity_star)
+    target_rel_error     precision stop (0: off): a steady run stops once the time means of V
+                         and of the contact count over [average_from_star, t] both have a
+                         relative standard error ≤ this (engine.regime, "Precision stop")
+    average_from_star    start of the time average of the precision stop; the workflow sets it
+                         to the preset's steady_window_start_star, where the analysis starts
     """
 
     window_star: float = 20.0
@@ -284,11 +289,15 @@ class RegimeConfig:
     min_time_star: float = 200.0
     accelerating_velocity_star: float = 200.0
     early_stop: bool = True
+    target_rel_error: float = 0.0
+    average_from_star: float = 0.0
 
     def validate(self) -> None:
         for k in ("window_star", "no_flow_velocity_star", "steady_rel_change", "min_time_star",
                   "accelerating_velocity_star"):
             _check(getattr(self, k) > 0, k, f"must be > 0, got {getattr(self, k)}")
+        for k in ("target_rel_error", "average_from_star"):
+            _check(getattr(self, k) >= 0, k, f"must be ≥ 0, got {getattr(self, k)}")
 
 
 @dataclass(frozen=True)

@@ -113,6 +113,9 @@ def _expand_campaign():
                     cfg["theta_deg"] = float(theta)
                     contact = cfg.setdefault("contact", {})
                     contact.update(bog=float(bog), e_n=float(e), e_t=float(e))
+                    if cfg.get("regime", {}).get("target_rel_error", 0) > 0:
+                        # the precision stop averages where the analysis does (one source)
+                        cfg["regime"]["average_from_star"] = window[0]
                     run_where = (f"presets.{PRESET}.run" + (f" with {where}.run" if "run" in block
                                                              else ""))
                     cfg = _chuteflow_check(run_where, run_from_dict, cfg).to_dict()

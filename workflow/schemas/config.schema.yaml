@@ -91,6 +91,7 @@ $defs:
           min_time_star: {$ref: "#/$defs/positive"}
           accelerating_velocity_star: {$ref: "#/$defs/positive"}
           early_stop: {type: boolean}
+          target_rel_error: {type: number, minimum: 0}
 
   block:
     type: object

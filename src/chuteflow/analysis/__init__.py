@@ -9,11 +9,12 @@ grain mass m = ρ π d²/4, times / √(H/g). See each module for its convention
 * :mod:`.plug`      — ΔV/V, Y_c, H_c, u_max, u_slip, γ̇_b;
 * :mod:`.surface`   — surface grains, η, σ, K(r), l_x;
 * :mod:`.contacts`  — Z, Z_c;
-* :mod:`.bootstrap` — τ_int, block bootstrap, too-short-window checks;
+* :mod:`chuteflow.stats` — τ_int, block bootstrap, too-short-window checks (shared with the
+  engine's precision stop);
 * :mod:`.run`       — :class:`RunAnalysis`, everything with errors;
 * :mod:`.tables`    — CSV + JSON sidecar output.
 """
-from .bootstrap import bootstrap_error, integrated_autocorr_time
+from ..stats import bootstrap_error, integrated_autocorr_time
 from .contacts import Coordination
 from .frames import Frames, Units, check_run_identity
 from .plug import BottomSlip, PlugAnalysis

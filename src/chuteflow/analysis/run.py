@@ -3,7 +3,7 @@
 :class:`RunAnalysis` combines :mod:`.profiles`, :mod:`.plug`, :mod:`.surface` and
 :mod:`.contacts`. Every scalar is a function of frame-averaged per-frame sums (layer counts, Σvx,
 disk–strip areas, contact and surface sums), so a bootstrap replicate re-evaluates it with
-frame multiplicities from a circular moving-block resample (:mod:`.bootstrap`).
+frame multiplicities from a circular moving-block resample (:mod:`chuteflow.stats`).
 
 Block length: one block length per run, b = ceil(block_factor · τ_max), where τ_max is the largest
 integrated autocorrelation time among the per-frame series that the scalars are built from:
@@ -26,7 +26,7 @@ import math
 
 import numpy as np
 
-from . import bootstrap as bs
+from .. import stats as bs
 from .contacts import Coordination
 from .frames import Frames
 from .plug import DEFAULT_CUTOFFS, plug_scalars, relative_velocity_step, surface_layer

@@ -15,12 +15,28 @@ Early stop (the regime is certain; only if ``early_stop``), checked after ``min_
 ``steady_rel_change`` between w₁ and w₀ and between w₂ and w₁, AND the rise is not slowing down
 (⟨V⟩_w₀ − ⟨V⟩_w₁ ≥ 0.9 (⟨V⟩_w₁ − ⟨V⟩_w₂), as under a constant acceleration; a flow starting up towards
 a steady state rises by less and less); or V* above ``accelerating_velocity_star`` while rising.
+
+Precision stop (only if ``target_rel_error`` > 0): a run stops as ``steady`` once (a) t* is past
+``min_time_star`` and the run is steady by rule 3, (b) the time average, over the frames from
+``average_from_star`` on, spans at least two windows, and for both the mean velocity V and the
+number of contacts n_c (each frame's active contacts): (c) the relative standard error of the
+time mean is ≤ ``target_rel_error``, and (d) the means of the first and the second half of the
+average differ by less than twice their combined standard error (no drift: a flow that still
+speeds up slowly is not stopped as steady). The standard error of the mean of F frames of a
+series x is s_x √(2 τ_int / F) (s_x its standard deviation, τ_int Sokal's integrated
+autocorrelation time in frames, :func:`chuteflow.stats.integrated_autocorr_time`), the large-F
+limit of the block bootstrap the analysis uses; it is trusted from F ≥ 20 τ_int (ten
+independent samples) on, and the run goes on until then. V and n_c stand for the profiles, the
+plug and the coordination the figures need: the engine records no analysis.
 """
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
 from ..config import RegimeConfig
+from ..stats import integrated_autocorr_time
 
 REGIMES = ("no_flow", "steady", "accelerating", "undetermined")
 
@@ -81,3 +97,38 @@ def certain_regime(t_star, v_star, cfg: RegimeConfig) -> tuple[str, str] | None:
             return "accelerating", (f"early stop: V rose by {c1:+.3f} then {c0:+.3f} over "
                                     f"successive windows of {cfg.window_star:g} √(H/g)")
     return None
+
+
+def _mean_and_error(x: np.ndarray) -> tuple[float, float, float]:
+    """(mean, standard error of the mean, τ_int in frames) of a series (module docstring)."""
+    tau = integrated_autocorr_time(x)
+    return float(np.mean(x)), float(np.std(x, ddof=1)) * math.sqrt(2.0 * tau / x.size), tau
+
+
+def precision_reached(t_star, v_star, n_contacts, cfg: RegimeConfig) -> tuple[str, str] | None:
+    """("steady", reason) once the run's time averages are precise enough (module docstring,
+    "Precision stop"), else None. t_star (√(H/g)), v_star (√(g d)), n_contacts: per frame."""
+    if cfg.target_rel_error <= 0.0:
+        return None
+    t = np.asarray(t_star, dtype=float)
+    if (t.size < 2 or t[-1] < cfg.min_time_star
+            or t[-1] - cfg.average_from_star < 2.0 * cfg.window_star):
+        return None
+    if classify(t, v_star, cfg)[0] != "steady":
+        return None
+    sel = t >= cfg.average_from_star
+    parts = []
+    for name, x in (("V", np.asarray(v_star, float)[sel]),
+                    ("n_c", np.asarray(n_contacts, float)[sel])):
+        mean, err, tau = _mean_and_error(x)
+        if x.size < 20.0 * tau or mean == 0.0 or err > cfg.target_rel_error * abs(mean):
+            return None
+        half = x.size // 2
+        m1, e1, _ = _mean_and_error(x[:half])
+        m2, e2, _ = _mean_and_error(x[half:])
+        if abs(m2 - m1) > 2.0 * math.hypot(e1, e2):
+            return None
+        parts.append(f"{name} {mean:.4g} ± {100 * err / abs(mean):.2g} %")
+    return "steady", (f"precision stop: {', '.join(parts)} (target "
+                      f"{100 * cfg.target_rel_error:g} %) over t* = {cfg.average_from_star:g}–"
+                      f"{t[-1]:.4g}")

@@ -31,7 +31,7 @@ import numpy as np
 from .. import __version__
 from ..config import GeometryConfig, RunConfig, config_hash
 from .packing import Packing, read_packing
-from .regime import certain_regime, classify
+from .regime import certain_regime, classify, precision_reached
 from .scene import ContactDynamics
 from .solver import DIAGNOSTIC_UNITS, DIAGNOSTICS
 
@@ -176,11 +176,13 @@ class Simulation:
         hashed = json.loads(json.dumps(self.full_config))
         hashed["run"]["solver"].pop("threads", None)
         self.hash = config_hash(hashed)
-        # the trajectory's hash: neither the run's length nor the checkpoint interval changes
-        # the steps it is made of, so a checkpoint of the same trajectory can be resumed by a
-        # longer run, or one that checkpoints at another interval
+        # the trajectory's hash: neither the run's length, the checkpoint interval nor the
+        # precision target changes the steps it is made of, so a checkpoint of the same
+        # trajectory can be resumed by a longer (or more precise) run, or one that checkpoints
+        # at another interval
         hashed["run"].pop("n_steps", None)
         hashed["run"].pop("checkpoint_every", None)
+        hashed["run"]["regime"].pop("target_rel_error", None)
         self.trajectory_hash = config_hash(hashed)
         self.lock_path = self.out_path + ".lock"
         geom = self.packing.geometry
@@ -210,6 +212,7 @@ class Simulation:
         for k in CONTACT_FIELDS:
             self._contacts[k].append(ct[k])
         self._counts.append(len(ct["i"]))
+        self._n_contacts.append(len(ct["i"]))
         self._mean_v.append(float(np.mean(s.vx[:nf])) if nf else 0.0)
         self._t_rec.append(step * self.cfg.dt)
 
@@ -236,6 +239,7 @@ class Simulation:
             # resumes straight into the assembly, ending where the uninterrupted run ends
             f.attrs["early_regime"] = "" if early is None else early[0]
             f.attrs["early_reason"] = "" if early is None else early[1]
+            f.attrs["precision_target"] = self.cfg.regime.target_rel_error
             for k, v in self.engine.get_state().items():
                 f[k] = v
         _commit(path)
@@ -258,13 +262,17 @@ class Simulation:
             if not same:
                 if a.get("trajectory_hash", "") != self.trajectory_hash:
                     why = "it is a checkpoint of another configuration"
-                elif early is not None:
+                elif early is not None and not (
+                        early[0] == "steady"
+                        and 0 < self.cfg.regime.target_rel_error < a.get("precision_target", 0)):
                     why = f"that run stopped early at step {step}"
                 elif step > self.cfg.n_steps:
                     why = f"it is at step {step}, beyond this run's n_steps {self.cfg.n_steps}"
                 elif step % self.cfg.record_every != 0:
                     why = (f"its last frame (step {step}) is not on this run's record_every "
                            f"{self.cfg.record_every} grid")
+            if why is None and not same and early is not None:
+                early = None  # a precision stop, and this run asks for more precision: go on
             if why is not None:
                 msg = (f"{self.parts}: cannot resume from its checkpoint ({why}); "
                        f"delete {self.parts} or run without resuming to start afresh")
@@ -283,6 +291,7 @@ class Simulation:
                 vx = f["frames/vx"][()]
                 self._t_rec.extend(f["frames/time"][()].tolist())
                 self._mean_v.extend(vx.mean(axis=1).tolist() if vx.size else [0.0] * len(vx))
+                self._n_contacts.extend(f["contacts/count"][()].tolist())
         return step, nseg, early
 
     def _apply_start(self):
@@ -359,7 +368,7 @@ class Simulation:
         except (ImportError, ValueError):
             pass
         t0 = time.time()
-        self._t_rec, self._mean_v = [], []
+        self._t_rec, self._mean_v, self._n_contacts = [], [], []
         self._new_buffers()
         resumed = self._try_resume(foreign_checkpoint) if resume else None
         early = None
@@ -389,8 +398,10 @@ class Simulation:
                 bar.update(n)
             if step % cfg.record_every == 0 or step == cfg.n_steps:
                 self._record(step)
-                early = certain_regime(np.asarray(self._t_rec) / self.t_unit,
-                                       np.asarray(self._mean_v) / self.v_unit, cfg.regime)
+                t_star = np.asarray(self._t_rec) / self.t_unit
+                v_star = np.asarray(self._mean_v) / self.v_unit
+                early = (certain_regime(t_star, v_star, cfg.regime)
+                         or precision_reached(t_star, v_star, self._n_contacts, cfg.regime))
             last = step == cfg.n_steps or early is not None
             if step % cfg.checkpoint_every == 0 or last:
                 self._write_segment(nseg)
