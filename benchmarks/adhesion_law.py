@@ -49,10 +49,10 @@ RUN = dict(dt=2e-4, n_steps=18000, record_every=100, checkpoint_every=4500, thet
 WINDOW_STAR = 18.0
 SETTINGS = {
     "default": ({}, {}),
-    "theta0.5": ({"theta": 0.5}, {}),
-    "theta0.5_wet": ({"theta": 0.5}, {"adhesion_onset": "wet_thickness"}),
-    "theta0.5_next": ({"theta": 0.5, "open_contact_bound": "next_prediction"}, {}),
-    "lmgc90": ({"theta": 0.5, "open_contact_bound": "next_prediction"},
+    "theta0.5": ({"theta_mj": 0.5}, {}),
+    "theta0.5_wet": ({"theta_mj": 0.5}, {"adhesion_onset": "wet_thickness"}),
+    "theta0.5_next": ({"theta_mj": 0.5, "open_contact_bound": "next_prediction"}, {}),
+    "lmgc90": ({"theta_mj": 0.5, "open_contact_bound": "next_prediction"},
                {"adhesion_onset": "wet_thickness"}),
     "wet": ({}, {"adhesion_onset": "wet_thickness"}),
     "tol1e-5": ({"tol": 1e-5, "max_iterations": 20000}, {}),

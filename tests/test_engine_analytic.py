@@ -45,7 +45,7 @@ def free_fall_y(y0, v0, n, theta):
 @pytest.mark.parametrize("theta", [0.5, 1.0])
 def test_free_fall(theta):
     sc = Scene([0.01], [0.2], [R], n_free=1, box_length=0.05, vx=[0.3], vy=[0.5])
-    eng = engine(sc, solver=SolverConfig(theta=theta))
+    eng = engine(sc, solver=SolverConfig(theta_mj=theta))
     n = 400
     eng.step(n)
     t = n * DT
@@ -121,7 +121,7 @@ def test_no_attraction_before_touching():
     sc = Scene([0.02, 0.02], [y0, y_glued], [R, R], n_free=1, box_length=0.05)
     eng = engine(sc, contact=ContactLawConfig(bog=100.0))
     eng.step(100)
-    assert sc.y[0] == pytest.approx(free_fall_y(y0, 0.0, 100, eng.solver.theta), rel=1e-12)
+    assert sc.y[0] == pytest.approx(free_fall_y(y0, 0.0, 100, eng.solver.theta_mj), rel=1e-12)
 
 
 K_R = 5e-4
@@ -204,7 +204,7 @@ def test_open_contact_bound(bound, theta):
     gap0 = 0.6 * abs(v) * DT
     sc = _pair_at_gap(gap0, v)
     eng = engine(sc, gravity=(0.0, 0.0),
-                 solver=dataclasses.replace(TIGHT, theta=theta, open_contact_bound=bound))
+                 solver=dataclasses.replace(TIGHT, theta_mj=theta, open_contact_bound=bound))
     eng.step(1)
     g_m = gap0 + (1 - theta) * DT * v
     assert g_m > 0
@@ -220,7 +220,7 @@ def test_a_pair_closing_within_one_step_from_beyond_the_alert_distance_is_not_mi
     v = -50 * math.sqrt(G * 2 * R)
     gap0 = 0.3 * 2 * R
     sc = _pair_at_gap(gap0, v)
-    eng = engine(sc, gravity=(0.0, 0.0), solver=dataclasses.replace(TIGHT, theta=theta))
+    eng = engine(sc, gravity=(0.0, 0.0), solver=dataclasses.replace(TIGHT, theta_mj=theta))
     eng.step(1)
     assert sc.y[0] - 0.1 - 2 * R == pytest.approx(0.0, abs=1e-12 * R)  # closed exactly
     if theta == 1.0:  # (θ = ½ leaves its documented overlap (1 − θ) Δt |u_n| at the next step)

@@ -40,6 +40,12 @@ OPEN_CONTACT_BOUNDS = ("end_of_step", "next_prediction")
 MAX_STEPS = 100_000_000  # 2e4 s of flow at the paper's Δt, 200× the paper's runs
 
 
+# keys renamed since an earlier version: refused with the new name (config class -> old -> new)
+RENAMED = {"SolverConfig": {"theta": "theta_mj"}}
+RENAMED_WHY = {"theta_mj": "the Moreau–Jean θ of the time stepping (the incline angle is "
+                           "theta_deg)"}
+
+
 class ConfigError(ValueError):
     """A parameter is missing, unknown, or out of range. The message names it."""
 
@@ -55,6 +61,9 @@ def _from_dict(cls, data: Mapping[str, Any] | None, where: str, sections=None):
     data = dict(data or {})
     sections = sections or {}
     known = {f.name: f for f in fields(cls) if f.name not in sections}
+    for old, new in RENAMED.get(cls.__name__, {}).items():
+        if old in data:
+            raise ConfigError(f"parameter '{old}' in {where} was renamed '{new}': {RENAMED_WHY[new]}")
     unknown = sorted(set(data) - set(known))
     if unknown:
         raise ConfigError(
@@ -194,7 +203,7 @@ class ContactLawConfig:
 class SolverConfig:
     """Moreau–Jean time stepping and the nonlinear Gauss–Seidel (NLGS) contact solver.
 
-    theta           θ of the Moreau–Jean scheme, in [0.5, 1]. Default 1: positions advance with
+    theta_mj        θ of the Moreau–Jean scheme, in [0.5, 1] (was ``theta``). Default 1: positions advance with
                     the end-of-step velocity (as in Radjai & Richefeu 2009), so the anticipated-gap
                     constraint keeps overlaps from growing at impacts; with θ = 0.5 (LMGC90's
                     usual choice) every impact leaves an overlap ≈ (1 − θ) Δt |u_n|, and keeping
@@ -229,7 +238,7 @@ class SolverConfig:
                     (benchmarks/step_accuracy.py, README "Speed")
     """
 
-    theta: float = 1.0
+    theta_mj: float = 1.0
     tol: float = 1.666e-4
     max_iterations: int = 1000
     min_iterations: int = 2
@@ -244,7 +253,8 @@ class SolverConfig:
     strips: int = 1
 
     def validate(self) -> None:
-        _check(0.5 <= self.theta <= 1.0, "theta", f"must be in [0.5, 1], got {self.theta}")
+        _check(0.5 <= self.theta_mj <= 1.0, "theta_mj",
+               f"must be in [0.5, 1], got {self.theta_mj}")
         _check(self.tol > 0, "tol", f"must be > 0, got {self.tol}")
         _check(self.max_iterations >= 1, "max_iterations", "must be ≥ 1")
         _check(1 <= self.min_iterations <= self.max_iterations, "min_iterations",

@@ -68,7 +68,7 @@ $defs:
         type: object
         additionalProperties: false
         properties:
-          theta: {type: number, minimum: 0.5, maximum: 1}
+          theta_mj: {type: number, minimum: 0.5, maximum: 1}
           tol: {$ref: "#/$defs/positive"}
           max_iterations: {type: integer, minimum: 1}
           min_iterations: {type: integer, minimum: 1}

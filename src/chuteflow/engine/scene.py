@@ -142,7 +142,7 @@ class ContactDynamics:
             self.gx, self.gy, self.dt, n_steps,
             c.mu, c.e_n, c.e_t, c.bog, self.g_abs, self._rupture_factor,
             c.friction_threshold == "shifted",
-            v.theta, v.tol, v.max_iterations, v.min_iterations, v.overlap_tol_d * self.d_ref,
+            v.theta_mj, v.tol, v.max_iterations, v.min_iterations, v.overlap_tol_d * self.d_ref,
             v.relaxation, v.alert_d * self.d_ref, v.verlet_skin_d * self.d_ref,
             SWEEP_ORDERS.index(v.sweep_order), SOLVER_METHODS.index(v.method),
             c.adhesion_onset == "wet_thickness", v.open_contact_bound == "next_prediction",
