@@ -18,62 +18,106 @@ def synthetic_runs():
     rows = []
     for i, th in enumerate([16.0, 18.0, 20.0, 22.0, 23.0]):
         mu = np.tan(np.radians(th))
-        rows.append(dict(theta_deg=th, bog=0.0, regime="steady", I_mid=(mu - MU0) / S, H_star=62.0,
-                         phi=0.82, gdot_b_star=0.3 + 0.2 * i, Z=3.0, Zc=0.0))
+        rows.append(dict(theta_deg=th, Bo_g=0.0, regime="steady", I_mid=(mu - MU0) / S, H_star=62.0,
+                         phi_bulk=0.82, gdot_b_star=0.3 + 0.2 * i, Z=3.0, Zc=0.0))
     for j, bog in enumerate([5.0, 15.0, 30.0, 45.0]):
         for i, th in enumerate([20.0, 22.0, 24.0, 26.0]):
             H, phi, us = 55.0 + 2 * i + j, 0.80 + 0.01 * i, 0.2 + 0.15 * i
             t = np.radians(th)
             K1, K2 = model.K1_K2(t, MU0, S, phi, H, K_UMAX * bog)
-            row = dict(theta_deg=th, bog=bog, regime="steady", H_star=H, phi=phi, u_slip_star=us,
+            row = dict(theta_deg=th, Bo_g=bog, regime="steady", H_star=H, phi_bulk=phi, u_slip_star=us,
                        u_max_star=float(model.u_max(K1, K2, us / np.sqrt(H))) * np.sqrt(H),
                        Z=3.1 + 0.05 * j - 0.02 * i, Zc=0.9 + 0.1 * i, gdot_b_star=us / LAMBDA)
             for c, k in K_HC.items():
                 row[f"Hc_star_{c:g}"] = float(model.plug_thickness(t, MU0, phi, k * bog))
             rows.append(row)
     runs = pd.DataFrame(rows)
-    runs.loc[runs.bog == 0, "u_slip_star"] = runs.loc[runs.bog == 0, "gdot_b_star"] * LAMBDA
+    runs.loc[runs.Bo_g == 0, "u_slip_star"] = runs.loc[runs.Bo_g == 0, "gdot_b_star"] * LAMBDA
     # above the bound: not Navier-Robin
-    runs = pd.concat([runs, pd.DataFrame([dict(theta_deg=25.0, bog=0.0, regime="steady", I_mid=np.nan,
+    runs = pd.concat([runs, pd.DataFrame([dict(theta_deg=25.0, Bo_g=0.0, regime="steady", I_mid=np.nan,
                                                gdot_b_star=2.5, u_slip_star=9.0)])], ignore_index=True)
+    runs["run_id"] = [f"run{k}" for k in range(len(runs))]
     return runs
 
 
 def test_fits_recover_tau_c_and_k_exactly():
     runs = synthetic_runs()
-    res = fits.global_fits(runs)
+    res = fits.global_fits(runs).estimates
     assert res["mu0"].value == pytest.approx(MU0, rel=1e-10)
     assert res["dmu_over_I0"].value == pytest.approx(S, rel=1e-10)
-    coh = runs[runs.bog > 0]
+    coh = runs[runs.Bo_g > 0]
     tau = fits.tau_c_star_per_run(coh, MU0, S, "u_max")
-    np.testing.assert_allclose(tau, K_UMAX * coh.bog, rtol=1e-8)
+    np.testing.assert_allclose(tau, K_UMAX * coh.Bo_g, rtol=1e-8)
     assert res["k_umax"].value == pytest.approx(K_UMAX, rel=1e-8) and res["k_umax"].err < 1e-8
     assert res["k_umax"].n == 16
     for c, k in K_HC.items():
-        np.testing.assert_allclose(fits.tau_c_star_per_run(coh, MU0, S, c), k * coh.bog, rtol=1e-12)
+        np.testing.assert_allclose(fits.tau_c_star_per_run(coh, MU0, S, c), k * coh.Bo_g, rtol=1e-12)
         assert res[f"k_Hc_{c:g}"].value == pytest.approx(k, rel=1e-10) and res[f"k_Hc_{c:g}"].n == 16
     assert res["lambda_slip"].value == pytest.approx(LAMBDA, rel=1e-10) and res["lambda_slip"].n == 21
     for z in ["Z", "Zc"]:  # μ_s = calibrated μ0, measured φ
-        assert res[f"k_rumpf_{z}"].value == pytest.approx(np.mean(MU0 * coh.phi * coh[z] / np.pi), rel=1e-10)
+        assert res[f"k_rumpf_{z}"].value == pytest.approx(np.mean(MU0 * coh.phi_bulk * coh[z] / np.pi), rel=1e-10)
     assert set(res) == set(fits.PAPER_REFERENCE_VALUES)
 
 
 def test_runs_without_a_solution_or_not_steady_are_skipped():
     runs = synthetic_runs()
-    bad = runs[runs.bog == 30].iloc[[0]].copy()
+    bad = runs[runs.Bo_g == 30].iloc[[0]].copy()
     bad["u_max_star"] *= 10.0           # faster than the cohesionless flow: no root
     bad["Hc_star_0.01"] = np.nan          # no plug detected
-    acc = runs[runs.bog == 45].iloc[[0]].copy()
+    acc = runs[runs.Bo_g == 45].iloc[[0]].copy()
     acc["regime"], acc["u_max_star"], acc["Hc_star_0.01"] = "accelerating", 1e3, 1e3
-    zero = runs[runs.bog == 15].iloc[[0]].copy()
+    zero = runs[runs.Bo_g == 15].iloc[[0]].copy()
     zero["Hc_star_0.01"] = 0.0            # no plug-like difference: a bound, not tau_c = 0
     runs = pd.concat([runs, bad, acc, zero], ignore_index=True)
     assert np.isnan(fits.tau_c_star_per_run(bad, MU0, S, "u_max")).all()
     assert np.isnan(fits.tau_c_star_per_run(zero, MU0, S, 0.01)).all()
-    res = fits.global_fits(runs)
+    res = fits.global_fits(runs).estimates
     assert res["k_umax"].value == pytest.approx(K_UMAX, rel=1e-8) and res["k_umax"].n == 17
     assert res["k_Hc_0.01"].value == pytest.approx(K_HC[0.01], rel=1e-10) and res["k_Hc_0.01"].n == 16
     assert res["k_Hc_0.007"].n == 18
+
+
+def test_a_fit_the_runs_cannot_support_is_not_fitted_and_the_others_go_on():
+    runs = synthetic_runs()
+    no_bo0 = runs[runs.Bo_g > 0]  # no Bo_g = 0 run: no μ(I), so no τ_c route either
+    res = fits.global_fits(no_bo0)
+    for key in ("mu0", "dmu_over_I0", "k_umax", "k_Hc_0.01", "k_rumpf_Z"):
+        assert np.isnan(res.estimates[key].value) and res.notes[key].startswith("not fitted")
+    assert res.estimates["lambda_slip"].value == pytest.approx(LAMBDA, rel=1e-10)
+    assert res.notes["lambda_slip"] == ""
+    table = res.table()
+    assert list(table["quantity"]) == list(res.estimates)
+    assert table.set_index("quantity").loc["mu0", "paper_reported"] == \
+        fits.PAPER_REFERENCE_VALUES["mu0"]
+    # not-analysed runs are left out like unsteady ones
+    half = runs.assign(analysed=runs.Bo_g != 45)
+    assert fits.global_fits(half).estimates["k_umax"].n == 12
+
+
+def test_a_coding_error_is_not_reported_as_not_fitted():
+    """Only what a fit raises for too few runs (ValueError, RuntimeError) is "not fitted"; a
+    missing column is a bug and must stop the fits."""
+    with pytest.raises(KeyError):
+        fits.global_fits(synthetic_runs().drop(columns=["Z"]))
+
+
+def test_local_coulomb_tables_recover_a_known_coulomb_line():
+    """Three runs at one Bo_g whose layers satisfy τ = 0.4 P + 0.3 (m g/d) exactly, with I(y)
+    crossing each target once: the fit gives μ = 0.4 and τ_c = 0.3, one point per run and
+    target, and a run without a profile is skipped."""
+    runs = pd.DataFrame(dict(run_id=["a", "b", "c", "d"], Bo_g=5.0, regime="steady",
+                             analysed=True, theta_deg=[24.0, 26.0, 28.0, 30.0]))
+    profiles = {}
+    for k, rid in enumerate("abc"):
+        P = np.linspace(10.0, 0.5, 20) * (1 + 0.3 * k)
+        I = np.linspace(0.01, 0.3, 20) * (1 + 0.1 * k)
+        profiles[rid] = pd.DataFrame(dict(I=I, P_over_star=P, tau_over_star=0.4 * P + 0.3))
+    profiles["d"] = pd.DataFrame(dict(I=[], P_over_star=[], tau_over_star=[]))
+    local, points = fits.local_coulomb_tables(runs, profiles, [0.1, 0.2])
+    assert list(local["I"]) == [0.1, 0.2]
+    np.testing.assert_allclose(local["mu"], 0.4, rtol=1e-10)
+    np.testing.assert_allclose(local["tau_c_star"], 0.3, rtol=1e-10)
+    assert len(points) == 6 and set(points["run_id"]) == {"a", "b", "c"}
 
 
 def _coverage(weighted, draws=1000, seed=7):
@@ -253,7 +297,7 @@ def test_trend_table_verdicts_on_synthetic_runs():
     theta = np.tile([20.0, 22.0, 24.0, 26.0], 3)
     wiggle = np.tile([0.01, -0.01, -0.01, 0.01], 3)
     runs = pd.DataFrame(dict(
-        bog=bog, theta_deg=theta, regime="steady",
+        Bo_g=bog, theta_deg=theta, regime="steady",
         sigma_eta_star=0.5 + 0.03 * bog + wiggle,          # grows with Bo_g: agrees
         l_x_star=3.0 + 0.1 * (theta - 20) * (bog == 0) + 0.2 * bog + wiggle,  # l_x(Bo) wrong
         Z=3.0 + 0.0 * bog + wiggle,                        # no Bo_g trend at all

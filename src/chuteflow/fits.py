@@ -27,6 +27,7 @@ gdot_b_star       bottom shear rate γ̇_b/√(g/d)
 τ_c is reported as ``tau_c_star = τ_c d/(m g)`` (2D mass m = ρ π d²/4, see model.py), so the
 proportionality τ_c = k F_c/d reads tau_c_star = k Bo_g.
 """
+import math
 from dataclasses import dataclass
 from typing import Mapping
 
@@ -151,7 +152,7 @@ def rumpf_k(Z, phi, mu_s):
     return Estimate(float(np.mean(k)), float(stats.sem(k)), k.size, "standard error of the mean")
 
 
-def _crossings(I, P, tau, target):
+def crossings(I, P, tau, target):
     """(P, τ) where the profile I(y) crosses ``target``, linearly interpolated between layers."""
     d = np.asarray(I, float) - target
     P, tau = np.asarray(P, float), np.asarray(tau, float)
@@ -176,7 +177,7 @@ def local_coulomb(profiles, I_targets):
     """
     out = []
     for t in np.atleast_1d(I_targets):
-        pairs = [_crossings(I, P, tau, t) for I, P, tau in profiles]
+        pairs = [crossings(I, P, tau, t) for I, P, tau in profiles]
         P = np.concatenate([p for p, _ in pairs]) if pairs else np.empty(0)
         tau = np.concatenate([q for _, q in pairs]) if pairs else np.empty(0)
         how = "linregress stderr"
@@ -201,7 +202,7 @@ def calibrate_mu_of_I(runs):
     """fit_mu_of_I over the steady Bo_g = 0 runs with a finite I_mid: μ = tan θ vs I_mid
     (weighted by I_mid_err if the column is present)."""
     r = _steady(runs)
-    r = r[(r["bog"] == 0) & np.isfinite(r["I_mid"])]
+    r = r[(r["Bo_g"] == 0) & np.isfinite(r["I_mid"])]
     err = r["I_mid_err"].to_numpy(float) if "I_mid_err" in r else None
     return fit_mu_of_I(r["I_mid"].to_numpy(float), np.tan(np.radians(r["theta_deg"].to_numpy(float))), err)
 
@@ -213,13 +214,13 @@ def tau_c_star_per_run(runs, mu0, dmu_over_I0, method="u_max", phi=None):
     u_slip, H and φ; u/√(gH) = u_star/√(H_star). NaN where there is no root in the
     physical range (ValueError of the model).
     method=<cutoff float>: invert eq. (9) (model.tau_c_star_from_Hc) with column
-    ``Hc_star_<cutoff>``. phi: a constant φ to use instead of the ``phi`` column.
+    ``Hc_star_<cutoff>``. phi: a constant φ to use instead of the ``phi_bulk`` column.
     A run with H_c = 0 (no plug-like ΔV/V below the surface, see analysis.plug) gets NaN, not
     τ_c = 0: an undetected plug only bounds τ_c from above (thinner than about a layer), so it
     is left out of the fit of k rather than pulling k to zero.
     """
     th = np.radians(runs["theta_deg"].to_numpy(float))
-    ph = runs["phi"].to_numpy(float) if phi is None else np.full(th.shape, float(phi))
+    ph = runs["phi_bulk"].to_numpy(float) if phi is None else np.full(th.shape, float(phi))
     out = np.full(th.shape, np.nan)
     if method == "u_max":
         H = runs["H_star"].to_numpy(float)
@@ -237,30 +238,152 @@ def tau_c_star_per_run(runs, mu0, dmu_over_I0, method="u_max", phi=None):
     return out
 
 
-def global_fits(runs, cutoffs=(0.01, 0.007, 0.005), phi=None, mu_s=None, gdot_max=1.6):
-    """All global fits from a per-run table; returns {key: Estimate} with the keys of
-    PAPER_REFERENCE_VALUES.
+#: What a fit raises when the runs cannot support it (too few, no root, no convergence); any
+#: other exception is a bug and propagates.
+NOT_FITTED = (ValueError, RuntimeError)
 
-    mu0, dmu_over_I0: calibrate_mu_of_I. k_umax, k_Hc_<c>: tau_c_star = k Bo_g through the
-    origin over steady cohesive runs (Bo_g > 0), runs without a tau_c_star skipped.
-    k_rumpf_Z, k_rumpf_Zc: rumpf_k over the same runs, μ_s = calibrated μ0 unless given.
-    lambda_slip: fit_slip_length over all steady runs. phi: constant φ instead of the column.
+
+@dataclass(frozen=True)
+class CampaignFits:
+    """The global fits of a campaign (:func:`global_fits`).
+
+    estimates: {key: Estimate} with the keys of PAPER_REFERENCE_VALUES (k_Hc_<c> per cutoff), in
+    the order mu0, dmu_over_I0, k_umax, k_Hc_<c>…, k_rumpf_Z, k_rumpf_Zc, lambda_slip; a fit the
+    runs cannot support is a NaN Estimate ("not fitted").
+    notes: {key: "" or "not fitted: <reason>"}.
+    per_run: one row per cohesive run (run_id, theta_deg, Bo_g, tau_c_star_umax,
+    tau_c_star_Hc_<c>…, k_rumpf_Z, k_rumpf_Zc), τ_c in m g/d (NaN where not inferred).
     """
-    cal = calibrate_mu_of_I(runs)
-    mu0, dmu = cal.mu0.value, cal.dmu_over_I0.value
-    res = {"mu0": cal.mu0, "dmu_over_I0": cal.dmu_over_I0}
-    steady = _steady(runs)
-    coh = steady[steady["bog"] > 0]
-    bog = coh["bog"].to_numpy(float)
-    res["k_umax"] = fit_through_origin(bog, tau_c_star_per_run(coh, mu0, dmu, "u_max", phi))
+
+    estimates: dict
+    notes: dict
+    per_run: pd.DataFrame
+    cutoffs: tuple = ()
+
+    def comparison(self) -> pd.DataFrame:
+        """The comparison with the paper (comparison_table against PAPER_REFERENCE_VALUES, the
+        paper's values as labelled references): quantity, description, paper_reported,
+        measured, uncertainty, n, agree, note."""
+        comp = comparison_table(self.estimates, PAPER_REFERENCE_VALUES)
+        comp.insert(1, "description", comp["quantity"].map(quantity_descriptions(self.cutoffs)))
+        comp = comp.rename(columns={"paper": "paper_reported"})
+        comp["note"] = comp["quantity"].map(self.notes)
+        return comp
+
+    def table(self) -> pd.DataFrame:
+        """Rows (quantity, value, err, n, method, note, paper_reported), the paper's value as a
+        labelled reference (PAPER_REFERENCE_VALUES)."""
+        return pd.DataFrame([dict(quantity=k, value=v.value, err=v.err, n=v.n, method=v.method,
+                                  note=self.notes[k],
+                                  paper_reported=PAPER_REFERENCE_VALUES.get(k, float("nan")))
+                             for k, v in self.estimates.items()])
+
+
+def _used(runs):
+    """The steady runs that the analysis analysed (all steady runs without that column)."""
+    r = _steady(runs)
+    return r[r["analysed"].astype(bool)] if "analysed" in r else r
+
+
+def global_fits(runs, cutoffs=(0.01, 0.007, 0.005), phi=None, mu_s=None,
+                gdot_max=1.6) -> CampaignFits:
+    """All global fits from the per-run table (tables/runs.csv columns), each attempted on its
+    own: one that the runs cannot support (NOT_FITTED) is NaN with the reason, the others go on.
+
+    Runs used: steady and analysed. mu0, dmu_over_I0: calibrate_mu_of_I. k_umax, k_Hc_<c>:
+    tau_c_star = k Bo_g through the origin over the cohesive runs (Bo_g > 0), runs without a
+    tau_c_star skipped. k_rumpf_Z, k_rumpf_Zc: rumpf_k over the same runs, μ_s = the calibrated
+    μ0 unless ``mu_s``; φ = each run's phi_bulk unless ``phi`` (the paper's constant 0.82, say).
+    lambda_slip: fit_slip_length over all used runs, γ̇_b/√(g/d) < gdot_max.
+    """
+    used = _used(runs)
+    est, notes = {}, {}
+
+    def attempt(key, fn):
+        try:
+            est[key], notes[key] = fn(), ""
+        except NOT_FITTED as exc:
+            est[key] = Estimate(float("nan"), float("nan"), 0, "not fitted")
+            notes[key] = f"not fitted: {exc}"
+
+    try:
+        cal = calibrate_mu_of_I(used)
+        est["mu0"], est["dmu_over_I0"] = cal.mu0, cal.dmu_over_I0
+        notes["mu0"] = notes["dmu_over_I0"] = ""
+    except NOT_FITTED as exc:
+        for k in ("mu0", "dmu_over_I0"):
+            est[k] = Estimate(float("nan"), float("nan"), 0, "not fitted")
+            notes[k] = f"not fitted: {exc}"
+    mu0, dmu = est["mu0"].value, est["dmu_over_I0"].value
+    coh = used[used["Bo_g"] > 0]
+    bog = coh["Bo_g"].to_numpy(float)
+    per_run = pd.DataFrame({"run_id": coh["run_id"], "theta_deg": coh["theta_deg"],
+                            "Bo_g": coh["Bo_g"]})
+    methods = [("umax", "u_max")] + [(f"Hc_{c:g}", c) for c in cutoffs]
+    for name, method in methods:
+        per_run[f"tau_c_star_{name}"] = (tau_c_star_per_run(coh, mu0, dmu, method, phi)
+                                         if math.isfinite(mu0) and len(coh) else np.nan)
+    ms = mu0 if mu_s is None else float(mu_s)
+    ph = coh["phi_bulk"].to_numpy(float) if phi is None else float(phi)
+    for z in ("Z", "Zc"):
+        per_run[f"k_rumpf_{z}"] = (model.rumpf_richefeu(ms, ph, coh[z].to_numpy(float))
+                                   if len(coh) else [])
+    for name, _ in methods:
+        attempt(f"k_{name}",
+                lambda name=name: fit_through_origin(bog, per_run[f"tau_c_star_{name}"]
+                                                     .to_numpy(float)))
+    for z in ("Z", "Zc"):
+        attempt(f"k_rumpf_{z}", lambda z=z: rumpf_k(coh[z].to_numpy(float), ph, ms))
+    attempt("lambda_slip", lambda: fit_slip_length(used["gdot_b_star"], used["u_slip_star"],
+                                                   gdot_max))
+    return CampaignFits(est, notes, per_run, tuple(float(c) for c in cutoffs))
+
+
+def quantity_descriptions(cutoffs) -> dict:
+    """{key of CampaignFits.estimates: what it is, with the paper's equation or figure}."""
+    out = {
+        "mu0": "mu0 of mu(I) = mu0 + (dmu/I0) I (Fig. 9b)",
+        "dmu_over_I0": "dmu/I0 of mu(I) (Fig. 9b)",
+        "k_umax": "tau_c/(F_c/d) from u_max matching (Sec. V B)",
+        "k_rumpf_Z": "Rumpf-Richefeu with Z, eq. (19)",
+        "k_rumpf_Zc": "Rumpf-Richefeu with Z_c, eq. (19)",
+        "lambda_slip": "slip length lambda_slip/d (Sec. V E)",
+    }
     for c in cutoffs:
-        res[f"k_Hc_{c:g}"] = fit_through_origin(bog, tau_c_star_per_run(coh, mu0, dmu, c, phi))
-    ph = coh["phi"].to_numpy(float) if phi is None else phi
-    ms = mu0 if mu_s is None else mu_s
-    res["k_rumpf_Z"] = rumpf_k(coh["Z"].to_numpy(float), ph, ms)
-    res["k_rumpf_Zc"] = rumpf_k(coh["Zc"].to_numpy(float), ph, ms)
-    res["lambda_slip"] = fit_slip_length(steady["gdot_b_star"], steady["u_slip_star"], gdot_max)
-    return res
+        out[f"k_Hc_{c:g}"] = f"tau_c/(F_c/d) from H_c matching, cutoff {c:g} (eq. 18)"
+    return out
+
+
+def local_coulomb_tables(runs, profiles, I_targets) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The local Coulomb fits (:func:`local_coulomb`) at each Bo_g of the steady, analysed runs.
+
+    runs: the per-run table (run_id, Bo_g, regime, analysed); profiles: {run_id: that run's
+    layer profile table (columns I, P_over_star, tau_over_star, in m g/d)}; a run without a
+    usable profile is skipped. Returns (fits, points): fits has one row per (Bo_g, I target):
+    Bo_g, I, mu, mu_err, tau_c_star, tau_c_star_err, n, note; points one row per crossing of a
+    run's I profile with a target: Bo_g, run_id, I, P_star, tau_star.
+    """
+    fit_rows, point_rows = [], []
+    targets = [float(t) for t in I_targets]
+    for b, grp in _used(runs).groupby("Bo_g"):
+        prof = []
+        for rid in grp["run_id"]:
+            pr = profiles[rid]
+            if not len(pr) or not {"I", "P_over_star", "tau_over_star"} <= set(pr.columns):
+                continue
+            prof.append((pr["I"].to_numpy(float), pr["P_over_star"].to_numpy(float),
+                         pr["tau_over_star"].to_numpy(float)))
+            for t in targets:
+                P, tau = crossings(*prof[-1], t)
+                point_rows += [dict(Bo_g=b, run_id=rid, I=t, P_star=p_, tau_star=q_)
+                               for p_, q_ in zip(P, tau)]
+        for fit in local_coulomb(prof, targets):
+            fit_rows.append(dict(Bo_g=b, I=fit.I, mu=fit.mu.value, mu_err=fit.mu.err,
+                                 tau_c_star=fit.tau_c.value, tau_c_star_err=fit.tau_c.err,
+                                 n=fit.n, note=fit.reason))
+    return (pd.DataFrame(fit_rows, columns=["Bo_g", "I", "mu", "mu_err", "tau_c_star",
+                                            "tau_c_star_err", "n", "note"]),
+            pd.DataFrame(point_rows, columns=["Bo_g", "run_id", "I", "P_star", "tau_star"]))
 
 
 #: The trends the paper reports (Secs. IV–V, Figs. 6–8, 14–15), as (key, measured column, regressors,
@@ -269,27 +392,27 @@ def global_fits(runs, cutoffs=(0.01, 0.007, 0.005), phi=None, mu_s=None, gdot_ma
 #: Z_c is 0 by definition without adhesion). The paper's signs are reference values for the
 #: trends table only; nothing is fitted towards them.
 PAPER_TRENDS = (
-    ("sigma_vs_Bo", "sigma_eta_star", ("bog", "theta_deg"), "bog", "all", +1,
+    ("sigma_vs_Bo", "sigma_eta_star", ("Bo_g", "theta_deg"), "Bo_g", "all", +1,
      "surface roughness sigma/d grows with Bo_g (Fig. 6b)"),
     ("l_x_vs_theta_Bo0", "l_x_star", ("theta_deg",), "theta_deg", "Bo0", +1,
      "correlation length l_x/d grows with theta at Bo_g = 0 (Fig. 7b)"),
-    ("l_x_vs_Bo", "l_x_star", ("bog", "theta_deg"), "bog", "all", -1,
+    ("l_x_vs_Bo", "l_x_star", ("Bo_g", "theta_deg"), "Bo_g", "all", -1,
      "l_x/d falls with Bo_g (Fig. 8)"),
-    ("Z_vs_Bo", "Z", ("bog", "theta_deg"), "bog", "cohesive", +1,
+    ("Z_vs_Bo", "Z", ("Bo_g", "theta_deg"), "Bo_g", "cohesive", +1,
      "Z grows with Bo_g (Fig. 14)"),
-    ("Z_vs_theta", "Z", ("bog", "theta_deg"), "theta_deg", "cohesive", -1,
+    ("Z_vs_theta", "Z", ("Bo_g", "theta_deg"), "theta_deg", "cohesive", -1,
      "Z falls with theta (Fig. 14)"),
-    ("Zc_vs_theta", "Zc", ("bog", "theta_deg"), "theta_deg", "cohesive", +1,
+    ("Zc_vs_theta", "Zc", ("Bo_g", "theta_deg"), "theta_deg", "cohesive", +1,
      "Z_c grows with theta (Fig. 14)"),
-    ("u_slip_vs_theta", "u_slip_star", ("bog", "theta_deg"), "theta_deg", "all", +1,
+    ("u_slip_vs_theta", "u_slip_star", ("Bo_g", "theta_deg"), "theta_deg", "all", +1,
      "u_slip/sqrt(gd) grows with theta (Fig. 15a)"),
-    ("u_slip_vs_Bo", "u_slip_star", ("bog", "theta_deg"), "bog", "all", -1,
+    ("u_slip_vs_Bo", "u_slip_star", ("Bo_g", "theta_deg"), "Bo_g", "all", -1,
      "u_slip/sqrt(gd) falls with Bo_g (Fig. 15a)"),
-    ("gdot_b_vs_theta", "gdot_b_star", ("bog", "theta_deg"), "theta_deg", "all", +1,
+    ("gdot_b_vs_theta", "gdot_b_star", ("Bo_g", "theta_deg"), "theta_deg", "all", +1,
      "gdot_b/sqrt(g/d) grows (linearly) with theta (Fig. 15b)"),
 )
-_SUBSETS = {"all": lambda r: r, "Bo0": lambda r: r[r["bog"] == 0],
-            "cohesive": lambda r: r[r["bog"] > 0]}
+_SUBSETS = {"all": lambda r: r, "Bo0": lambda r: r[r["Bo_g"] == 0],
+            "cohesive": lambda r: r[r["Bo_g"] > 0]}
 
 
 def linear_slopes(y, X):
@@ -320,7 +443,8 @@ def linear_slopes(y, X):
 def trend_table(runs, trends=PAPER_TRENDS, n_sigma=2.0, geometry=None) -> pd.DataFrame:
     """The sign of each trend of ``trends`` measured over the steady runs of ``runs``.
 
-    The paper's trends are at one layer depth, so when ``runs`` has a ``geometry`` column only
+    Runs used: steady and analysed (as for global_fits). The paper's trends are at one layer
+    depth, so when ``runs`` has a ``geometry`` column only
     one geometry is used: ``geometry``, or by default the one with the most steady runs. For
     each trend: OLS (linear_slopes) of the measured column on the regressors (Bo_g and θ in
     degrees, so a slope is a partial slope at fixed θ, or at fixed Bo_g) over the trend's
@@ -329,7 +453,7 @@ def trend_table(runs, trends=PAPER_TRENDS, n_sigma=2.0, geometry=None) -> pd.Dat
     sign, |slope| > n_sigma·err), "same sign, not resolved", "opposite sign, not resolved",
     "opposite" (the other sign, resolved), or "not fitted: <reason>".
     """
-    r = _steady(runs)
+    r = _used(runs)
     if "geometry" in r and len(r):
         geometry = geometry if geometry is not None else r["geometry"].value_counts().index[0]
         r = r[r["geometry"] == geometry]
