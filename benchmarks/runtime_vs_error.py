@@ -8,7 +8,8 @@ seeds are independent realisations):
 
 For each scene and seed a *source* run (reference NLGS, Quad < 1.666e-4) is made from rest
 (noncohesive: 9000 steps at 22°; cohesive: 9000 steps at (26°, 7.5), then 9000 steps at (28°, 20)
-from its last frame). Every setting then runs ``--steps`` steps from the source's last frame (a
+from its last frame). Every setting then runs ``--steps`` steps of Δt = 2e-4 s (a setting with
+another Δt: the same simulated time and frame times) from the source's last frame (a
 common flowing state, ``start_from``) and is analysed by chuteflow.analysis.RunAnalysis from
 ``--skip-star`` √(H/g) on, as the workflow analyses a run.
 
@@ -61,13 +62,30 @@ SETTINGS = {
     "nncg_tol5e-04": dict(method="nncg", tol=5e-4),
     "nncg_tol1e-03": dict(method="nncg", tol=1e-3),
     "nncg_tol1e-05": dict(method="nncg", tol=1e-5, max_iterations=20000),
+    # the time step (the same simulated time and frame times: steps and record_every scaled)
+    "nncg_dt1e-04": dict(method="nncg", dt=1e-4),
+    "nncg_dt4e-04": dict(method="nncg", dt=4e-4),
 }
 
 
-def _run(pack, geom, theta, bog, solver, n_steps, out, start_from=None):
-    """Run once (cached); the wall time (s) is kept beside the run in ``<out>.wall.json``."""
+def _split(setting: dict) -> tuple[dict, float]:
+    """(solver keys, Δt in s) of a setting."""
+    solver = dict(setting)
+    return solver, float(solver.pop("dt", RUN["dt"]))
+
+
+def _run(pack, geom, theta, bog, setting, n_steps, out, start_from=None):
+    """Run once (cached), ``n_steps`` steps of the preset's Δt (scaled to the setting's Δt);
+    the wall time (s) is kept beside the run in ``<out>.wall.json``."""
     if not os.path.exists(out) or not os.path.exists(out + ".wall.json"):
-        cfg = dict(RUN, theta_deg=theta, n_steps=n_steps, solver=solver)
+        solver, dt = _split(setting)
+        scale = RUN["dt"] / dt
+        if abs(scale * n_steps - round(scale * n_steps)) > 1e-9 or \
+                abs(scale * RUN["record_every"] - round(scale * RUN["record_every"])) > 1e-9:
+            raise ValueError(f"Δt = {dt} does not divide the run into whole steps and frames")
+        cfg = dict(RUN, theta_deg=theta, n_steps=int(round(scale * n_steps)), solver=solver,
+                   dt=dt, record_every=int(round(scale * RUN["record_every"])),
+                   checkpoint_every=int(round(scale * RUN["checkpoint_every"])))
         cfg["contact"] = dict(RUN["contact"], bog=bog)
         summary = Simulation(pack, run_from_dict(cfg), out, expect_geometry=geom,
                              start_from=start_from).run(resume=False)
@@ -99,9 +117,10 @@ def one_run(scene, seed, setting, steps, skip_star, root):
     with h5py.File(out, "r") as f:
         sweeps = f["diagnostics/iterations"][()]
         capped = int(f.attrs["unconverged_steps"])
-    row = dict(scene=scene, seed=seed, setting=setting, theta_deg=theta, Bo_g=bog, steps=steps,
-               wall_s_per_simulated_s=wall / (steps * RUN["dt"]), mean_sweeps=sweeps.mean(),
-               capped_steps=capped, **SETTINGS[setting])
+    solver, dt = _split(SETTINGS[setting])
+    row = dict(scene=scene, seed=seed, setting=setting, theta_deg=theta, Bo_g=bog,
+               steps=sweeps.size, dt=dt, wall_s_per_simulated_s=wall / (steps * RUN["dt"]),
+               mean_sweeps=sweeps.mean(), capped_steps=capped, **solver)
     row.update(analysed_scalars(out, QUANTITIES, skip_star))
     return row
 

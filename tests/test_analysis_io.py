@@ -72,6 +72,9 @@ def test_full_analysis_and_tables(tmp_path):
     fr = Frames.from_h5(path, t_min=1.0)
     ra = RunAnalysis(n_boot=100, seed=7).compute(fr)
     s = ra.scalars
+    # the library names its scalars (the workflow fills a not-analysed run's row with them)
+    names = RunAnalysis.scalar_names(ra.cutoffs)
+    assert set(s) == set(names) | {n + "_err" for n in names} | set(RunAnalysis.DIAGNOSTIC_SCALARS)
     assert s["H_star"] == pytest.approx(20.0, abs=1e-6)
     assert s["Z"] == pytest.approx(np.mean(2 * np.diff(fr.offset) - 30) / fr.n_free, abs=1e-12)
     assert 0.05 < s["Hc_over_H_0.01"] < 0.6

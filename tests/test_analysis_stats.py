@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from chuteflow.analysis import Coordination, Frames, RunAnalysis, bootstrap_error
-from chuteflow.stats import (block_weights, check_window, integrated_autocorr_time)
+from chuteflow.stats import (block_weights, check_window, half_drift, integrated_autocorr_time,
+                             mean_and_error)
 from test_analysis_synth import D, ar1, square_lattice
 
 
@@ -114,3 +115,24 @@ def test_too_short_window_raises():
     fr3 = Frames(**square_lattice(10, 8, F=30, vx_of_y=lambda y: 1.0 + y))
     with pytest.raises(ValueError, match="min_frames=50"):
         RunAnalysis(surface=False, min_frames=50).compute(fr3)
+
+
+def test_mean_and_error_and_half_drift_on_known_series():
+    rng = np.random.default_rng(11)
+    x = 3.0 + 0.5 * rng.standard_normal(4000)  # white: τ_int = ½, error 0.5/√F
+    m, e, tau = mean_and_error(x)
+    assert m == pytest.approx(3.0, abs=4 * 0.5 / math.sqrt(4000))
+    assert e == pytest.approx(0.5 / math.sqrt(4000), rel=0.1) and tau == pytest.approx(0.5, abs=0.1)
+    # stationary: |z| of order 1; a step from 1 to 2 between the halves: relative change 1/1.5
+    rel, z = half_drift(x)
+    assert abs(z) < 3 and abs(rel) < 0.01
+    step = np.r_[np.ones(100), 2 * np.ones(100)] + 0.01 * rng.standard_normal(200)
+    rel, z = half_drift(step)
+    assert rel == pytest.approx(1 / 1.5, rel=1e-2) and z > 100
+    # a flow speeding up by 20 %: flagged (|z| > 2), though the trend itself inflates the
+    # τ_int estimate and so the errors (z ≈ 4.7 here, not the ≈ 60 of white-noise errors)
+    ramp = np.linspace(1.0, 1.2, 1000) + 0.01 * rng.standard_normal(1000)
+    assert half_drift(ramp)[1] > 3 and half_drift(-ramp)[1] < -3
+    assert all(np.isnan(half_drift(np.ones(5))))
+    assert half_drift(np.ones(50)) == (0.0, 0.0)
+    assert half_drift(np.r_[np.ones(25), 2 * np.ones(25)])[1] == math.inf

@@ -25,7 +25,7 @@ import math
 import numpy as np
 
 __all__ = ["integrated_autocorr_time", "choose_block_length", "block_weights",
-           "check_window", "bootstrap_error"]
+           "check_window", "bootstrap_error", "mean_and_error", "half_drift"]
 
 
 def integrated_autocorr_time(x, c: float = 5.0) -> float:
@@ -108,3 +108,36 @@ def bootstrap_error(series, block_length: int | None = None, n_boot: int = 1000,
         est = float(statistic(np.full(x.size, 1.0 / x.size)))
         reps = np.array([statistic(wi) for wi in w])
     return est, float(np.nanstd(reps, ddof=1)), int(block_length), float(tau)
+
+
+def mean_and_error(x) -> tuple[float, float, float]:
+    """(mean, standard error of the mean, τ_int in frames) of a 1D series: the error is
+    s_x √(2 τ_int / F) (s_x the standard deviation, F frames), the large-F limit of the block
+    bootstrap. NaN error for fewer than 2 values."""
+    x = np.asarray(x, float)
+    x = x[np.isfinite(x)]
+    tau = integrated_autocorr_time(x)
+    if x.size < 2:
+        return (float(x.mean()) if x.size else float("nan")), float("nan"), tau
+    return float(x.mean()), float(np.std(x, ddof=1)) * math.sqrt(2.0 * tau / x.size), tau
+
+
+def half_drift(x) -> tuple[float, float]:
+    """Drift of a series over its window: the means m₁, m₂ of its first and second half give
+    (relative change (m₂ − m₁)/|mean|, z = (m₂ − m₁)/√(e₁² + e₂²)), with e the standard errors
+    of :func:`mean_and_error`. A stationary series has |z| ≲ 2; a flow still speeding up has a
+    large positive z; a constant series has z = 0. NaN for fewer than 8 values."""
+    x = np.asarray(x, float)
+    x = x[np.isfinite(x)]
+    if x.size < 8:
+        return float("nan"), float("nan")
+    h = x.size // 2
+    m1, e1, _ = mean_and_error(x[:h])
+    m2, e2, _ = mean_and_error(x[h:])
+    mean = float(np.mean(x))
+    rel = (m2 - m1) / abs(mean) if mean != 0 else float("nan")
+    err = math.hypot(e1, e2)
+    if err > 0:
+        return float(rel), float((m2 - m1) / err)
+    # a constant series (no scatter): no drift if the halves agree, else an infinite one
+    return float(rel), 0.0 if m2 == m1 else math.copysign(math.inf, m2 - m1)

@@ -295,6 +295,7 @@ FIGURE_CODE = [src_file(f"src/chuteflow/figures/{m}.py") for m in ("style", "dat
 # chuteflow version; rerun with `--forcerun simulate` after a change of the physics.)
 ANALYSIS_CODE = sorted(src_file(p.relative_to(workflow.basedir))
                        for p in (Path(workflow.basedir) / "src/chuteflow/analysis").glob("*.py"))
+ANALYSIS_CODE.append(src_file("src/chuteflow/stats.py"))  # the block bootstrap the analysis uses
 FITS_CODE = [src_file(f"src/chuteflow/{m}.py") for m in ("fits", "model")]
 
 

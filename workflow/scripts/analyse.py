@@ -66,10 +66,6 @@ Path(out.snapshot + ".json").write_text(json.dumps({
     "run": ident, "source": path}, indent=2))
 
 # ---- measurements over the steady window
-NAN_SCALARS = ["H_star", "phi_bulk", "u_max_star", "u_slip_star", "gdot_b_star",
-               "lambda_slip_star", "I_mid", "sigma_eta_star", "l_x_star", "Z", "Zc", "Z_bonded"]
-for c in cutoffs:
-    NAN_SCALARS += [f"Yc_star_{c:g}", f"Hc_star_{c:g}", f"Hc_over_H_{c:g}"]
 PROFILE_COLS = ["y_star", "y_over_H", "n_samples", "V_star", "V_star_err", "phi", "phi_err",
                 "gdot_star", "I", "dV_over_V", "P_over_star", "tau_over_star"]
 
@@ -95,10 +91,10 @@ if note is None:
 else:
     row = dict(**ident, analysed=False,
                analysis_note=note)
-    for k in NAN_SCALARS:
+    for k in RunAnalysis.scalar_names(cutoffs):
         row[k] = float("nan")
         row[k + "_err"] = float("nan")
-    row.update(Z_std=float("nan"), Zc_std=float("nan"))
+    row.update({k: float("nan") for k in RunAnalysis.DIAGNOSTIC_SCALARS})
     pd.DataFrame([row]).to_csv(out.scalars, index=False)
     side = {"table": "per-run scalars", "analysed": False, "note": note, "run": ident,
             "source": path, "window_star": [w0, w1]}

@@ -60,6 +60,21 @@ class RunAnalysis:
     :class:`.surface.SurfaceRoughness`), ``coordination``.
     """
 
+    #: scalars without an error: the spread of Z and Z_c over frames, and the window's drift
+    #: (chuteflow.stats.half_drift of the mean velocity: relative change between the halves,
+    #: and the same in units of its standard error)
+    DIAGNOSTIC_SCALARS = ("Z_std", "Zc_std", "V_half_change", "V_drift_sigma")
+
+    @staticmethod
+    def scalar_names(cutoffs=DEFAULT_CUTOFFS) -> list:
+        """Names of the scalars that :meth:`compute` gives with an error (``<name>_err``)."""
+        names = ["H_star", "phi_bulk", "u_max_star", "u_slip_star", "gdot_b_star",
+                 "lambda_slip_star", "I_mid", "sigma_eta_star", "l_x_star", "Z", "Zc",
+                 "Z_bonded"]
+        for c in cutoffs:
+            names += [f"Yc_star_{c:g}", f"Hc_star_{c:g}", f"Hc_over_H_{c:g}"]
+        return names
+
     def __init__(self, cutoffs=DEFAULT_CUTOFFS, min_frames=20, min_blocks=3, n_boot=400,
                  seed=12345, block_factor=5.0, block_length=None, surface=True, contacts=True,
                  coordination=None, dl=None, origin=None):
@@ -165,6 +180,10 @@ class RunAnalysis:
             out[f"{n}_err"] = float(np.std(rv, ddof=1)) if rv.size > 1 else float("nan")
         if coord is not None:
             out["Z_std"], out["Zc_std"] = coord.Z_std, coord.Zc_std
+        # stationarity of the window: the drift of the mean velocity V(t) between its halves
+        with np.errstate(invalid="ignore", divide="ignore"):
+            V_t = acc.svx.sum(axis=1) / acc.count.sum(axis=1) / u.velocity
+        out["V_half_change"], out["V_drift_sigma"] = bs.half_drift(V_t)
         self.scalars = out
 
         # --- profiles (paper units) with per-layer bootstrap errors of V and phi

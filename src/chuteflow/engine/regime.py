@@ -24,19 +24,18 @@ time mean is ≤ ``target_rel_error``, and (d) the means of the first and the se
 average differ by less than twice their combined standard error (no drift: a flow that still
 speeds up slowly is not stopped as steady). The standard error of the mean of F frames of a
 series x is s_x √(2 τ_int / F) (s_x its standard deviation, τ_int Sokal's integrated
-autocorrelation time in frames, :func:`chuteflow.stats.integrated_autocorr_time`), the large-F
+autocorrelation time in frames, :func:`chuteflow.stats.mean_and_error`; the drift test is
+:func:`chuteflow.stats.half_drift`), the large-F
 limit of the block bootstrap the analysis uses; it is trusted from F ≥ 20 τ_int (ten
 independent samples) on, and the run goes on until then. V and n_c stand for the profiles, the
 plug and the coordination the figures need: the engine records no analysis.
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from ..config import RegimeConfig
-from ..stats import integrated_autocorr_time
+from ..stats import half_drift, mean_and_error
 
 REGIMES = ("no_flow", "steady", "accelerating", "undetermined")
 
@@ -99,12 +98,6 @@ def certain_regime(t_star, v_star, cfg: RegimeConfig) -> tuple[str, str] | None:
     return None
 
 
-def _mean_and_error(x: np.ndarray) -> tuple[float, float, float]:
-    """(mean, standard error of the mean, τ_int in frames) of a series (module docstring)."""
-    tau = integrated_autocorr_time(x)
-    return float(np.mean(x)), float(np.std(x, ddof=1)) * math.sqrt(2.0 * tau / x.size), tau
-
-
 def precision_reached(t_star, v_star, n_contacts, cfg: RegimeConfig) -> tuple[str, str] | None:
     """("steady", reason) once the run's time averages are precise enough (module docstring,
     "Precision stop"), else None. t_star (√(H/g)), v_star (√(g d)), n_contacts: per frame."""
@@ -120,13 +113,10 @@ def precision_reached(t_star, v_star, n_contacts, cfg: RegimeConfig) -> tuple[st
     parts = []
     for name, x in (("V", np.asarray(v_star, float)[sel]),
                     ("n_c", np.asarray(n_contacts, float)[sel])):
-        mean, err, tau = _mean_and_error(x)
+        mean, err, tau = mean_and_error(x)
         if x.size < 20.0 * tau or mean == 0.0 or err > cfg.target_rel_error * abs(mean):
             return None
-        half = x.size // 2
-        m1, e1, _ = _mean_and_error(x[:half])
-        m2, e2, _ = _mean_and_error(x[half:])
-        if abs(m2 - m1) > 2.0 * math.hypot(e1, e2):
+        if not abs(half_drift(x)[1]) <= 2.0:
             return None
         parts.append(f"{name} {mean:.4g} ± {100 * err / abs(mean):.2g} %")
     return "steady", (f"precision stop: {', '.join(parts)} (target "
