@@ -23,6 +23,19 @@
 preset: quick
 results_dir: results
 
+# Figures of every preset (chuteflow.figures.style.configure). Changing this section reruns the
+# figure rules only. style: a Matplotlib style file (a path relative to this file) or a built-in
+# style name, applied over chuteflow's look; rc: rcParams over that (e.g. {font.size: 8});
+# single/double_column_in: the widths figures are drawn at (in); formats: any of pdf, png, svg,
+# eps; dpi: of the raster formats. Beside each figure: figNN_<name>.data.csv, the numbers it shows.
+figures:
+  style: null
+  rc: {}
+  single_column_in: 3.4
+  double_column_in: 7.0
+  formats: [pdf, png]
+  dpi: 200
+
 presets:
   # ------------------------------------------------------------------------------------------
   # smoke: the whole DAG in seconds. 60 grains, 2000 steps; the regime rule is loosened so that

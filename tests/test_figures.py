@@ -210,7 +210,7 @@ def test_every_figure_draws_and_saves(tables, tmp_path, num):
     w, _ = fig.get_size_inches()
     assert w in (style.SINGLE, style.DOUBLE)
     pdf, png = tmp_path / f"fig{num}.pdf", tmp_path / f"fig{num}.png"
-    style.save(fig, pdf, png)
+    style.save(fig, {"pdf": pdf, "png": png})
     assert pdf.stat().st_size > 1000 and png.stat().st_size > 1000
 
 
@@ -473,3 +473,83 @@ def test_fig04_two_layers_at_one_theta_are_two_curves_and_two_series(tables, tmp
     labels_b = [t.get_text() for t in b.get_legend().get_texts()]
     assert sum(r"\mathrm{Bo}_g=30" in t for t in labels_b) == 2, labels_b
     style.plt.close(fig)
+
+
+# ---- source data (issue 13): the CSV beside each figure holds what its axes show -------------
+def test_source_data_of_a_scatter_with_error_bars_and_a_fit_line(tables):
+    """Fig. 16: the error-bar points are the steady runs' (γ̇_b, u_slip) of runs.csv, their bars
+    value ± err, and the fit line is u = λ_slip γ̇_b with λ_slip of global_fits.csv."""
+    from chuteflow.figures import source_data
+    fig = importlib.import_module("chuteflow.figures.fig16_slip_length").plot(
+        {"runs": tables["runs"], "fits": tables["fits"]})
+    d = source_data.figure_data(fig)
+    style.plt.close(fig)
+    runs = pd.read_csv(tables["runs"])
+    pts = d[d.kind == "errorbar"].sort_values(["x", "y"])
+    want = runs.sort_values(["gdot_b_star", "u_slip_star"])
+    assert len(pts) == len(want) == len(BOGS) * len(THETAS)
+    np.testing.assert_allclose(pts["x"], want["gdot_b_star"])
+    np.testing.assert_allclose(pts["y"], want["u_slip_star"])
+    np.testing.assert_allclose(pts["y_high"] - pts["y"], want["u_slip_star_err"])
+    np.testing.assert_allclose(pts["x"] - pts["x_low"], want["gdot_b_star_err"])
+    assert set(pts["series"]) == {rf"$\mathrm{{Bo}}_g={b:g}$" for b in BOGS}
+    lam = pd.read_csv(tables["fits"]).set_index("quantity").loc["lambda_slip", "value"]
+    fit = d[(d.kind == "line") & d.series.str.startswith("fit")]
+    assert len(fit) == 20
+    np.testing.assert_allclose(fit["y"], lam * fit["x"], rtol=1e-12)
+    assert set(d["x_label"]) == {r"$\dot\gamma_b/\sqrt{g/d}$"}
+
+
+def test_source_data_of_a_profile_figure_is_the_run_profiles(tables):
+    """Fig. 10 (a): one line per steady Bo_g = 0 run, its points the run's φ(y/H) profile."""
+    from chuteflow.figures import source_data
+    fig = importlib.import_module("chuteflow.figures.fig10_bog0_profiles").plot(
+        {"runs": tables["runs"], "profiles": tables["profiles"], "fits": tables["fits"]})
+    d = source_data.figure_data(fig)
+    style.plt.close(fig)
+    a = d[(d.panel == "(a)") & (d.kind == "line")]
+    for theta in THETAS:
+        prof = pd.read_csv(Path(tables["root"]) / "runs" / rid(theta, 0.0) / "run_profiles.csv")
+        got = a[a.series == rf"$\theta={theta:g}°$"]
+        assert len(got) == len(prof)
+        np.testing.assert_allclose(got["x"], prof["phi"])
+        np.testing.assert_allclose(got["y"], prof["y_over_H"])
+    assert set(a["series"]) == {rf"$\theta={t:g}°$" for t in THETAS}
+
+
+def test_source_data_file_has_its_header_and_reads_back(tables, tmp_path):
+    from chuteflow.figures import source_data
+    fig = importlib.import_module("chuteflow.figures.fig16_slip_length").plot(
+        {"runs": tables["runs"], "fits": tables["fits"]})
+    path = tmp_path / "fig16.data.csv"
+    data = source_data.write(fig, path, {"figure": "Fig. 16", "runs": ["r1: config abc"]})
+    style.plt.close(fig)
+    text = path.read_text().splitlines()
+    assert text[0] == "# figure: Fig. 16" and text[2] == "#   r1: config abc"
+    back = pd.read_csv(path, comment="#")
+    assert list(back.columns) == source_data.COLUMNS
+    np.testing.assert_allclose(back["x"], data["x"])
+    np.testing.assert_allclose(back["y_low"].fillna(-1), data["y_low"].fillna(-1))
+
+
+def test_configure_applies_a_journal_style_and_widths(tmp_path):
+    """A two-column journal at 8 pt: rc, widths and formats from the figures section."""
+    style_file = tmp_path / "journal.mplstyle"
+    style_file.write_text("font.family: serif\naxes.linewidth: 1.5\n")
+    try:
+        style.configure(style=str(style_file), rc={"font.size": 8.0, "legend.fontsize": 6.0},
+                        single_column_in=3.3, double_column_in=6.9, formats=["pdf", "svg"],
+                        dpi=600)
+        assert style.plt.rcParams["axes.linewidth"] == 1.5
+        assert style.plt.rcParams["font.size"] == 8.0
+        assert style.plt.rcParams["font.family"] == ["serif"]
+        assert style.plt.rcParams["xtick.direction"] == "in"  # chuteflow's look underneath
+        fig, _ = style.figure("double", 2.0)
+        assert fig.get_size_inches()[0] == pytest.approx(6.9)
+        out = {"pdf": tmp_path / "f.pdf", "svg": tmp_path / "f.svg"}
+        style.save(fig, out)
+        assert out["svg"].read_text().lstrip().startswith("<?xml")
+        assert out["pdf"].read_bytes()[:4] == b"%PDF"
+    finally:
+        style.configure(**style.DEFAULTS)
+    assert style.plt.rcParams["font.size"] == style.RC["font.size"] and style.DOUBLE == 7.0

@@ -106,13 +106,19 @@ def test_smoke_outputs_exist_and_are_not_empty(smoke):
     for name in ("global_fits.csv", "tau_c_per_run.csv", "local_coulomb.csv",
                  "local_coulomb_points.csv"):
         assert (root / "fits" / name).stat().st_size > 0, name
-    figs = sorted((root / "figures").iterdir())
+    figs = sorted(f for f in (root / "figures").iterdir() if f.name != "README.md")
     pdfs = [f for f in figs if f.suffix == ".pdf"]
     pngs = [f for f in figs if f.suffix == ".png"]
-    assert len(pdfs) == len(pngs) >= 8
+    data = [f for f in figs if f.name.endswith(".data.csv")]
+    assert len(pdfs) == len(pngs) == len(data) == 19
     for f in figs:
-        assert re.match(r"fig\d\d_[A-Za-z0-9_]+\.(pdf|png)$", f.name), f.name
-        assert f.stat().st_size > 1000, f
+        assert re.match(r"fig\d\d_[A-Za-z0-9_]+\.(pdf|png|data\.csv)$", f.name), f.name
+        assert f.stat().st_size > 1000 or f in data, f
+    for f in data:  # every figure's source data, with its header
+        assert f.read_text().startswith("# figure: Fig. "), f
+        assert list(pd.read_csv(f, comment="#").columns)[:3] == ["panel", "x_label", "y_label"]
+    index = (root / "figures" / "README.md").read_text()
+    assert index.count("\n## Fig. ") == 19 and "fig16_slip_length.data.csv" in index
     phase = pd.read_csv(root / "tables" / "phase_diagram.csv")
     assert len(phase) == n_runs
     assert set(phase["regime"]) <= {"no_flow", "steady", "accelerating", "undetermined"}
@@ -166,6 +172,41 @@ def test_checkpoint_interval_and_threads_rerun_nothing(smoke):
     finally:
         cfg_path.write_text(original)
     assert "Nothing to be done" in p.stdout + p.stderr, p.stdout
+
+
+def test_changing_the_figure_style_reruns_the_figures_only(smoke):
+    """issue 13: the config's figures section is a parameter of the figure rules only."""
+    wd, env = smoke
+    cfg_path = wd / "config.yaml"
+    original = cfg_path.read_text()
+    cfg = yaml.safe_load(original)
+    cfg["figures"]["rc"] = {"font.size": 11}
+    cfg["figures"]["double_column_in"] = 6.5
+    try:
+        cfg_path.write_text(yaml.safe_dump(cfg, sort_keys=False))
+        p = _smk(wd, "-n", "--config", "preset=smoke", env=env)
+    finally:
+        cfg_path.write_text(original)
+    counts = _job_counts(p.stdout)
+    counts.pop("all", None)
+    counts.pop("total", None)
+    assert set(counts) == {f"figure_{n:02d}" for n in range(1, 20)}, p.stdout
+
+
+def test_a_bad_figures_section_is_refused_by_name(smoke):
+    wd, env = smoke
+    for key, value, words in (("formats", ["tiff"], "formats"),
+                              ("style", "no-such-style", "figures.style")):
+        cfg_path = wd / "config.yaml"
+        original = cfg_path.read_text()
+        cfg = yaml.safe_load(original)
+        cfg["figures"][key] = value
+        try:
+            cfg_path.write_text(yaml.safe_dump(cfg, sort_keys=False))
+            p = _smk(wd, "-n", "--config", "preset=smoke", env=env, check=False)
+        finally:
+            cfg_path.write_text(original)
+        assert p.returncode != 0 and words in p.stdout + p.stderr, p.stdout + p.stderr
 
 
 def test_touching_a_figure_module_reruns_only_that_figure(smoke):

@@ -44,6 +44,30 @@ FITS = P["fits"]
 CUTOFFS = [float(c) for c in ANALYSIS.get("cutoffs", [0.01, 0.007, 0.005])]
 
 
+def _figure_style():
+    """The figures section over its defaults (chuteflow.figures.style.DEFAULTS), and the style
+    file it names (an input of every figure rule, so that editing it reruns the figures)."""
+    import matplotlib.style
+    from chuteflow.figures.style import DEFAULTS
+
+    fs = dict(DEFAULTS, **config.get("figures", {}))
+    files = []
+    if fs["style"]:
+        path = Path(workflow.basedir) / fs["style"]
+        if path.is_file():
+            fs["style"] = os.path.relpath(path)
+            files.append(fs["style"])
+        elif fs["style"] not in matplotlib.style.available:
+            raise WorkflowError(
+                f"invalid config value at 'figures.style': {fs['style']!r} is neither a file "
+                f"(relative to {workflow.basedir}) nor a Matplotlib style "
+                f"({', '.join(sorted(matplotlib.style.available)[:5])}, ...)")
+    return fs, files
+
+
+FIGURE_STYLE, FIGURE_STYLE_FILES = _figure_style()
+
+
 def _chuteflow_check(where, build, data):
     try:
         return build(data)
@@ -286,7 +310,7 @@ FIGURES = {
             "fits": f"{F}/global_fits.csv"},
            dict(cutoff=CUTOFFS[0])),
 }
-FIGURE_CODE = [src_file(f"src/chuteflow/figures/{m}.py") for m in ("style", "data")]
+FIGURE_CODE = [src_file(f"src/chuteflow/figures/{m}.py") for m in ("style", "data", "source_data")]
 
 # Code inputs of the measurement stages: editing the analysis package reruns the per-run tables
 # (and so the fits and figures), editing the model or the fits reruns the fits and figures; the
@@ -299,8 +323,14 @@ ANALYSIS_CODE.append(src_file("src/chuteflow/stats.py"))  # the block bootstrap 
 FITS_CODE = [src_file(f"src/chuteflow/{m}.py") for m in ("fits", "model")]
 
 
-def figure_outputs(num, ext=("pdf", "png")):
-    return [f"{RESULTS}/figures/fig{num}_{FIGURES[num][0].split('_', 1)[1]}.{e}" for e in ext]
+def figure_output(num, ext):
+    """results/<preset>/figures/figNN_<name>.<ext> (ext: a format, or data.csv)."""
+    return f"{RESULTS}/figures/fig{num}_{FIGURES[num][0].split('_', 1)[1]}.{ext}"
+
+
+def figure_outputs(num):
+    """Every file of figure ``num``: one per format of the figures section, and its source data."""
+    return [figure_output(num, e) for e in FIGURE_STYLE["formats"]] + [figure_output(num, "data.csv")]
 
 
 wildcard_constraints:

@@ -57,18 +57,24 @@ for _num in FIGURE_NUMBERS:
         input:
             **_inputs,
             code=[src_file(f"src/chuteflow/figures/{_module}.py")] + FIGURE_CODE,
+            style_file=FIGURE_STYLE_FILES,
         output:
-            pdf=figure_outputs(_num)[0],
-            png=report(
-                figure_outputs(_num)[1],
-                caption=f"../report/fig{_num}.rst",
-                category="Figures",
-                labels={"figure": f"Fig. {int(_num)}", "file": Path(figure_outputs(_num)[1]).name},
-            ),
+            **{
+                fmt: (report(figure_output(_num, fmt), caption=f"../report/fig{_num}.rst",
+                             category="Figures",
+                             labels={"figure": f"Fig. {int(_num)}",
+                                     "file": Path(figure_output(_num, fmt)).name})
+                      if fmt == "png" else figure_output(_num, fmt))
+                for fmt in FIGURE_STYLE["formats"]
+            },
+            data=figure_output(_num, "data.csv"),
         params:
             module=_module,
             options=_options,
             bog_max=BOG_COLOUR_MAX,
+            style=FIGURE_STYLE,
+            number=_num,
+            caption=src_file(f"workflow/report/fig{_num}.rst"),
         log:
             f"{RESULTS}/logs/figures/fig{_num}.log",
         benchmark:
@@ -89,6 +95,32 @@ for _num in FIGURE_NUMBERS:
 rule figures:
     input:
         [f for num in FIGURE_NUMBERS for f in figure_outputs(num)],
+        f"{RESULTS}/figures/README.md",
+
+
+rule figure_index:
+    """results/<preset>/figures/README.md: for each figure, the paper's figure number, its
+    caption, its inputs, its files and its source data."""
+    input:
+        captions=[src_file(f"workflow/report/fig{num}.rst") for num in FIGURE_NUMBERS],
+        code=src_file("workflow/scripts/figure_index.py"),
+    output:
+        f"{RESULTS}/figures/README.md",
+    params:
+        figures={num: dict(module=FIGURES[num][0],
+                           inputs=sorted({str(p) for v in FIGURES[num][1].values()
+                                          for p in ([v] if isinstance(v, str) else v)}),
+                           files=[Path(f).name for f in figure_outputs(num)])
+                 for num in FIGURE_NUMBERS},
+        preset=PRESET,
+        results=RESULTS,
+    log:
+        f"{RESULTS}/logs/figures/figure_index.log",
+    localrule: True
+    conda:
+        "../envs/chuteflow.yaml"
+    script:
+        "../scripts/figure_index.py"
 
 
 rule report_comparison:

@@ -19,6 +19,21 @@ properties:
     type: object
     minProperties: 1
     additionalProperties: {$ref: "#/$defs/preset"}
+  figures:
+    type: object
+    additionalProperties: false
+    description: style, widths, formats and resolution of every figure (chuteflow.figures.style.configure)
+    properties:
+      style: {type: [string, "null"], minLength: 1}
+      rc: {type: object}
+      single_column_in: {type: number, exclusiveMinimum: 0, maximum: 20}
+      double_column_in: {type: number, exclusiveMinimum: 0, maximum: 20}
+      formats:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {enum: [pdf, png, svg, eps]}
+      dpi: {type: integer, minimum: 50, maximum: 2400}
 
 $defs:
   positive: {type: number, exclusiveMinimum: 0}

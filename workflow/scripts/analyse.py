@@ -39,6 +39,7 @@ ident = dict(theta_deg=meta["theta_deg"], Bo_g=meta["bog"], run_id=meta["run_id"
              start=meta.get("start_from") or "rest",
              regime=a["regime"], regime_reason=a["regime_reason"],
              stopped_early=bool(a["stopped_early"]), n_steps_done=int(a["n_steps_done"]),
+             config_hash=str(a["config_hash"]),
              H_packing_star=H / d)
 
 # ---- time series V(t), every run

@@ -1,15 +1,40 @@
-"""Snakemake adapter: draw one figure with chuteflow.figures.<module>.plot and save PDF + PNG."""
+"""Snakemake adapter: draw one figure with chuteflow.figures.<module>.plot in the style of the
+config's figures section, save it in each of its formats, and write its source data beside it
+(chuteflow.figures.source_data: the numbers every panel shows)."""
 import importlib
 import sys
 
 sys.stdout = sys.stderr = open(snakemake.log[0], "w", buffering=1)  # noqa: F821
 
-from chuteflow.figures import style  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from chuteflow import __version__  # noqa: E402
+from chuteflow.figures import source_data, style  # noqa: E402
 
 sm = snakemake  # noqa: F821
+style.configure(**sm.params.style)
 style.set_bog_max(float(sm.params.bog_max))
 module = importlib.import_module(f"chuteflow.figures.{sm.params.module}")
-inputs = {k: v for k, v in sm.input.items() if k != "code"}
+inputs = {k: v for k, v in sm.input.items() if k not in ("code", "style_file")}
 fig = module.plot(inputs, **sm.params.options)
-style.save(fig, sm.output.pdf, sm.output.png)
-print(f"{sm.output.pdf}, {sm.output.png}")
+
+runs = []
+if "runs" in inputs:  # the runs the figure draws on, with the hash of their configuration
+    table = pd.read_csv(inputs["runs"])
+    if "config_hash" in table:
+        runs = [f"{r.run_id}: config {r.config_hash}" for r in table.itertuples()]
+    else:
+        runs = list(table["run_id"])
+with open(sm.params.caption) as fh:
+    caption = " ".join(fh.read().split())
+files = [v for k, v in sm.input.items() if k not in ("code", "style_file")]
+flat = [f for v in files for f in ([v] if isinstance(v, str) else v)]
+source_data.write(fig, sm.output.data, {
+    "figure": f"Fig. {int(sm.params.number)} ({sm.params.module})",
+    "caption": caption,
+    "chuteflow": __version__,
+    "inputs": flat,
+    "runs": runs,
+})
+style.save(fig, {fmt: sm.output[fmt] for fmt in sm.params.style["formats"]})
+print(", ".join(sm.output))

@@ -1,4 +1,5 @@
-"""Common style of every figure: journal sizes, fonts, colours per Bo_g, markers per θ, saving."""
+"""Common style of every figure: journal sizes, fonts, colours per Bo_g, markers per θ, saving;
+:func:`configure` applies the config's ``figures`` section (style, widths, formats, dpi)."""
 from __future__ import annotations
 
 import matplotlib
@@ -68,9 +69,40 @@ def paper_hline(ax, y, label):
     ax.axhline(y, **PAPER_MARK, label=label)
 
 
-def save(fig, pdf, png):
-    fig.savefig(pdf)
-    fig.savefig(png, dpi=200)
+FORMATS = ("pdf", "png")   # output formats of every figure (config: figures.formats)
+DPI = 200                  # resolution of the raster formats (config: figures.dpi)
+VECTOR_FORMATS = ("pdf", "svg", "eps")
+#: the config's figures section when it is absent, i.e. today's look
+DEFAULTS = dict(style=None, rc={}, single_column_in=SINGLE, double_column_in=DOUBLE,
+                formats=list(FORMATS), dpi=DPI)
+
+
+def configure(style=None, rc=None, single_column_in=3.4, double_column_in=7.0,
+              formats=("pdf", "png"), dpi=200):
+    """Apply the ``figures`` section of the config (a journal's style without touching the
+    package): chuteflow's look (RC) first, then a Matplotlib ``style`` (a .mplstyle file or a
+    built-in style name), then the ``rc`` overrides; the single and double column widths
+    (inches) that every figure is drawn at; the output ``formats`` (any of pdf, png, svg, eps)
+    and the ``dpi`` of the raster ones. Defaults: today's look (DEFAULTS)."""
+    global SINGLE, DOUBLE, FORMATS, DPI
+    matplotlib.rcdefaults()  # (the backend is kept) so that a second call starts afresh
+    plt.rcParams.update(RC)
+    if style:
+        plt.style.use(style)
+    if rc:
+        plt.rcParams.update(dict(rc))
+    SINGLE, DOUBLE = float(single_column_in), float(double_column_in)
+    FORMATS, DPI = tuple(formats), int(dpi)
+
+
+def save(fig, outputs: dict):
+    """Save ``fig`` to every path of ``outputs`` ({format: path}), the raster formats at DPI,
+    and close it."""
+    for fmt, path in outputs.items():
+        if fmt in VECTOR_FORMATS:
+            fig.savefig(path, format=fmt)
+        else:
+            fig.savefig(path, format=fmt, dpi=DPI)
     plt.close(fig)
 
 
