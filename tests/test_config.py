@@ -44,3 +44,86 @@ def test_hash_changes_with_any_parameter():
     assert a.hash() == run_from_dict({}).hash()
     assert a.hash() != run_from_dict({"contact": {"bog": 5.0}}).hash()
     assert a.hash() != run_from_dict({"solver": {"tol": 1e-5}}).hash()
+
+
+# ---- the workflow's JSON schema and chuteflow.config check the same keys and ranges ----------
+def _schema():
+    from pathlib import Path
+
+    import yaml
+    root = Path(__file__).resolve().parents[1]
+    return yaml.safe_load((root / "workflow" / "schemas" / "config.schema.yaml").read_text())
+
+
+# keys a preset may not set, each for a reason: the campaign sets them per run (theta_deg, bog,
+# e_n, e_t), or the workflow does (average_from_star: the preset's steady_window_start_star)
+NOT_IN_SCHEMA = {"run": {"theta_deg"}, "contact": {"bog", "e_n", "e_t"},
+                 "regime": {"average_from_star"}}
+
+
+def _sections():
+    from dataclasses import fields
+
+    from chuteflow.config import ContactLawConfig, RegimeConfig, RunConfig, SolverConfig
+    d = _schema()["$defs"]
+    run = d["run_fields"]["properties"]
+    return {"geometry": (GeometryConfig, d["geometry"]["properties"]),
+            "run": (RunConfig, {k: v for k, v in run.items()
+                                if k not in ("contact", "solver", "regime")}),
+            "contact": (ContactLawConfig, run["contact"]["properties"]),
+            "solver": (SolverConfig, run["solver"]["properties"]),
+            "regime": (RegimeConfig, run["regime"]["properties"])}, fields
+
+
+def test_schema_and_config_classes_know_the_same_keys():
+    sections, fields = _sections()
+    for name, (cls, props) in sections.items():
+        keys = {f.name for f in fields(cls)} - {"contact", "solver", "regime"}
+        assert set(props) == keys - NOT_IN_SCHEMA.get(name, set()), name
+
+
+def _bounds(spec, defs):
+    if "$ref" in spec:
+        spec = defs[spec["$ref"].split("/")[-1]]
+    return spec
+
+
+def _build(section, key, value):
+    if section == "geometry":
+        return geometry_from_dict({key: value})
+    if section == "run":
+        return run_from_dict({key: value})
+    return run_from_dict({section: {key: value}})
+
+
+def test_schema_and_config_classes_refuse_the_same_out_of_range_values():
+    """Every numeric bound of the schema: a value just beyond it is refused by chuteflow.config
+    too (so the two cannot drift apart silently); and the bound itself, where the schema allows
+    it, is accepted by both."""
+    import jsonschema
+    sections, _ = _sections()
+    defs = _schema()["$defs"]
+    checked = 0
+    for section, (cls, props) in sections.items():
+        for key, spec in props.items():
+            spec = _bounds(spec, defs)
+            if spec.get("type") not in ("number", "integer"):
+                continue
+            step = 1 if spec.get("type") == "integer" else 1e-9
+            beyond = []
+            if "minimum" in spec:
+                beyond.append(spec["minimum"] - step)
+            if "exclusiveMinimum" in spec:
+                beyond.append(spec["exclusiveMinimum"])
+            if "maximum" in spec:
+                beyond.append(spec["maximum"] + step)
+            if "exclusiveMaximum" in spec:
+                beyond.append(spec["exclusiveMaximum"])
+            for v in beyond:
+                v = int(v) if spec.get("type") == "integer" else float(v)
+                with pytest.raises(jsonschema.ValidationError):
+                    jsonschema.validate(v, spec)
+                with pytest.raises(ConfigError, match=key):
+                    _build(section, key, v)
+                checked += 1
+    assert checked >= 25

@@ -279,13 +279,19 @@ class SolverConfig:
 class RegimeConfig:
     """Rule that classifies a run from its recorded mean velocity V(t) (see engine.regime).
 
-    Times are in units of √(H/g), velocities in √(g d).
-    window_star          length of the sliding window over which V is averaged and its trend fitted
-    no_flow_velocity_star  V below this (window mean) is "no flow"
-    steady_rel_change    |trend × window| / mean below this is "steady"; above and rising is
-                         "accelerating"
-    early_stop           stop a run once its regime is certain (no flow for two windows after
-                         min_time_star; or accelerating with V above accelerating_velocity_star)
+    Times are in units of √(H/g), velocities in √(g d). The rule compares the means of V over
+    adjacent windows taken back from the last frame (engine.regime states it in full).
+    window_star          length of those windows
+    no_flow_velocity_star  V below this (mean of the last window) is "no flow"
+    steady_rel_change    a relative change of the window mean between the last two windows
+                         below this is "steady"; above and rising is "accelerating"
+    min_time_star        no early or precision stop before this time
+    accelerating_velocity_star  a run faster than this and still rising stops as accelerating
+    early_stop           stop a run once its regime is certain: no flow over two windows, or
+                         accelerating (a rise above steady_rel_change over two successive
+                         windows that is not slowing down, i.e. the second rise is at least 0.9
+                         of the first, as under a constant acceleration — a fixed part of the
+                         rule — or V above accelerating_velocity_star)
     target_rel_error     precision stop (0: off): a steady run stops once the time means of V
                          and of the contact count over [average_from_star, t] both have a
                          relative standard error ≤ this (engine.regime, "Precision stop")

@@ -37,6 +37,7 @@ from scipy import stats
 from scipy.optimize import curve_fit
 
 from chuteflow import model
+from chuteflow.analysis.plug import DEFAULT_CUTOFFS
 
 #: The paper's REPORTED values (Ma et al. 2026, Secs. V–VI). For the comparison table and
 #: for reference marks on figures ONLY; never used as defaults or inputs of any fit.
@@ -285,7 +286,7 @@ def _used(runs):
     return r[r["analysed"].astype(bool)] if "analysed" in r else r
 
 
-def global_fits(runs, cutoffs=(0.01, 0.007, 0.005), phi=None, mu_s=None,
+def global_fits(runs, cutoffs=DEFAULT_CUTOFFS, phi=None, mu_s=None,
                 gdot_max=1.6) -> CampaignFits:
     """All global fits from the per-run table (tables/runs.csv columns), each attempted on its
     own: one that the runs cannot support (NOT_FITTED) is NaN with the reason, the others go on.

@@ -11,6 +11,7 @@ from pathlib import Path
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
 
+from chuteflow.analysis.plug import DEFAULT_CUTOFFS
 from chuteflow.config import ConfigError, geometry_from_dict, run_from_dict
 
 
@@ -41,7 +42,7 @@ P = config["presets"][PRESET]
 RESULTS = f"{config.get('results_dir', 'results').rstrip('/')}/{PRESET}"
 ANALYSIS = P["analysis"]
 FITS = P["fits"]
-CUTOFFS = [float(c) for c in ANALYSIS.get("cutoffs", [0.01, 0.007, 0.005])]
+CUTOFFS = [float(c) for c in ANALYSIS.get("cutoffs", DEFAULT_CUTOFFS)]
 
 
 def _figure_style():

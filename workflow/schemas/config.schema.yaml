@@ -53,6 +53,7 @@ $defs:
       deposit_gravity_factor: {type: number, exclusiveMinimum: 0, maximum: 1}
       deposit_dt: {$ref: "#/$defs/positive"}
       deposit_max_steps: {type: integer, minimum: 1}
+      deposit_solver_tol: {$ref: "#/$defs/positive"}
       deposit_rest_velocity_star: {$ref: "#/$defs/positive"}
       lattice_spacing_factor: {type: number, minimum: 1}
 

@@ -16,6 +16,7 @@ import pandas as pd  # noqa: E402
 
 from chuteflow.analysis import (Frames, RunAnalysis, check_run_identity,  # noqa: E402
                                 write_run_tables)
+from chuteflow.analysis.plug import DEFAULT_CUTOFFS  # noqa: E402
 from chuteflow.analysis.surface import surface_grains  # noqa: E402
 
 sm = snakemake  # noqa: F821
@@ -23,7 +24,7 @@ out = sm.output
 meta = dict(sm.params.meta)
 settings = dict(sm.params.analysis)
 regimes = settings.pop("regimes", ["steady"])
-cutoffs = [float(c) for c in settings.pop("cutoffs", [0.01, 0.007, 0.005])]
+cutoffs = [float(c) for c in settings.pop("cutoffs", DEFAULT_CUTOFFS)]
 path = sm.input.run
 
 # the file must be the run it stands for (θ, Bo_g, e), before anything is written

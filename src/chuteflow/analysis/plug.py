@@ -28,6 +28,8 @@ import numpy as np
 __all__ = ["relative_velocity_step", "plug_position", "plug_scalars", "PlugAnalysis",
            "BottomSlip", "DEFAULT_CUTOFFS"]
 
+#: the cutoffs of ΔV/V that define the plug (the paper's three, Sec. V C, eq. 18): the one
+#: place they are written; the analysis, the fits, the figures and the workflow default to them
 DEFAULT_CUTOFFS = (0.01, 0.007, 0.005)
 
 

@@ -42,8 +42,10 @@ CONVENTIONS = {
            "l_s-2, linearly interpolated from the last difference above the cutoff; no such run: "
            "H_c = 0; every difference below: Y_c = d; H_c = H - Y_c (chuteflow.analysis.plug)",
     "u_max": "V of the second-to-last layer below the surface layer ceil(H/d)-1",
-    "surface": "grains visible from above (no higher grain covers their centre line), grains "
-               "without contact excluded; eta = y - mean y of the frame's surface grains",
+    "surface": "grains visible from above (no higher grain covers their centre line); a grain "
+               "farther than 0.25 d from every other free grain (in flight) neither counts nor "
+               "hides the grains below it (chuteflow.analysis.surface); eta = y - mean y of the "
+               "frame's surface grains",
     "K(r)": "eq. (16), r = k d, window |r - r_ij| < d/2, periodic horizontal distance",
     "l_x": "first r where K/K(1d) < 0.1, linear interpolation",
     "Z": "(2 N_ff + N_fg)/N_free per frame (default); Zc: contacts with fn < 0 (default)",

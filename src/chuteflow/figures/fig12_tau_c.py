@@ -7,6 +7,7 @@ Reads fits/tau_c_per_run.csv, fits/local_coulomb.csv and fits/global_fits.csv.""
 import numpy as np
 import pandas as pd
 
+from ..analysis.plug import DEFAULT_CUTOFFS
 from . import data, style
 
 # key of global_fits.csv -> (column of tau_c_per_run.csv, label, colour, marker, line style)
@@ -21,7 +22,7 @@ def _routes(cutoffs):
     return r
 
 
-def plot(inputs, cutoffs=(0.01, 0.007, 0.005), **_):
+def plot(inputs, cutoffs=DEFAULT_CUTOFFS, **_):
     fig, (ax,) = style.figure("double", 3.3)
     per_run = pd.read_csv(inputs["tau_c"])
     local = pd.read_csv(inputs["local"])
