@@ -527,6 +527,12 @@ def test_missing_or_corrupt_data_is_refused_by_name(reference_run, tmp_path):
         del f["contacts"]
     with pytest.raises(ValueError, match="'contacts/offset' is missing"):
         Frames.from_h5(no_contacts)
+    no_rho = tmp_path / "no_rho.h5"  # the density is needed by every stress: no default
+    shutil.copy(src, no_rho)
+    with h5py.File(no_rho, "a") as f:
+        del f.attrs["rho"]
+    with pytest.raises(ValueError, match="rho"):
+        Frames.from_h5(no_rho)
     corrupt = tmp_path / "corrupt.h5"
     shutil.copy(src, corrupt)
     with h5py.File(corrupt, "r") as f:

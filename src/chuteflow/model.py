@@ -29,14 +29,16 @@ _TAU_STAR_TO_RHOGD = np.pi / 4.0  # τ_c/(ρ g d) = (π/4) tau_c_star (2D grain 
 
 
 def grain_mass_2d(rho, d):
-    """2D grain mass m = ρ π d²/4 [kg per unit depth if ρ is in kg/m²] (erratum 5)."""
+    """2D grain mass m = ρ π d²/4 (kg/m, per unit depth, with ρ in kg/m³, the unit of the
+    engine and the run file) (erratum 5)."""
     return rho * np.pi * np.asarray(d) ** 2 / 4.0
 
 
 def tau_c_star_from_dimensional(tau_c, rho, g, d):
     """Dimensional wrapper: tau_c_star = τ_c d/(m g) = 4 τ_c/(π ρ g d).
 
-    tau_c [N/m, 2D stress], rho [kg/m², mass per unit area], g [m/s²], d [m].
+    tau_c [N/m², a stress in the plane of the flow, per unit depth], rho [kg/m³], g [m/s²],
+    d [m]; m = ρπd²/4 is then in kg/m and m g/d in N/m², so the ratio is dimensionless.
     """
     return np.asarray(tau_c) * d / (grain_mass_2d(rho, d) * g)
 

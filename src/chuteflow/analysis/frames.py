@@ -17,8 +17,9 @@ field             shape            unit   meaning
 ``bonded``        (M,)             bool   adhesive bond active
 ================  ===============  =====  ==================================================
 
-plus the scalars ``L`` (m), ``g`` (m/s²), ``d_mean`` (m), ``theta`` (rad) and ``rho`` (kg/m², a
-2D density: grain mass per unit depth is ρπr²).
+plus the scalars ``L`` (m), ``g`` (m/s²), ``d_mean`` (m), ``theta`` (rad) and ``rho`` (kg/m³, the
+grains' density, as in the engine and the run file: a disk's mass per unit depth is ρπr², kg/m;
+without it the stresses, which need it, are NaN).
 
 Geometry (from the run format): x along the incline (downhill positive, periodic with period L),
 y normal to it, y = 0 the base line on which the glued grains sit. Gravity g(sin θ, −cos θ).
@@ -47,7 +48,7 @@ __all__ = ["Frames", "Units", "file_sha256", "check_run_identity"]
 
 _FRAME_DATASETS = ("x", "y", "vx", "vy")
 _CONTACT_DATASETS = ("i", "j", "fn", "ft", "nx", "ny", "bonded")
-_REQUIRED_ATTRS = ("n_free", "L", "g", "d_mean", "theta_deg")
+_REQUIRED_ATTRS = ("n_free", "L", "g", "d_mean", "theta_deg", "rho")
 
 
 def _validate_structure(f, path, contacts: bool = True) -> None:
@@ -158,7 +159,7 @@ class Units:
 
     @property
     def mass(self) -> float:
-        """m = ρ π d²/4 (kg/m, per unit depth)."""
+        """m = ρ π d²/4 (kg/m, per unit depth; ρ in kg/m³)."""
         return self.rho * math.pi * self.d ** 2 / 4.0
 
     @property
@@ -192,7 +193,7 @@ class Frames:
     g: float
     d_mean: float
     theta: float
-    rho: float = 1.0
+    rho: float = float("nan")
     offset: np.ndarray | None = None
     i: np.ndarray | None = None
     j: np.ndarray | None = None
@@ -343,7 +344,7 @@ class Frames:
             radius=radius[:n_free], x_fixed=x0[n_free:], y_fixed=y0[n_free:],
             r_fixed=radius[n_free:],
             L=float(a["L"]), time=time[f0:f1], g=float(a["g"]), d_mean=float(a["d_mean"]),
-            theta=math.radians(float(a["theta_deg"])), rho=float(a.get("rho", 1.0)),
+            theta=math.radians(float(a["theta_deg"])), rho=float(a["rho"]),
             source=str(path),
         )
         if contacts:
