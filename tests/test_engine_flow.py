@@ -207,3 +207,16 @@ def test_strips_solve_the_same_step_problem(tiny_packing, method):
         eng.step(1)
         loose.append(sc.vx.copy())
     assert np.any(loose[0] != loose[1])
+
+
+def test_minimum_image_has_one_convention_for_kernels_and_arrays():
+    """The array form used by the analysis equals the numba kernel element by element, and
+    both reduce any separation to [−L/2, L/2), shifted by a whole number of periods."""
+    from chuteflow.engine.space import minimum_image, minimum_image_array
+    L = 0.37
+    rng = np.random.default_rng(5)
+    dx = np.r_[rng.uniform(-5 * L, 5 * L, 1000), [-L / 2, L / 2, 0.0, L, -L, 3 * L / 2]]
+    got = minimum_image_array(dx, L)
+    np.testing.assert_array_equal(got, [minimum_image(v, L) for v in dx])
+    assert np.all(got >= -L / 2) and np.all(got < L / 2)
+    np.testing.assert_allclose((dx - got) / L, np.rint((dx - got) / L), atol=1e-9)

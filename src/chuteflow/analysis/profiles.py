@@ -47,6 +47,7 @@ import math
 
 import numpy as np
 
+from ..engine.space import minimum_image_array
 from .frames import Frames
 
 __all__ = ["LayerProfiles", "layer_origin", "disk_strip_area", "LayerAccumulators",
@@ -168,8 +169,7 @@ def contact_geometry(frames: Frames, rows: slice | None = None):
         yj = np.where(glued, frames.y_fixed[jg], frames.y[cf, jf])
     else:
         xj, yj = frames.x[cf, jf], frames.y[cf, jf]
-    lx = xi - xj
-    lx -= frames.L * np.round(lx / frames.L)
+    lx = minimum_image_array(xi - xj, frames.L)
     ly = yi - yj
     return cf, fx, fy, lx, ly, yi, yj
 

@@ -37,6 +37,7 @@ import math
 
 import numpy as np
 
+from ..engine.space import minimum_image_array
 from .frames import Frames
 
 __all__ = ["surface_grains", "SurfaceRoughness", "correlation_length"]
@@ -60,8 +61,7 @@ def _attached(frames: Frames, gap: float) -> np.ndarray:
         if len(p) == 0:
             continue
         i, j = p[:, 0], p[:, 1]
-        dx = x[i] - x[j]
-        dx -= L * np.rint(dx / L)
+        dx = minimum_image_array(x[i] - x[j], L)
         close = np.hypot(dx, y[i] - y[j]) - r[i] - r[j] < gap
         out[f, i[close]] = True
         out[f, j[close]] = True
@@ -176,8 +176,7 @@ class SurfaceRoughness:
         for f0 in range(0, F, step):
             f1 = min(F, f0 + step)
             nf = f1 - f0
-            dxp = np.abs(xs[f0:f1, iu] - xs[f0:f1, ju])
-            dxp = np.minimum(dxp, Ld - dxp)
+            dxp = np.abs(minimum_image_array(xs[f0:f1, iu] - xs[f0:f1, ju], Ld))
             ok = valid[f0:f1, iu] & valid[f0:f1, ju]
             k = np.rint(dxp).astype(np.int64)
             ok &= (np.abs(dxp - k) < 0.5) & (k < nr)

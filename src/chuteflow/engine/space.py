@@ -1,11 +1,13 @@
 """Periodic space: a box periodic in x with period L (m), open in y.
 
-Small pure numba kernels, shared by the partition and the solver.
+Small pure numba kernels, shared by the partition and the solver, and their array form for the
+analysis (one convention: the separation reduced to [−L/2, L/2)).
 """
 from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 
@@ -22,3 +24,9 @@ def wrap(x: float, box_length: float) -> float:
     if x >= box_length:  # guards the rounding of x = −tiny
         x -= box_length
     return x
+
+
+def minimum_image_array(dx, box_length: float) -> np.ndarray:
+    """:func:`minimum_image` of an array of x separations (m): each reduced to [−L/2, L/2)."""
+    dx = np.asarray(dx, float)
+    return dx - box_length * np.floor(dx / box_length + 0.5)
