@@ -164,11 +164,16 @@ def figure(err: pd.DataFrame, path: str):
             z=("abs_z", "max"), cost=("wall_s_per_simulated_s", "first"))
         ref_cost = err[(err.scene == scene) & (err.setting == REFERENCE)][
             "wall_s_per_simulated_s"]
-        for method, marker in (("nlgs", "o"), ("nncg", "s")):
-            w = worst[worst.index.str.startswith(method)]
-            ax.plot(w.cost, w.z, marker, ls="none", label=method)
+        # one series per knob: each solver's tolerance, and the time step (Δt 2e-4 s otherwise)
+        for knob, marker, sel in (("nlgs, tolerance", "o", "nlgs_tol"),
+                                  ("nncg, tolerance", "s", "nncg_tol"),
+                                  ("nncg, Δt (s)", "^", "nncg_dt")):
+            w = worst[worst.index.str.startswith(sel)]
+            if w.empty:
+                continue
+            ax.plot(w.cost, w.z, marker, ls="none", label=knob)
             for name, r in w.iterrows():
-                ax.annotate(name.split("_tol")[1], (r.cost, r.z), fontsize=7,
+                ax.annotate(name.split("_", 1)[1], (r.cost, r.z), fontsize=7,
                             xytext=(3, 3), textcoords="offset points")
         # Pareto front: no other setting is both cheaper and more accurate
         pts = worst.sort_values("cost")
