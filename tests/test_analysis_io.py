@@ -1,14 +1,15 @@
 """HDF5 reader (docs/run-format.md), tables (CSV + JSON sidecars), and a paper-size timing run."""
+import hashlib
 import json
 import math
 import time
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 
 from chuteflow.analysis import Frames, RunAnalysis, read_table, write_run_tables
-from chuteflow.analysis.frames import file_sha256
 from test_analysis_synth import (D, G, eq10_profile, square_lattice, static_column_contacts,
                                  write_run_h5)
 
@@ -92,7 +93,7 @@ def test_full_analysis_and_tables(tmp_path):
         assert col in df.columns, col
     assert df.loc[0, "u_max_star"] == pytest.approx(s["u_max_star"])
     side = json.loads(paths["scalars_json"].read_text())
-    assert side["provenance"]["input_sha256"] == file_sha256(path)
+    assert side["provenance"]["input_sha256"] == hashlib.sha256(Path(path).read_bytes()).hexdigest()
     assert side["provenance"]["window"]["n_frames"] == fr.n_frames
     assert side["units"]["u_max_star"] == "sqrt(g d)" and side["units"]["Hc_star_0.01"] == "d"
     assert side["analysis"]["block_length_frames"] >= 1

@@ -127,3 +127,15 @@ def test_schema_and_config_classes_refuse_the_same_out_of_range_values():
                     _build(section, key, v)
                 checked += 1
     assert checked >= 25
+
+
+def test_merge_config_merges_sections_at_every_depth_and_copies():
+    from chuteflow.config import merge_config
+    base = {"dt": 2e-4, "contact": {"mu": 0.2, "k_r": 5e-4}, "solver": {"tol": 1e-4}}
+    over = {"contact": {"mu": 0.3}, "n_steps": 10, "solver": {"method": "nlgs"}}
+    out = merge_config(base, over)
+    assert out == {"dt": 2e-4, "contact": {"mu": 0.3, "k_r": 5e-4},
+                   "solver": {"tol": 1e-4, "method": "nlgs"}, "n_steps": 10}
+    out["contact"]["mu"] = 9.0
+    assert base["contact"]["mu"] == 0.2 and over["contact"]["mu"] == 0.3
+    assert merge_config({"a": {"b": 1}}, {"a": 5}) == {"a": 5}  # a value replaces a section

@@ -15,7 +15,7 @@ import time
 
 import yaml
 
-from .config import ConfigError, geometry_from_dict, run_from_dict
+from .config import ConfigError, geometry_from_dict, merge_config, run_from_dict
 
 
 def _load_yaml(path):
@@ -67,13 +67,6 @@ def _parse_set(items):
     return out
 
 
-def _merge(base: dict, over: dict) -> dict:
-    out = dict(base)
-    for k, v in over.items():
-        out[k] = _merge(out.get(k, {}), v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
-    return out
-
-
 def _geometry_args(p):
     g = p.add_argument_group("geometry (default: the paper's)")
     g.add_argument("--n-free", type=int, help="number of free grains (paper: 5280)")
@@ -97,7 +90,7 @@ def _geometry_from(args, cfg):
 def cmd_pack(args) -> int:
     from .engine.packing import make_packing, write_packing
 
-    cfg = _merge(_load_yaml(args.config), _parse_set(args.set))
+    cfg = merge_config(_load_yaml(args.config), _parse_set(args.set))
     geom = _geometry_from(args, cfg)
     _check_writable(args.out)  # before the deposition, which can take minutes
     t0 = time.time()
@@ -113,7 +106,7 @@ def cmd_pack(args) -> int:
 def cmd_simulate(args) -> int:
     from .engine.run import simulate
 
-    cfg = _merge(_load_yaml(args.config), _parse_set(args.set))
+    cfg = merge_config(_load_yaml(args.config), _parse_set(args.set))
     run = _section(cfg, "run")
     contact = _section(run, "contact", "the 'run' section")
     for opt, key, target in (("theta", "theta_deg", run), ("dt", "dt", run),

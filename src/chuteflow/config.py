@@ -26,6 +26,7 @@ threshold of a bonded contact, not stated with Fig. 1b) are parameters here:
 """
 from __future__ import annotations
 
+import copy
 import dataclasses
 import hashlib
 import json
@@ -48,6 +49,19 @@ RENAMED_WHY = {"theta_mj": "the Moreau–Jean θ of the time stepping (the incli
 
 class ConfigError(ValueError):
     """A parameter is missing, unknown, or out of range. The message names it."""
+
+
+def merge_config(base: Mapping[str, Any], override: Mapping[str, Any]) -> dict:
+    """``base`` with the keys of ``override`` replaced, mappings merged key by key at every
+    depth (a run's contact / solver / regime sections over a preset's, ``--set`` values over a
+    config file); neither input is modified."""
+    out = copy.deepcopy(dict(base))
+    for key, value in override.items():
+        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
+            out[key] = merge_config(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
 
 
 def _check(cond: bool, key: str, msg: str) -> None:

@@ -5,7 +5,8 @@ Conventions
 * The integrated autocorrelation time of a series x_t (in frames) is Sokal's
   τ_int = 1/2 + Σ_{k=1}^{W} ρ_k, with the window W the smallest lag such that W ≥ c τ_int(W)
   (automatic windowing, c = 5). For a white series τ_int = 1/2; the variance of the mean of N
-  samples is Var(x) · 2 τ_int / N.
+  samples is Var(x) · 2 τ_int / N. (emcee's ``integrated_time`` is τ = 1 + 2 Σ ρ_k = 2 τ_int
+  here, with Var(mean) = Var(x) τ / N: the same estimate, a factor 2 in the name.)
 * The block length (frames) is b = ceil(``block_factor`` · τ_max) with τ_max the largest τ_int
   over the input series (default factor 5), and at least 1. The non-overlapping block variance
   estimate of a series with exponential correlations of time τ is biased low by roughly τ/b,

@@ -12,7 +12,7 @@ from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
 
 from chuteflow.analysis.plug import DEFAULT_CUTOFFS
-from chuteflow.config import ConfigError, geometry_from_dict, run_from_dict
+from chuteflow.config import ConfigError, geometry_from_dict, merge_config, run_from_dict
 
 
 def _schema_error(exc):
@@ -95,17 +95,6 @@ def run_id(theta, bog, e, geometry, from_flow=False):
     return f"{rid}_{FROM_FLOW}" if from_flow else rid
 
 
-def _merged(base, override):
-    """base with the keys of override replaced, sub-dicts (contact, solver, regime) merged."""
-    out = copy.deepcopy(base)
-    for key, value in override.items():
-        if isinstance(value, dict) and isinstance(out.get(key), dict):
-            out[key].update(copy.deepcopy(value))
-        else:
-            out[key] = copy.deepcopy(value)
-    return out
-
-
 def _expand_campaign():
     runs = {}
     for k, block in enumerate(P["campaign"]):
@@ -134,7 +123,7 @@ def _expand_campaign():
                     rid = run_id(float(theta), float(bog), float(e), geo, start is not None)
                     if rid in runs:
                         raise WorkflowError(f"invalid config value at '{where}': run {rid} twice")
-                    cfg = _merged(P["run"], block.get("run", {}))
+                    cfg = merge_config(P["run"], block.get("run", {}))
                     cfg["theta_deg"] = float(theta)
                     contact = cfg.setdefault("contact", {})
                     contact.update(bog=float(bog), e_n=float(e), e_t=float(e))

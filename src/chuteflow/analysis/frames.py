@@ -122,16 +122,10 @@ def check_run_identity(path, theta_deg: float, bog: float, e: float | None = Non
     return attrs
 
 
-def file_sha256(path, chunk=1 << 22) -> str:
+def file_sha256(path) -> str:
     """sha256 hex digest of a file's bytes (provenance of a measurement)."""
-    h = hashlib.sha256()
     with open(path, "rb") as fh:
-        while True:
-            b = fh.read(chunk)
-            if not b:
-                break
-            h.update(b)
-    return h.hexdigest()
+        return hashlib.file_digest(fh, "sha256").hexdigest()
 
 
 @dataclasses.dataclass(frozen=True)
