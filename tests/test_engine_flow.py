@@ -60,6 +60,11 @@ def test_dense_flow_invariants(tiny_packing, bog, method):
                           ContactLawConfig(bog=bog), SolverConfig(method=method), d_ref=d, g_abs=g)
     nf = sc.n_free
     m = sc.mass[:nf]
+    pairs = brute_force_pairs(sc.x, sc.y, sc.radius, nf, sc.box_length, 0.0)
+    dx = (sc.x[pairs[0]] - sc.x[pairs[1]] + sc.box_length / 2) % sc.box_length - sc.box_length / 2
+    initial_overlap = -min(0.0, float(np.min(np.hypot(dx, sc.y[pairs[0]] - sc.y[pairs[1]])
+                                             - sc.radius[pairs[0]] - sc.radius[pairs[1]])))
+    guard = SolverConfig().overlap_tol_d * d
     total_bonded = 0
     for _ in range(300):
         p0 = np.array([m @ sc.vx[:nf], m @ sc.vy[:nf]])
@@ -71,8 +76,9 @@ def test_dense_flow_invariants(tiny_packing, bog, method):
         scale = m.sum() * g * dt
         np.testing.assert_allclose(p1 - p0, expected, rtol=0, atol=1e-9 * scale)
         assert np.all(np.isfinite(sc.x)) and np.all(np.isfinite(sc.vx))
-        assert diag[4] < 1e-2 * d  # largest overlap below 1 % of d
-        assert diag[3] < SolverConfig().overlap_tol_d * d * (1 + 1e-9) or diag[0] == 1000
+        # overlaps never grow by more than the guard: the deposit's largest overlap (a resting
+        # contact keeps its overlap, b_n = 0) plus at most overlap_tol_d·d
+        assert diag[4] <= initial_overlap + guard
         total_bonded += diag[8]
     assert (total_bonded > 0) == (bog > 0)
     ct = eng.contact_table()
@@ -220,3 +226,20 @@ def test_minimum_image_has_one_convention_for_kernels_and_arrays():
     np.testing.assert_array_equal(got, [minimum_image(v, L) for v in dx])
     assert np.all(got >= -L / 2) and np.all(got < L / 2)
     np.testing.assert_allclose((dx - got) / L, np.rint((dx - got) / L), atol=1e-9)
+
+
+def test_the_overlap_guard_keeps_iterating_after_the_mean_norm_has_converged(tiny_packing):
+    """With a loose Quad tolerance (3e-2) the mean norm is met after the minimum 2 sweeps while
+    one contact is still violated by 4e-6 d: without the guard the step stops there; with a
+    guard of 1e-6 d it iterates on until every contact is within it."""
+    state, _, gravity, d = _flowing(tiny_packing, 0.0)
+    out = {}
+    for guard in (1e9, 1e-6):
+        sc = tiny_packing.scene()
+        eng = ContactDynamics(sc, gravity, 2e-4, ContactLawConfig(),
+                              SolverConfig(tol=3e-2, overlap_tol_d=guard), d_ref=d, g_abs=9.8)
+        eng.set_state(state)
+        out[guard] = eng.step(1)[0]
+    off, on = out[1e9], out[1e-6]
+    assert off[2] < 3e-2 and off[0] == 2 and off[3] > 1e-6 * d  # converged by Quad, violated
+    assert on[0] > off[0] and on[3] < 1e-6 * d and on[2] < 3e-2
