@@ -51,7 +51,8 @@ from ..engine.space import minimum_image_array
 from .frames import Frames
 
 __all__ = ["LayerProfiles", "layer_origin", "disk_strip_area", "LayerAccumulators",
-           "accumulate_layers", "profile_from_accumulators", "flow_height"]
+           "accumulate_layers", "profile_from_accumulators", "flow_height", "shear_rate",
+           "packed_depth", "inertial_number"]
 
 
 def layer_origin(frames: Frames) -> float:
@@ -239,6 +240,28 @@ def flow_height(phi, dl, n_iter: int = 5):
     return float(H), phib
 
 
+def shear_rate(V, dl: float) -> np.ndarray:
+    """γ̇ = ∂V/∂y (1/s) of a layer profile V (m/s, layers of thickness dl m): central
+    differences, one-sided at the ends; NaN for fewer than two layers."""
+    V = np.asarray(V, float)
+    return np.gradient(V, dl) if V.size >= 2 else np.full(V.size, np.nan)
+
+
+def packed_depth(phi, dl: float) -> np.ndarray:
+    """∫_y^∞ φ dy' (m) at each layer centre, the depth of grains above it: the overburden
+    pressure is P = ρ g cos θ × this and τ = ρ g sin θ × this (eq. 2)."""
+    phi = np.asarray(phi, float)
+    return dl * (phi[::-1].cumsum()[::-1] - 0.5 * phi)
+
+
+def inertial_number(gdot, depth, frames: Frames) -> np.ndarray:
+    """I = d γ̇ / √(P/ρ) (eq. 4) with the overburden P = ρ g cos θ ``depth`` (packed_depth):
+    I = d γ̇ / √(g cos θ depth), so ρ cancels. γ̇ in 1/s, depth in m."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return frames.d_mean * np.asarray(gdot, float) / np.sqrt(
+            frames.g * math.cos(frames.theta) * np.asarray(depth, float))
+
+
 def profile_from_accumulators(acc: LayerAccumulators, frames: Frames, w=None) -> dict:
     """Time-averaged profiles (SI) with frame weights w (F,), Σ w = 1 (default uniform)."""
     F, nl, dl = acc.n_frames, acc.n_layers, acc.dl
@@ -250,15 +273,12 @@ def profile_from_accumulators(acc: LayerAccumulators, frames: Frames, w=None) ->
         Vy = np.where(cnt > 0, (w @ acc.svy) / cnt, np.nan)
     phi = (w @ acc.area) / A
     yc = (np.arange(nl) + 0.5) * dl
-    gdot = np.full(nl, np.nan)
-    if nl >= 2:
-        gdot = np.gradient(V, dl)
-    cum = dl * (phi[::-1].cumsum()[::-1] - 0.5 * phi)
+    gdot = shear_rate(V, dl)
+    cum = packed_depth(phi, dl)
     rg = frames.rho * frames.g
     P_over = rg * math.cos(frames.theta) * cum
     tau_over = rg * math.sin(frames.theta) * cum
-    with np.errstate(invalid="ignore", divide="ignore"):
-        I = frames.d_mean * gdot / np.sqrt(P_over / frames.rho)
+    I = inertial_number(gdot, cum, frames)
     M = w @ acc.m
     with np.errstate(invalid="ignore", divide="ignore"):
         Mx, My = w @ acc.mvx, w @ acc.mvy

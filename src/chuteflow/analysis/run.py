@@ -22,7 +22,6 @@ time standard deviations (the paper's error bars).
 """
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
@@ -30,7 +29,8 @@ from .. import stats as bs
 from .contacts import Coordination
 from .frames import Frames
 from .plug import DEFAULT_CUTOFFS, plug_scalars, relative_velocity_step, surface_layer
-from .profiles import accumulate_layers, flow_height, normalise_profile, profile_from_accumulators
+from .profiles import (accumulate_layers, flow_height, inertial_number, normalise_profile,
+                       packed_depth, profile_from_accumulators, shear_rate)
 from .surface import SurfaceRoughness
 
 __all__ = ["RunAnalysis"]
@@ -102,12 +102,8 @@ class RunAnalysis:
             out[f"Yc_star_{c:g}"] = s[f"Y_c_{c:g}"] / u.length
             out[f"Hc_star_{c:g}"] = s[f"H_c_{c:g}"] / u.length
             out[f"Hc_over_H_{c:g}"] = s[f"H_c_{c:g}"] / H
-        nl = V.size
-        yc = (np.arange(nl) + 0.5) * dl
-        gdot = np.gradient(V, dl) if nl >= 2 else np.full(nl, np.nan)
-        cum = dl * (phi[::-1].cumsum()[::-1] - 0.5 * phi)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            I = frames.d_mean * gdot / np.sqrt(frames.g * math.cos(frames.theta) * cum)
+        yc = (np.arange(V.size) + 0.5) * dl
+        I = inertial_number(shear_rate(V, dl), packed_depth(phi, dl), frames)
         out["I_mid"] = _interp_at(yc, I, 0.5 * H)
         return out
 
