@@ -24,7 +24,7 @@ import numpy as np
 import pandas as pd
 
 from chuteflow.analysis import Frames
-from chuteflow.analysis.surface import _attached
+from chuteflow.analysis.surface import attached_grains
 
 WIDTHS_D = (1.0, 2.0)
 
@@ -33,7 +33,7 @@ def column_top_sigma(frames: Frames, width_d: float, detach_gap_d: float = 0.25)
     """σ/d of the column-top surface: columns of width ``width_d`` d, h = max(y + r) of the
     attached free grains in each column and frame, η = h − its mean over the frame's columns."""
     d, L = frames.d_mean, frames.L
-    attached = _attached(frames, detach_gap_d * d)
+    attached = attached_grains(frames, detach_gap_d * d)
     nb = max(1, int(round(L / (width_d * d))))
     etas = []
     for f in range(frames.n_frames):

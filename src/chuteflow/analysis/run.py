@@ -135,8 +135,7 @@ class RunAnalysis:
             drivers += [coord.Z_t, coord.Zc_t]
         if self.do_surface:
             surf = SurfaceRoughness().compute(frames)
-            with np.errstate(invalid="ignore", divide="ignore"):
-                drivers.append(surf.frame_sums["S2"] / surf.frame_sums["N"])
+            drivers.append(surf.roughness_t)
         if self.block_length is None:
             b, tau = bs.choose_block_length(drivers, self.block_factor)
         else:
@@ -161,8 +160,7 @@ class RunAnalysis:
         for k in range(self.n_boot):
             r = self._profile_scalars(C[k], S[k], A[k], frames, dl)
             if surf is not None:
-                r.update({f"{n}_star": v for n, v in
-                          SurfaceRoughness.scalars_from_sums(surf.frame_sums, W[k]).items()})
+                r.update(surf.weighted_scalars(W[k]))
             for n in reps:
                 if n in r:
                     reps[n][k] = r[n]

@@ -43,7 +43,7 @@ from .frames import Frames
 __all__ = ["surface_grains", "SurfaceRoughness", "correlation_length"]
 
 
-def _attached(frames: Frames, gap: float) -> np.ndarray:
+def attached_grains(frames: Frames, gap: float) -> np.ndarray:
     """(F, n_free) bool: the grain has another free grain within a surface gap ``gap`` (m)."""
     from scipy.spatial import cKDTree
 
@@ -77,7 +77,7 @@ def surface_grains(frames: Frames, detach_gap: float | None = 0.25, depth: float
     r = frames.radius
     attached = np.ones((F, n), bool)
     if detach_gap is not None:
-        attached = _attached(frames, detach_gap * d)
+        attached = attached_grains(frames, detach_gap * d)
     nb = max(1, int(round(L / d)))
     dx = L / max(1, int(math.ceil(L / (grid * d))))
     ng = int(round(L / dx))
@@ -204,12 +204,28 @@ class SurfaceRoughness:
             return c, dens, np.full_like(c, np.nan)
         return c, dens, stats.norm.pdf(c, self.eta_mean_star, self.sigma_star)
 
-    @staticmethod
-    def scalars_from_sums(S, w) -> dict:
-        """σ, l_x (units of d) from per-frame sums S (``frame_sums``) with frame weights w."""
+    #: names of the scalars :meth:`weighted_scalars` gives, as in RunAnalysis.scalars (units d)
+    SCALARS = ("sigma_eta_star", "l_x_star")
+
+    def weighted_scalars(self, w) -> dict:
+        """σ/d and l_x/d (keys SCALARS) of the window with frame weights w (F,), Σ w = 1
+        (a bootstrap replicate; uniform weights give ``sigma_star`` of the pooled moments)."""
+        S = self.frame_sums
         N, S1, S2 = w @ S["N"], w @ S["S1"], w @ S["S2"]
         mu = S1 / N
         sig = math.sqrt(max(S2 / N - mu * mu, 0.0))
         with np.errstate(invalid="ignore", divide="ignore"):
             K = (w @ S["KS"]) / (w @ S["KN"])
-        return dict(sigma_eta=sig, l_x=correlation_length(np.arange(K.size), K))
+        return dict(zip(self.SCALARS, (sig, correlation_length(np.arange(K.size), K))))
+
+    @property
+    def roughness_t(self) -> np.ndarray:
+        """(F,) mean square η/d² of each frame's surface grains (the driver series of the
+        bootstrap block length)."""
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return self.frame_sums["S2"] / self.frame_sums["N"]
+
+    @property
+    def pairs_per_distance(self) -> np.ndarray:
+        """(n_r,) number of surface-grain pairs behind each K(r) value, over the window."""
+        return self.frame_sums["KN"].sum(0)

@@ -144,7 +144,7 @@ def write_run_tables(analysis, frames: Frames, out_prefix, extra: dict | None = 
         k_csv = out_prefix.with_name(out_prefix.name + "_correlation.csv")
         pd.DataFrame({"r_star": surf.r_star, "K_over_d2": surf.K_star2,
                       "K_over_K1d": surf.K_norm,
-                      "n_pairs": surf.frame_sums["KN"].sum(0)}).to_csv(k_csv, index=False)
+                      "n_pairs": surf.pairs_per_distance}).to_csv(k_csv, index=False)
         Path(str(k_csv) + ".json").write_text(json.dumps(_clean({
             "table": "surface two-point correlation K(r), eq. (16)",
             "units": {"r_star": "d", "K_over_d2": "d^2", "K_over_K1d": "1", "n_pairs": "count"},
