@@ -196,16 +196,18 @@ def threads_of(rid):
 #
 # Time: t_step(N) = 2.5 ms x (N / 330)^1.56 per step, one thread, the default solver (nncg), from
 # benchmarks/engine_benchmark.py on this project's machine (results/benchmarks/engine.csv, boxes
-# with the paper's H/L: 2.5 ms/step at 330 grains, 21 ms at 1320, 189 ms at 5280: more contacts,
-# and more sweeps in a deeper layer). runtime = 3 x n_steps x t_step(N) + 5 min (start-up, numba
-# cache); no credit is taken for threads. Packing: deposit_max_steps x t_step(N) + 5 min, without
+# with the paper's H/L; the VM's speed drifts by up to 1.5x, and the model keeps the slower of the
+# measured runs: 2.2-2.5 ms/step at 330 grains, 19-21 ms at 1320, 173-189 ms at 5280: more
+# contacts, and more sweeps in a deeper layer). runtime = 3 x n_steps x t_step(N) + 5 min
+# (start-up, numba cache); no credit is taken for threads (strips: 2 on 2 threads is 1.5x faster
+# at 5280 grains) or for a precision stop. Packing: deposit_max_steps x t_step(N) + 5 min, without
 # the safety factor (deposition mostly stops early, at rest, and its looser solver tolerance makes
 # a step ~4.6x cheaper); packings are not resumable, so their cap is a hard limit.
 # Memory: the run holds its frames (6 float64 per grain) and contacts (~2 per grain, 8 fields)
 # twice while it assembles run.h5, plus 12 diagnostics per step:
 # mem_mb = 1.5 x (500 + 2 x n_frames x 176 N / 1e6 + 2 x n_steps x 96 / 1e6).
 # Simulations ask for: smoke 5 min (cap); quick ~7 min; paper 2880 min (the cap; the raw estimate
-# is ~3.3 days of one core per run (26 h measured, times the safety factor), so a paper run needs
+# is ~3.3 days of one core per run (24-26 h measured, times the safety factor), so a paper run needs
 # several attempts, each resuming from its checkpoint: raise `retries`, or the cap where
 # partitions allow).
 SIM_MS_PER_STEP_330 = 2.5
