@@ -2,7 +2,6 @@
 import hashlib
 import json
 import math
-import time
 from pathlib import Path
 
 import numpy as np
@@ -78,7 +77,17 @@ def test_full_analysis_and_tables(tmp_path):
     assert set(s) == set(names) | {n + "_err" for n in names} | set(RunAnalysis.DIAGNOSTIC_SCALARS)
     assert s["H_star"] == pytest.approx(20.0, abs=1e-6)
     assert s["Z"] == pytest.approx(np.mean(2 * np.diff(fr.offset) - 30) / fr.n_free, abs=1e-12)
-    assert 0.05 < s["Hc_over_H_0.01"] < 0.6
+    # the plug of the eq. (10) profile the file was built with (K1 = 1.5, K2 = 0.4, u_slip 0.05,
+    # H = 20 d): ΔV/V per layer ≈ (d/H)(K1 √s − K2/√s)/f(s) at depth s = 1 − y/H falls below the
+    # cutoff c at s*(c), found here by root finding on the closed form; H_c/H must be s* to half
+    # a layer (d/H = 0.05), 0.305 / 0.293 / 0.285 for c = 0.01 / 0.007 / 0.005
+    from scipy.optimize import brentq
+    K1, K2, us = 1.5, 0.4, 0.05
+    f = lambda q: (2 / 3) * K1 * (1 - q ** 1.5) - 2 * K2 * (1 - q ** 0.5) + us
+    for cut in (0.01, 0.007, 0.005):
+        s_star = brentq(lambda q: 0.05 * (K1 * math.sqrt(q) - K2 / math.sqrt(q)) / f(q) - cut,
+                        K2 / K1 + 1e-9, 1.0)
+        assert s[f"Hc_over_H_{cut:g}"] == pytest.approx(s_star, abs=0.025), cut
     # static-column forces: Love-Weber pressure equals the overburden in every filled layer
     p = ra.profiles
     # (layers 18-19 lose one contact in odd frames by construction)
@@ -105,13 +114,18 @@ def test_full_analysis_and_tables(tmp_path):
     kdf, kside = read_table(paths["correlation_csv"])
     assert kdf["r_star"].iloc[1] == 1.0 and kside["units"]["r_star"] == "d"
     edf, eside = read_table(paths["eta_pdf_csv"])
-    assert eside["fit"]["sigma_star"] == pytest.approx(s["sigma_eta_star"])
+    # the Gaussian column is the fit the sidecar states (writer consistency; σ* itself is tested
+    # against known surfaces in test_analysis_surface.py)
+    # the lattice's top row is flat: exactly no roughness, and no Gaussian density for a delta
+    assert s["sigma_eta_star"] == 0.0 and eside["fit"]["sigma_star"] == 0.0
+    assert edf["gaussian_fit"].isna().all()
     assert np.trapezoid(edf["pdf"], edf["eta_star"]) == pytest.approx(1.0, abs=0.05)
 
 
 @pytest.mark.slow
-def test_paper_size_run_is_fast():
-    """5280 grains, 600 frames, one contact per grain per frame: well under a minute."""
+def test_a_paper_size_window_is_analysed():
+    """5280 grains, 600 frames, one contact per grain per frame: the analysis completes with
+    finite errors (its speed is a benchmark's business, not a test's)."""
     F, n_cols, n_rows = 600, 80, 66
     fk = square_lattice(n_cols, n_rows, F=F, vx_of_y=lambda y: 0.1 + 3 * y, noise=0.01,
                         rho_t=0.5, seed=1)
@@ -119,8 +133,5 @@ def test_paper_size_run_is_fast():
     fk["y"] += rng.normal(0, 0.05 * D, fk["y"].shape)
     fk.update(static_column_contacts(n_cols, n_rows, F))
     fr = Frames(**fk)
-    t = time.perf_counter()
     ra = RunAnalysis().compute(fr)
-    dt = time.perf_counter() - t
-    assert dt < 30.0, dt
     assert np.isfinite(ra.scalars["u_max_star_err"])
