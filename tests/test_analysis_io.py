@@ -114,9 +114,8 @@ def test_full_analysis_and_tables(tmp_path):
     kdf, kside = read_table(paths["correlation_csv"])
     assert kdf["r_star"].iloc[1] == 1.0 and kside["units"]["r_star"] == "d"
     edf, eside = read_table(paths["eta_pdf_csv"])
-    # the Gaussian column is the fit the sidecar states (writer consistency; σ* itself is tested
-    # against known surfaces in test_analysis_surface.py)
     # the lattice's top row is flat: exactly no roughness, and no Gaussian density for a delta
+    # (σ* of rough surfaces is tested against known ones in test_analysis_surface.py)
     assert s["sigma_eta_star"] == 0.0 and eside["fit"]["sigma_star"] == 0.0
     assert edf["gaussian_fit"].isna().all()
     assert np.trapezoid(edf["pdf"], edf["eta_star"]) == pytest.approx(1.0, abs=0.05)
