@@ -166,6 +166,25 @@ def test_approaching_within_the_rupture_length_no_attraction_until_touching_then
     assert not np.any(eng.contacts.bonded) and sc.vy[0] == 0.0
 
 
+@pytest.mark.parametrize("basis, holds", [("diameter", True), ("radius", False)])
+def test_rupture_length_basis(basis, holds):
+    """ℓ_r = k_r (r_i + r_j) (``diameter``, the default) or half of it (``radius``): a bonded
+    pair opened to 0.75 k_r (r_i + r_j) stays bonded (and is pulled back) with the first and
+    breaks with the second (no force, velocity unchanged)."""
+    sc = _pair_at_gap(-1e-12)  # touching
+    eng = engine(sc, gravity=(0.0, 0.0),
+                 contact=ContactLawConfig(bog=50.0, k_r=K_R, rupture_length_basis=basis))
+    eng.step(1)
+    assert eng.contacts.bonded.tolist() == [1]
+    sc.y[0] = 0.1 + 2 * R + 0.75 * L_R
+    sc.vy[0] = 0.0
+    eng.step(1)
+    if holds:
+        assert eng.contacts.bonded.tolist() == [1] and sc.vy[0] < 0
+    else:
+        assert not np.any(eng.contacts.bonded) and sc.vy[0] == 0.0
+
+
 @pytest.mark.parametrize("onset", ["contact", "wet_thickness"])
 def test_adhesion_onset_within_the_wet_thickness(onset):
     """Two grains at rest at a gap ℓ_r / 2, no gravity. ``wet_thickness`` (LMGC90): adhesive
@@ -248,6 +267,38 @@ def test_binary_collision_restitution(e, ratio):
     w2 = np.array([sc.vx[1], sc.vy[1]])
     assert (w2 - w1) @ n == pytest.approx(-e * before, rel=1e-12, abs=1e-14)
     np.testing.assert_allclose(m[0] * w1 + m[1] * w2, p_before, rtol=1e-12, atol=1e-18)
+
+
+@pytest.mark.parametrize("e_t", [0.0, 0.4, 1.0])
+def test_oblique_collision_tangential_restitution(e_t):
+    """An oblique impact with sticking friction (μ = 10): the normal relative velocity ends at
+    −e_n of its value before, and the tangential relative velocity of the contact points at
+    −e_t of its value before (spins included); momentum and angular momentum about the contact
+    point are conserved."""
+    ang = 0.4
+    n = np.array([math.cos(ang), math.sin(ang)])
+    t = np.array([-n[1], n[0]])
+    r1, r2 = R, 0.7 * R
+    p1 = np.array([0.02, 0.02])
+    p2 = p1 + (r1 + r2 - 1e-12) * n  # touching (closed: the restitution law applies)
+    v1, v2 = 0.4 * n + 0.1 * t, -0.2 * n - 0.1 * t
+    sc = Scene([p1[0], p2[0]], [p1[1], p2[1]], [r1, r2], n_free=2, box_length=0.1,
+               vx=[v1[0], v2[0]], vy=[v1[1], v2[1]])
+    m = sc.mass.copy()
+    e_n = 0.5
+
+    def rel(w1, w2, om):  # velocity of 2's contact point relative to 1's, along n and t
+        du = w2 - w1
+        return du @ n, du @ t - (r1 * om[0] + r2 * om[1])
+
+    un0, ut0 = rel(v1, v2, [0.0, 0.0])
+    engine(sc, gravity=(0.0, 0.0), contact=ContactLawConfig(e_n=e_n, e_t=e_t, mu=10.0)).step(1)
+    w1, w2 = np.array([sc.vx[0], sc.vy[0]]), np.array([sc.vx[1], sc.vy[1]])
+    un1, ut1 = rel(w1, w2, sc.omega)
+    assert un1 == pytest.approx(-e_n * un0, rel=1e-10)
+    assert ut1 == pytest.approx(-e_t * ut0, rel=1e-10, abs=1e-14)
+    np.testing.assert_allclose(m[0] * w1 + m[1] * w2, m[0] * v1 + m[1] * v2, rtol=1e-12,
+                               atol=1e-18)
 
 
 def _on_flat_surface(theta_deg, mu):

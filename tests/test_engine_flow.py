@@ -243,3 +243,43 @@ def test_the_overlap_guard_keeps_iterating_after_the_mean_norm_has_converged(tin
     off, on = out[1e9], out[1e-6]
     assert off[2] < 3e-2 and off[0] == 2 and off[3] > 1e-6 * d  # converged by Quad, violated
     assert on[0] > off[0] and on[3] < 1e-6 * d and on[2] < 3e-2
+
+
+@pytest.mark.parametrize("relaxation", [0.7, 1.3])
+def test_relaxation_changes_the_path_not_the_solution(tiny_packing, relaxation):
+    """Over- or under-relaxed sweeps converge to the step solution of the plain sweep: one
+    step from a flowing state solved to Quad < 1e-12 gives the same velocities to 1e-8 √(gd)."""
+    state, _, gravity, d = _flowing(tiny_packing, 3.0)
+    out = []
+    for relax in (1.0, relaxation):
+        sc = tiny_packing.scene()
+        eng = ContactDynamics(sc, gravity, 2e-4, ContactLawConfig(bog=3.0),
+                              SolverConfig(method="nlgs", tol=1e-12, max_iterations=100000,
+                                           overlap_tol_d=1e-12, relaxation=relax),
+                              d_ref=d, g_abs=9.8)
+        eng.set_state(state)
+        diag = eng.step(1)[0]
+        assert diag[0] < 100000 and diag[2] < 1e-12
+        out.append((np.c_[sc.vx, sc.vy, sc.omega * sc.radius], diag[0]))
+    np.testing.assert_allclose(out[1][0], out[0][0], rtol=0, atol=1e-8 * math.sqrt(9.8 * d))
+    assert out[1][1] != out[0][1]  # a different path (sweep count) to it
+
+
+def test_results_do_not_depend_on_the_verlet_skin(tiny_packing):
+    """The skin sets how often the neighbour list is rebuilt, not which pairs are contacts:
+    200 steps of a cohesive flow are bit-identical with skins of 0.2, 0.5 and 1.5 d, with
+    different numbers of rebuilds."""
+    th = math.radians(24.0)
+    d = tiny_packing.geometry.d_mean
+    runs = []
+    for skin in (0.2, 0.5, 1.5):
+        sc = tiny_packing.scene()
+        eng = ContactDynamics(sc, (9.8 * math.sin(th), -9.8 * math.cos(th)), 2e-4,
+                              ContactLawConfig(bog=3.0), SolverConfig(verlet_skin_d=skin),
+                              d_ref=d, g_abs=9.8)
+        eng.step(200)
+        runs.append((np.c_[sc.x, sc.y, sc.vx, sc.vy, sc.omega], eng.contacts.pn, eng.n_rebuilds))
+    for state, pn, _ in runs[1:]:
+        np.testing.assert_array_equal(state, runs[0][0])
+        np.testing.assert_array_equal(pn, runs[0][1])
+    assert runs[0][2] > runs[1][2] > runs[2][2]
