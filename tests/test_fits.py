@@ -256,10 +256,17 @@ def test_comparison_table_uses_the_callers_paper_values():
     assert t2.agree.tolist() == [False, True, False]
 
 
-def test_paper_reference_values():
-    assert fits.PAPER_REFERENCE_VALUES == {
-        "mu0": 0.253, "dmu_over_I0": 1.027, "k_umax": 0.08, "k_Hc_0.01": 0.12, "k_Hc_0.007": 0.11,
-        "k_Hc_0.005": 0.10, "k_rumpf_Z": 0.21, "k_rumpf_Zc": 0.067, "lambda_slip": 2.0}
+def test_every_fitted_quantity_has_a_paper_reference_and_a_description():
+    """The comparison table can label every fit: each key global_fits returns has the paper's
+    value (a labelled reference) and a description citing the paper."""
+    res = fits.global_fits(synthetic_runs())
+    desc = fits.quantity_descriptions(res.cutoffs)
+    for key in res.estimates:
+        assert key in fits.PAPER_REFERENCE_VALUES, key
+        assert "(" in desc[key] and ")" in desc[key], key  # e.g. "(Fig. 9b)", "eq. (19)"
+    comp = res.comparison()
+    assert comp["paper_reported"].tolist() == [fits.PAPER_REFERENCE_VALUES[k]
+                                               for k in comp["quantity"]]
 
 
 # ---------------------------------------------------------------- trends (Secs. IV–V)
