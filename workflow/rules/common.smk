@@ -5,6 +5,7 @@
 import copy
 import math
 import os
+import sys
 import types
 from pathlib import Path
 
@@ -242,6 +243,30 @@ def sim_mem_mb(wildcards, attempt):
 
 
 SOURCES = {r["start_from"] for r in RUNS.values() if r["start_from"]}
+
+
+def campaign_projection(cores=2):
+    """(core-hours, days on ``cores`` cores) of the preset's simulations by the runtime model
+    above (no safety factor: the expected time, one thread per run, every run to n_steps)."""
+    hours = sum(r["run"]["n_steps"] * _step_ms(GEOMETRIES[r["geometry"]]["n_free"])
+                for r in RUNS.values()) / 3.6e6
+    return hours, hours / cores / 24.0
+
+
+def _dry_run():
+    """True for `snakemake -n` (at parse time Snakemake 9 has not yet set workflow.dryrun)."""
+    return workflow.dryrun or any(a in ("--dry-run", "--dryrun")
+                                  or (a.startswith("-") and not a.startswith("--")
+                                      and "n" in a[1:] and a[1:].isalpha())
+                                  for a in sys.argv[1:])
+
+
+if _dry_run():
+    _h, _d = campaign_projection()
+    print(f"preset {PRESET}: {len(RUNS)} simulations, projected {_h:.3g} core-hours by the "
+          f"runtime model of workflow/rules/common.smk: {24 * _d:.3g} h ({_d:.3g} days) on 2 cores "
+          f"(every run to "
+          f"n_steps; early and precision stops end runs sooner)", file=sys.stderr)
 
 
 def sim_priority(wildcards):
