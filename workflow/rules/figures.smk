@@ -113,7 +113,6 @@ rule figure_index:
                            files=[Path(f).name for f in figure_outputs(num)])
                  for num in FIGURE_NUMBERS},
         preset=PRESET,
-        results=RESULTS,
     log:
         f"{RESULTS}/logs/figures/figure_index.log",
     localrule: True

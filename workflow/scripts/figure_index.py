@@ -15,7 +15,7 @@ lines = [f"# Figures of the `{sm.params.preset}` preset", "",
          "of error bars; `#` lines give the caption, the chuteflow version, the inputs and the "
          "runs with their configuration hashes): read it with "
          "`pandas.read_csv(path, comment=\"#\")`.", ""]
-results = str(sm.params.results).rstrip("/") + "/"
+results = str(Path(sm.output[0]).parent.parent) + "/"  # results/<preset>/, from figures/README.md
 for num, f in sorted(sm.params.figures.items()):
     rel = [p[len(results):] if p.startswith(results) else p for p in f["inputs"]]
     shown = rel if len(rel) <= 4 else rel[:3] + [f"… ({len(rel)} files)"]
