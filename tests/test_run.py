@@ -121,6 +121,43 @@ def test_early_stop_of_a_scene_that_does_not_flow(tiny_packing_file, tmp_path):
         assert "early stop" in f.attrs["stop_reason"]
 
 
+ACCELERATING = dict(theta_deg=24.0, n_steps=40000, record_every=50, checkpoint_every=1000,
+                    regime={"window_star": 5.0, "min_time_star": 10.0})
+
+
+@pytest.mark.slow
+def test_an_accelerating_run_stops_early_resumes_to_the_same_stop_and_can_be_a_source(
+        tiny_packing_file, tmp_path):
+    """The tiny pile at 24° (Bo_g = 0) keeps accelerating: the run stops early as such, well
+    before n_steps. Killed before that stop and resumed, it ends at the same step with the same
+    file. A run started from its last frame begins there, without the source's contacts (the
+    contact memory does not cross runs: no contact at frame 0, and the first steps rebuild them)."""
+    out = tmp_path / "acc.h5"
+    s = simulate(tiny_packing_file, run_from_dict(ACCELERATING), out)
+    assert s.regime == "accelerating" and s.stopped_early and s.steps_done < 40000
+    ref = _read_all(out)
+    assert ref["attrs"]["stop_reason"].startswith("early stop")
+    again = tmp_path / "again.h5"
+    assert Simulation(tiny_packing_file, run_from_dict(ACCELERATING), again).run(
+        stop_after_steps=s.steps_done // 2) is None
+    s2 = Simulation(tiny_packing_file, run_from_dict(ACCELERATING), again).run()
+    assert s2.steps_done == s.steps_done and s2.regime == "accelerating"
+    got = _read_all(again)
+    for k, v in ref.items():
+        if k != "attrs":
+            np.testing.assert_array_equal(got[k], v, err_msg=k)
+    # a run started from the early-stopped one
+    follow = tmp_path / "follow.h5"
+    simulate(tiny_packing_file, run_from_dict(dict(ACCELERATING, theta_deg=20.0, n_steps=100)),
+             follow, start_from=out)
+    f = _read_all(follow)
+    for k in ("x", "y", "vx", "vy", "omega"):
+        np.testing.assert_array_equal(f[f"frames/{k}"][0], ref[f"frames/{k}"][-1], err_msg=k)
+    assert ref["contacts/offset"][-1] - ref["contacts/offset"][-2] > 0  # the source had some
+    assert f["contacts/offset"][1] - f["contacts/offset"][0] == 0       # frame 0: none
+    assert f["contacts/offset"][2] - f["contacts/offset"][1] > 0        # rebuilt by frame 1
+
+
 REG = RegimeConfig(window_star=10.0, no_flow_velocity_star=0.01, steady_rel_change=0.05,
                    min_time_star=20.0, accelerating_velocity_star=100.0)
 
