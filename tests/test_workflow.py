@@ -157,36 +157,37 @@ def test_a_moved_result_tree_is_up_to_date(smoke, tmp_path):
     assert "Nothing to be done" in p.stdout + p.stderr, p.stdout
 
 
-def test_checkpoint_interval_and_threads_rerun_nothing(smoke):
-    """issue 12, item 2: neither changes a result, so neither reruns a simulation."""
+def _dry_run_with(smoke, edit, check=True):
+    """`snakemake -n` on the smoke tree with its config.yaml changed by edit(cfg), restored
+    afterwards; returns the finished process."""
     wd, env = smoke
     cfg_path = wd / "config.yaml"
     original = cfg_path.read_text()
     cfg = yaml.safe_load(original)
-    run = cfg["presets"]["smoke"]["run"]
-    run["checkpoint_every"] = run["checkpoint_every"] // 2
-    run["solver"]["threads"] = 2
+    edit(cfg)
     try:
         cfg_path.write_text(yaml.safe_dump(cfg, sort_keys=False))
-        p = _smk(wd, "-n", "--config", "preset=smoke", env=env)
+        return _smk(wd, "-n", "--config", "preset=smoke", env=env, check=check)
     finally:
         cfg_path.write_text(original)
+
+
+def test_checkpoint_interval_and_threads_rerun_nothing(smoke):
+    """issue 12, item 2: neither changes a result, so neither reruns a simulation."""
+    def edit(cfg):
+        run = cfg["presets"]["smoke"]["run"]
+        run["checkpoint_every"] = run["checkpoint_every"] // 2
+        run["solver"]["threads"] = 2
+    p = _dry_run_with(smoke, edit)
     assert "Nothing to be done" in p.stdout + p.stderr, p.stdout
 
 
 def test_changing_the_figure_style_reruns_the_figures_only(smoke):
     """issue 13: the config's figures section is a parameter of the figure rules only."""
-    wd, env = smoke
-    cfg_path = wd / "config.yaml"
-    original = cfg_path.read_text()
-    cfg = yaml.safe_load(original)
-    cfg["figures"]["rc"] = {"font.size": 11}
-    cfg["figures"]["double_column_in"] = 6.5
-    try:
-        cfg_path.write_text(yaml.safe_dump(cfg, sort_keys=False))
-        p = _smk(wd, "-n", "--config", "preset=smoke", env=env)
-    finally:
-        cfg_path.write_text(original)
+    def edit(cfg):
+        cfg["figures"]["rc"] = {"font.size": 11}
+        cfg["figures"]["double_column_in"] = 6.5
+    p = _dry_run_with(smoke, edit)
     counts = _job_counts(p.stdout)
     counts.pop("all", None)
     counts.pop("total", None)
@@ -194,18 +195,9 @@ def test_changing_the_figure_style_reruns_the_figures_only(smoke):
 
 
 def test_a_bad_figures_section_is_refused_by_name(smoke):
-    wd, env = smoke
     for key, value, words in (("formats", ["tiff"], "formats"),
                               ("style", "no-such-style", "figures.style")):
-        cfg_path = wd / "config.yaml"
-        original = cfg_path.read_text()
-        cfg = yaml.safe_load(original)
-        cfg["figures"][key] = value
-        try:
-            cfg_path.write_text(yaml.safe_dump(cfg, sort_keys=False))
-            p = _smk(wd, "-n", "--config", "preset=smoke", env=env, check=False)
-        finally:
-            cfg_path.write_text(original)
+        p = _dry_run_with(smoke, lambda cfg: cfg["figures"].__setitem__(key, value), check=False)
         assert p.returncode != 0 and words in p.stdout + p.stderr, p.stdout + p.stderr
 
 

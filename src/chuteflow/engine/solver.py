@@ -210,6 +210,16 @@ def _sweep(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, forwar
 
 
 
+@njit(cache=True)
+def _sweep_into(part, d, vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, forward,
+                accumulate, start, stop):
+    """:func:`_sweep` of the contacts start..stop−1, its four sums stored in part[d]."""
+    r = _sweep(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, forward,
+               accumulate, start, stop)
+    for k in range(4):
+        part[d, k] = r[k]
+
+
 @njit(cache=True, parallel=True)
 def _sweep_strips_parallel(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation,
                            forward, accumulate, bounds, part):
@@ -217,12 +227,8 @@ def _sweep_strips_parallel(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, re
     strips share no grain, so the result is that of the serial loop. part[d] receives strip d's
     (Σ|W ΔP|², Σ|W P|², max |W ΔP|², max violation)."""
     for d in prange(bounds.shape[0] - 2):
-        r = _sweep(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, forward,
-                   accumulate, bounds[d], bounds[d + 1])
-        part[d, 0] = r[0]
-        part[d, 1] = r[1]
-        part[d, 2] = r[2]
-        part[d, 3] = r[3]
+        _sweep_into(part, d, vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation,
+                    forward, accumulate, bounds[d], bounds[d + 1])
 
 
 @njit(cache=True)
@@ -234,31 +240,19 @@ def _sweep_all(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, fo
     (Σ|W ΔP|², Σ|W P|², max |W ΔP|², max violation), combined in a fixed order."""
     n_strips = bounds.shape[0] - 2
     nc = s_i.shape[0]
-    if not forward:
-        r = _sweep(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, forward,
-                   accumulate, bounds[n_strips], nc)
-        part[n_strips, 0] = r[0]
-        part[n_strips, 1] = r[1]
-        part[n_strips, 2] = r[2]
-        part[n_strips, 3] = r[3]
+    if not forward:  # the crossing contacts first
+        _sweep_into(part, n_strips, vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction,
+                    relaxation, forward, accumulate, bounds[n_strips], nc)
     if parallel:
         _sweep_strips_parallel(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation,
                                forward, accumulate, bounds, part)
     else:
         for d in range(n_strips):
-            r = _sweep(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, forward,
-                       accumulate, bounds[d], bounds[d + 1])
-            part[d, 0] = r[0]
-            part[d, 1] = r[1]
-            part[d, 2] = r[2]
-            part[d, 3] = r[3]
-    if forward:
-        r = _sweep(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, forward,
-                   accumulate, bounds[n_strips], nc)
-        part[n_strips, 0] = r[0]
-        part[n_strips, 1] = r[1]
-        part[n_strips, 2] = r[2]
-        part[n_strips, 3] = r[3]
+            _sweep_into(part, d, vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation,
+                        forward, accumulate, bounds[d], bounds[d + 1])
+    if forward:  # the crossing contacts last
+        _sweep_into(part, n_strips, vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction,
+                    relaxation, forward, accumulate, bounds[n_strips], nc)
     sum_dv2 = 0.0
     sum_wr2 = 0.0
     max_dv = 0.0
