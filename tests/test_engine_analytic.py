@@ -322,6 +322,32 @@ def test_disk_rolls_without_slipping_below_tan_3mu(theta_deg):
     assert omega * R == pytest.approx(-v, rel=1e-6)  # no slip: v + ω r = 0
 
 
+@pytest.mark.parametrize("threshold", ["shifted", "normal"])
+def test_friction_threshold_of_a_bonded_contact_without_normal_load(threshold):
+    """A disk bonded to a flat surface (Bo_g = 50) and pulled along it by a body force g_t,
+    with no normal load: N = 0, so the Coulomb threshold is μ(N + F_c) = μ F_c with ``shifted``
+    (the default) and μ max(N, 0) = 0 with ``normal``. Closed forms: with ``shifted`` the
+    adhesive friction makes it roll without slipping, a = ⅔ g_t and v + ω r = 0; with
+    ``normal`` it slides without friction, a = g_t and ω = 0."""
+    big = 1e5 * R
+    box = 10 * big
+    sc = Scene([box / 2, box / 2], [R - 1e-12, -big], [R, big], n_free=1, box_length=box)
+    g_t = 1.0
+    eng = engine(sc, gravity=(g_t, 0.0),
+                 contact=ContactLawConfig(mu=0.5, bog=50.0, friction_threshold=threshold))
+    n = 200
+    eng.step(n)
+    assert eng.contacts.bonded.tolist() == [1]  # held by the bond throughout
+    a = sc.vx[0] / (n * DT)
+    if threshold == "shifted":
+        assert a == pytest.approx(2.0 / 3.0 * g_t, rel=1e-6)
+        assert sc.omega[0] * R == pytest.approx(-sc.vx[0], rel=1e-6)
+    else:
+        # (the big disk's top tilts by x/R_big ≈ 3e-6 rad over the path: a = g_t cos, 1 − 5e-12)
+        assert a == pytest.approx(g_t, rel=1e-10)
+        assert sc.omega[0] == 0.0
+
+
 @pytest.mark.parametrize("theta_deg", [35.0, 45.0])
 def test_disk_slides_above_tan_3mu(theta_deg):
     a, omega, v, th = _on_flat_surface(theta_deg, mu=0.2)
