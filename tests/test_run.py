@@ -158,6 +158,32 @@ def test_an_accelerating_run_stops_early_resumes_to_the_same_stop_and_can_be_a_s
     assert f["contacts/offset"][2] - f["contacts/offset"][1] > 0        # rebuilt by frame 1
 
 
+@pytest.mark.slow
+def test_the_engines_own_run_file_is_what_the_analysis_reads(tiny_packing, tiny_packing_file,
+                                                             tmp_path):
+    """The analysis on a run file written by the engine itself (not a test writer): it reads
+    the packing's height, and its Z (free–glued contacts counted once) and Z_c (tensile
+    contacts) are the counts of the file's raw contact arrays, computed here independently."""
+    from chuteflow.analysis import Frames, RunAnalysis
+    out = tmp_path / "r.h5"
+    simulate(tiny_packing_file, run_from_dict(dict(RUN, n_steps=2000)), out)
+    frames = Frames.from_h5(out)
+    assert frames.attrs["height"] == pytest.approx(tiny_packing.height, rel=1e-12)
+    ra = RunAnalysis(min_frames=10, min_blocks=2, n_boot=50, block_factor=1.0).compute(frames)
+    with h5py.File(out, "r") as f:
+        n_free = int(f.attrs["n_free"])
+        off = f["contacts/offset"][()]
+        i, j, fn = f["contacts/i"][()], f["contacts/j"][()], f["contacts/fn"][()]
+    z, zc = [], []
+    for a, b in zip(off[:-1], off[1:]):
+        ends = (i[a:b] < n_free).astype(int) + (j[a:b] < n_free).astype(int)
+        z.append(ends.sum() / n_free)
+        zc.append(ends[fn[a:b] < 0].sum() / n_free)
+    assert ra.scalars["Z"] == pytest.approx(np.mean(z), rel=1e-12)
+    assert ra.scalars["Zc"] == pytest.approx(np.mean(zc), rel=1e-12, abs=1e-15)
+    assert ra.scalars["Zc"] > 0  # Bo_g = 10: some contacts pull
+
+
 REG = RegimeConfig(window_star=10.0, no_flow_velocity_star=0.01, steady_rel_change=0.05,
                    min_time_star=20.0, accelerating_velocity_star=100.0)
 
