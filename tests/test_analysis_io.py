@@ -134,3 +134,20 @@ def test_a_paper_size_window_is_analysed():
     fr = Frames(**fk)
     ra = RunAnalysis().compute(fr)
     assert np.isfinite(ra.scalars["u_max_star_err"])
+
+
+def test_velocity_time_series_of_a_run_file(tmp_path):
+    """V(t) of a run file: the mean vx of the free grains at every frame, in √(g d) and √(g H)
+    (H: the file's height attribute), time in √(H/g)."""
+    from chuteflow.analysis import velocity_time_series
+    path, fk, _ = _run_file(tmp_path)
+    ts = velocity_time_series(path)
+    import h5py
+    with h5py.File(path, "r") as f:
+        H = float(f.attrs["height"])
+    np.testing.assert_allclose(ts["t_s"], fk["time"])
+    np.testing.assert_allclose(ts["V_star"], fk["vx"].mean(axis=1) / math.sqrt(G * D),
+                               rtol=1e-12)
+    np.testing.assert_allclose(ts["V_over_sqrt_gH"] * math.sqrt(G * H),
+                               ts["V_star"] * math.sqrt(G * D), rtol=1e-12)
+    np.testing.assert_allclose(ts["t_star"], fk["time"] / math.sqrt(H / G), rtol=1e-12)

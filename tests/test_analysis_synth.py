@@ -135,6 +135,8 @@ def write_run_h5(path, frames_kwargs, contacts=None, regime="steady", bog=0.0,
             math.degrees(fk["theta"]), bog, fk["d_mean"], fk["g"], rho)
         a["dt"], a["record_every"] = dt, n_steps_per_frame
         a["regime"], a["regime_reason"] = regime, "synthetic"
+        # the free-surface height of the first frame (docs/run-format.md: H of √(H/g))
+        a["height"] = float(np.max(fk["y"][0] + fk["radius"]))
         a["stopped_early"], a["stop_reason"], a["n_steps_done"] = False, "", F * n_steps_per_frame
         g = f.create_group("grains")
         g["radius"] = radius

@@ -10,12 +10,11 @@ from pathlib import Path
 
 sys.stdout = sys.stderr = open(snakemake.log[0], "w", buffering=1)  # noqa: F821
 
-import h5py  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from chuteflow.analysis import (Frames, RunAnalysis, check_run_identity,  # noqa: E402
-                                write_run_tables)
+from chuteflow.analysis import (TIME_SERIES_UNITS, Frames, RunAnalysis,  # noqa: E402
+                                check_run_identity, velocity_time_series, write_run_tables)
 from chuteflow.analysis.plug import DEFAULT_CUTOFFS  # noqa: E402
 from chuteflow.analysis.surface import surface_grains  # noqa: E402
 
@@ -29,9 +28,6 @@ path = sm.input.run
 
 # the file must be the run it stands for (θ, Bo_g, e), before anything is written
 a = check_run_identity(path, meta["theta_deg"], meta["bog"], meta["e"])
-with h5py.File(path, "r") as f:
-    time_s = f["frames/time"][()]
-    vx = f["frames/vx"][()]
 H, g, d = float(a["height"]), float(a["g"]), float(a["d_mean"])
 t_unit = math.sqrt(H / g)
 v_unit = math.sqrt(g * d)
@@ -44,13 +40,12 @@ ident = dict(theta_deg=meta["theta_deg"], Bo_g=meta["bog"], run_id=meta["run_id"
              H_packing_star=H / d)
 
 # ---- time series V(t), every run
-V = vx.mean(axis=1) if vx.size else np.zeros(len(time_s))
-pd.DataFrame({"t_s": time_s, "t_star": time_s / t_unit, "V_star": V / v_unit,
-              "V_over_sqrt_gH": V / math.sqrt(g * H)}).to_csv(out.timeseries, index=False)
+series = velocity_time_series(path)
+series.to_csv(out.timeseries, index=False)
+time_s = series["t_s"].to_numpy()
 Path(out.timeseries + ".json").write_text(json.dumps({
     "table": "mean velocity of the free grains at each recorded frame",
-    "units": {"t_s": "s", "t_star": "sqrt(H/g), H of the packing", "V_star": "sqrt(g d)",
-              "V_over_sqrt_gH": "sqrt(g H)"}, "run": ident, "source": path}, indent=2))
+    "units": TIME_SERIES_UNITS, "run": ident, "source": path}, indent=2))
 
 # ---- snapshot of the last frame with its surface grains, every run
 last = Frames.from_h5(path, t_min=float(time_s[-1]))

@@ -21,7 +21,7 @@ from .plug import BottomSlip, PlugAnalysis
 from .profiles import LayerProfiles
 from .run import RunAnalysis
 from .surface import SurfaceRoughness
-from .tables import read_table, write_run_tables
+from .tables import TIME_SERIES_UNITS, read_table, velocity_time_series, write_run_tables
 
 __all__ = ["Frames", "Units", "check_run_identity", "LayerProfiles", "PlugAnalysis",
            "BottomSlip",

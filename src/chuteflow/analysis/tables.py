@@ -12,7 +12,8 @@ import numpy as np
 
 from .frames import Frames, file_sha256
 
-__all__ = ["write_run_tables", "read_table", "SCALAR_UNITS", "PROFILE_COLUMN_UNITS"]
+__all__ = ["write_run_tables", "read_table", "velocity_time_series", "SCALAR_UNITS",
+           "PROFILE_COLUMN_UNITS"]
 
 SCALAR_UNITS = {
     "H_star": "d", "phi_bulk": "1", "u_max_star": "sqrt(g d)", "u_slip_star": "sqrt(g d)",
@@ -162,6 +163,29 @@ def write_run_tables(analysis, frames: Frames, out_prefix, extra: dict | None = 
             "provenance": prov}), indent=2))
         paths.update(correlation_csv=k_csv, eta_pdf_csv=e_csv)
     return paths
+
+
+#: units of the columns of :func:`velocity_time_series`
+TIME_SERIES_UNITS = {"t_s": "s", "t_star": "sqrt(H/g), H of the packing", "V_star": "sqrt(g d)",
+                     "V_over_sqrt_gH": "sqrt(g H)"}
+
+
+def velocity_time_series(path):
+    """V(t), the mean x-velocity of the free grains at every recorded frame of a run file, as a
+    table (columns TIME_SERIES_UNITS): time in s and in √(H/g) (H the packing's height, the
+    run's ``height`` attribute), V in √(g d) and in √(g H). Reads only frames/time and
+    frames/vx."""
+    import h5py
+    import pandas as pd
+
+    with h5py.File(path, "r") as f:
+        a = f.attrs
+        H, g, d = float(a["height"]), float(a["g"]), float(a["d_mean"])
+        time_s = f["frames/time"][()]
+        vx = f["frames/vx"][()]
+    V = vx.mean(axis=1) if vx.size else np.zeros(len(time_s))
+    return pd.DataFrame({"t_s": time_s, "t_star": time_s / math.sqrt(H / g),
+                         "V_star": V / math.sqrt(g * d), "V_over_sqrt_gH": V / math.sqrt(g * H)})
 
 
 def read_table(csv_path):
