@@ -553,3 +553,66 @@ def test_configure_applies_a_journal_style_and_widths(tmp_path):
     finally:
         style.configure(**style.DEFAULTS)
     assert style.plt.rcParams["font.size"] == style.RC["font.size"] and style.DOUBLE == 7.0
+
+
+def _data(num_module, inputs, **opt):
+    from chuteflow.figures import source_data
+    fig = importlib.import_module(f"chuteflow.figures.{num_module}").plot(inputs, **opt)
+    d = source_data.figure_data(fig)
+    style.plt.close(fig)
+    return d
+
+
+def test_fig09_shows_tan_theta_against_I_mid_and_the_fitted_law(tables):
+    d = _data("fig09_mu_of_I", {"runs": tables["runs"], "profiles": tables["profiles"],
+                                "fits": tables["fits"]})
+    runs = pd.read_csv(tables["runs"])
+    r0 = runs[runs.Bo_g == 0].sort_values("I_mid")
+    pts = d[(d.panel == "(b)") & (d.kind == "errorbar")].sort_values("x")
+    np.testing.assert_allclose(pts["x"], r0["I_mid"])
+    np.testing.assert_allclose(pts["y"], np.tan(np.radians(r0["theta_deg"])))
+    np.testing.assert_allclose(pts["x_high"] - pts["x"], r0["I_mid_err"])
+    f = pd.read_csv(tables["fits"]).set_index("quantity")["value"]
+    fit = d[(d.panel == "(b)") & d.series.str.startswith("fit")]
+    np.testing.assert_allclose(fit["y"], f["mu0"] + f["dmu_over_I0"] * fit["x"], rtol=1e-12)
+
+
+@pytest.mark.parametrize("module, col", [("fig14_coordination", "Z"),
+                                         ("fig15_slip", "u_slip_star")])
+def test_fig14_fig15_points_and_bars_are_the_runs_table(tables, module, col):
+    d = _data(module, {"runs": tables["runs"]})
+    runs = pd.read_csv(tables["runs"])
+    if module == "fig14_coordination":  # the cohesive Bo_g of the tables (15, 30); bars: std
+        runs, err = runs[runs.Bo_g > 0], "Z_std"
+    else:
+        err = "u_slip_star_err"
+    a = d[(d.panel == "(a)") & (d.kind == "errorbar")]
+    for bog, s in runs.groupby("Bo_g"):
+        got = a[a.series == rf"$\mathrm{{Bo}}_g={bog:g}$"].sort_values("x")
+        s = s.sort_values("theta_deg")
+        np.testing.assert_allclose(got["x"], s["theta_deg"])
+        np.testing.assert_allclose(got["y"], s[col])
+        np.testing.assert_allclose(got["y_high"] - got["y"], s[err])
+    assert len(a) == len(runs)
+
+
+def test_fig02_shows_every_grain_of_the_packing_with_its_periodic_images(tmp_path):
+    import json
+    rng = np.random.default_rng(2)
+    n = 12
+    pk = pd.DataFrame({"x_star": rng.uniform(0, 10, n), "y_star": rng.uniform(1, 5, n),
+                       "r_star": rng.uniform(0.4, 0.6, n), "glued": np.arange(n) < 3})
+    path = tmp_path / "packing_main.csv"
+    pk.to_csv(path, index=False)
+    Path(str(path) + ".json").write_text(json.dumps({"L_star": 10.0, "H_star": 5.5,
+                                                     "n_free": 9, "n_fixed": 3}))
+    d = _data("fig02_packing", {"packing": str(path)})
+    patches = d[d.kind == "patch"]
+    assert len(patches) == 3 * n  # the grains and their two periodic images
+    main = patches[(patches.x >= -1e-9) & (patches.x < 10.0)]
+    got = main.sort_values("x")
+    want = pk.sort_values("x_star")
+    assert len(got) == n
+    np.testing.assert_allclose(got["x"], want["x_star"], atol=1e-9)
+    np.testing.assert_allclose(got["y"], want["y_star"], atol=1e-9)
+    np.testing.assert_allclose((got["x_high"] - got["x_low"]) / 2, want["r_star"], rtol=1e-6)

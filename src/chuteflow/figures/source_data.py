@@ -10,6 +10,9 @@ axes show (nothing is recomputed):
 * each error-bar series (``Axes.errorbar``): its points with their bars, ``kind = errorbar``,
   ``y_low``/``y_high`` (and ``x_low``/``x_high``) the ends of the bars;
 * each filled band (``fill_between``): its outline, ``kind = band``;
+* each patch of a patch collection (e.g. a grain drawn as a circle): the centre of its extent
+  in ``x``, ``y`` and the extent in ``x_low``…``y_high`` (a circle's radius is half its width),
+  ``kind = patch``;
 * text panels (no data, the "NO DATA" boxes) contribute nothing.
 
 Columns: panel (the panel's label, e.g. "(a)", or its position), x_label and y_label (the axis
@@ -96,12 +99,21 @@ def figure_data(fig) -> pd.DataFrame:
                 for i in range(len(off)):
                     rows.append(dict(base, series=_label(coll), kind="scatter", x=off[i, 0],
                                      y=off[i, 1], c=cval[i]))
-            elif isinstance(coll, PolyCollection) and not isinstance(coll, LineCollection):
+            elif isinstance(coll, PolyCollection):
                 for path in coll.get_paths():
                     v = np.asarray(path.vertices, float)
                     for i in range(len(v)):
                         rows.append(dict(base, series=_label(coll), kind="band", x=v[i, 0],
                                          y=v[i, 1]))
+            elif not isinstance(coll, LineCollection):  # patches, e.g. the grains as circles
+                for path in coll.get_paths():
+                    v = np.asarray(path.vertices, float)
+                    if not len(v):
+                        continue
+                    (x0, y0), (x1, y1) = v.min(axis=0), v.max(axis=0)
+                    rows.append(dict(base, series=_label(coll), kind="patch",
+                                     x=0.5 * (x0 + x1), y=0.5 * (y0 + y1), x_low=x0, x_high=x1,
+                                     y_low=y0, y_high=y1))
     return pd.DataFrame(rows, columns=COLUMNS)
 
 
