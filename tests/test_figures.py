@@ -616,3 +616,18 @@ def test_fig02_shows_every_grain_of_the_packing_with_its_periodic_images(tmp_pat
     np.testing.assert_allclose(got["x"], want["x_star"], atol=1e-9)
     np.testing.assert_allclose(got["y"], want["y_star"], atol=1e-9)
     np.testing.assert_allclose((got["x_high"] - got["x_low"]) / 2, want["r_star"], rtol=1e-6)
+
+
+def test_fig01_draws_the_laws_of_the_presets_parameters():
+    """The Coulomb graph's plateaus are ±μ of the preset (in units of N); the Signorini graph
+    holds −F_c (units of F_c) up to ℓ_r and 0 beyond, and the panel titles state μ and k_r."""
+    d = _data("fig01_contact_laws", {}, mu=0.3, k_r=2e-4)
+    b = d[(d.panel == "(b)") & (d.kind == "line") & (d.x_in == "")]
+    plateaus = sorted(set(np.round(b.y[b.x != 0], 12)))
+    assert plateaus == [-0.3, 0.3]
+    a = d[(d.panel == "(a)") & (d.kind == "line") & (d.x_in == "")]
+    assert -1.0 in set(a.y) and 0.0 in set(a.y)
+    fig = importlib.import_module("chuteflow.figures.fig01_contact_laws").plot({}, mu=0.3, k_r=2e-4)
+    titles = [ax.get_title(loc="right") for ax in fig.axes]
+    style.plt.close(fig)
+    assert "k_r = 0.0002" in titles[0] and "μ = 0.3" in titles[1]
