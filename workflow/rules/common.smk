@@ -297,37 +297,6 @@ def src_file(rel):
 
 
 
-# --- figures: number -> (module of chuteflow.figures, {input name: path(s)}, {plot options})
-T = f"{RESULTS}/tables"
-F = f"{RESULTS}/fits"
-PROFILES = expand(f"{RESULTS}/runs/{{rid}}/run_profiles.csv", rid=CAMPAIGN_IDS)
-RUN = P["run"]
-
-# number -> (module, {input name: path(s)}, {plot options})
-FIGURES = {
-    "01": ("fig01_contact_laws", {},
-           dict(mu=RUN["contact"].get("mu", 0.2), k_r=RUN["contact"].get("k_r", 5e-4))),
-    "02": ("fig02_packing", {"packing": f"{T}/packing_main.csv"}, {}),
-    "03": ("fig03_phase_diagram",
-           {"phase": f"{T}/phase_diagram.csv", "runs": f"{T}/runs.csv", "profiles": PROFILES}, {}),
-    "04": ("fig04_plug", {"runs": f"{T}/runs.csv", "profiles": PROFILES},
-           dict(cutoff=CUTOFFS[0])),
-    "09": ("fig09_mu_of_I",
-           {"runs": f"{T}/runs.csv", "profiles": PROFILES, "fits": f"{F}/global_fits.csv"}, {}),
-    "10": ("fig10_bog0_profiles",
-           {"runs": f"{T}/runs.csv", "profiles": PROFILES, "fits": f"{F}/global_fits.csv"}, {}),
-    "14": ("fig14_coordination", {"runs": f"{T}/runs.csv"}, {}),
-    "15": ("fig15_slip", {"runs": f"{T}/runs.csv"}, {}),
-    "16": ("fig16_slip_length", {"runs": f"{T}/runs.csv", "fits": f"{F}/global_fits.csv"},
-           dict(gdot_max=FITS.get("gdot_max", 1.6))),
-    "19": ("fig19_restitution",
-           {"runs": f"{T}/runs.csv",
-            "timeseries": expand(f"{RESULTS}/runs/{{rid}}/run_timeseries.csv", rid=RESTITUTION_IDS),
-            "profiles": expand(f"{RESULTS}/runs/{{rid}}/run_profiles.csv", rid=RESTITUTION_IDS),
-            "fits": f"{F}/global_fits.csv"},
-           dict(cutoff=CUTOFFS[0])),
-}
-FIGURE_CODE = [src_file(f"src/chuteflow/figures/{m}.py") for m in ("style", "data", "source_data")]
 
 # Code inputs of the measurement stages: editing the analysis package reruns the per-run tables
 # (and so the fits and figures), editing the model or the fits reruns the fits and figures; the
@@ -340,6 +309,7 @@ ANALYSIS_CODE.append(src_file("src/chuteflow/stats.py"))  # the block bootstrap 
 FITS_CODE = [src_file(f"src/chuteflow/{m}.py") for m in ("fits", "model")]
 
 
+# the files of figure `num` of FIGURES (workflow/rules/figures.smk, the registry)
 def figure_output(num, ext):
     """results/<preset>/figures/figNN_<name>.<ext> (ext: a format, or data.csv)."""
     return f"{RESULTS}/figures/fig{num}_{FIGURES[num][0].split('_', 1)[1]}.{ext}"

@@ -5,10 +5,13 @@
 # reruns the figures only. Targets: `figNN`, `figures`, `tables`. A figure takes seconds: on a
 # cluster it runs on the submitting host (localrule).
 #
-# FIGURES (common.smk) holds figures 01-04, 09, 10, 14-16, 19; the others are added here. A figure
+# FIGURES below is the one registry of the figures: number -> (module, inputs, options). A figure
 # whose tables lack the runs it needs draws a NO DATA box naming what is missing.
 
-
+T = f"{RESULTS}/tables"
+F = f"{RESULTS}/fits"
+PROFILES = expand(f"{RESULTS}/runs/{{rid}}/run_profiles.csv", rid=CAMPAIGN_IDS)
+RUN = P["run"]
 
 _RT = {name: expand(f"{RESULTS}/runs/{{rid}}/run_{name}.csv", rid=CAMPAIGN_IDS)
        for name in ("snapshot", "eta_pdf", "correlation")}
@@ -16,13 +19,25 @@ _RT = {name: expand(f"{RESULTS}/runs/{{rid}}/run_{name}.csv", rid=CAMPAIGN_IDS)
 
 _RUNS_CSV = f"{T}/runs.csv"
 _FITS_CSV = f"{F}/global_fits.csv"
-FIGURES.update({
+# number -> (module, {input name: path(s)}, {plot options})
+FIGURES = {
+    "01": ("fig01_contact_laws", {},
+           dict(mu=RUN["contact"].get("mu", 0.2), k_r=RUN["contact"].get("k_r", 5e-4))),
+    "02": ("fig02_packing", {"packing": f"{T}/packing_main.csv"}, {}),
+    "03": ("fig03_phase_diagram",
+           {"phase": f"{T}/phase_diagram.csv", "runs": f"{T}/runs.csv", "profiles": PROFILES}, {}),
+    "04": ("fig04_plug", {"runs": f"{T}/runs.csv", "profiles": PROFILES},
+           dict(cutoff=CUTOFFS[0])),
     "05": ("fig05_surface_snapshots", {"runs": _RUNS_CSV, "snapshots": _RT["snapshot"]}, {}),
     "06": ("fig06_surface_pdf", {"runs": _RUNS_CSV, "eta_pdf": _RT["eta_pdf"]}, {}),
     "07": ("fig07_correlation_bog0", {"runs": _RUNS_CSV, "correlation": _RT["correlation"]},
            {}),
     "08": ("fig08_correlation_cohesive",
            {"runs": _RUNS_CSV, "correlation": _RT["correlation"]}, {}),
+    "09": ("fig09_mu_of_I",
+           {"runs": f"{T}/runs.csv", "profiles": PROFILES, "fits": f"{F}/global_fits.csv"}, {}),
+    "10": ("fig10_bog0_profiles",
+           {"runs": f"{T}/runs.csv", "profiles": PROFILES, "fits": f"{F}/global_fits.csv"}, {}),
     "11": ("fig11_cohesive_profiles",
            {"runs": _RUNS_CSV, "profiles": PROFILES, "fits": _FITS_CSV,
             "tau_c": f"{F}/tau_c_per_run.csv"},
@@ -32,12 +47,23 @@ FIGURES.update({
            dict(cutoffs=CUTOFFS)),
     "13": ("fig13_plug_prediction", {"runs": _RUNS_CSV, "fits": _FITS_CSV},
            dict(cutoff=CUTOFFS[0], phi=FITS.get("phi"))),
+    "14": ("fig14_coordination", {"runs": f"{T}/runs.csv"}, {}),
+    "15": ("fig15_slip", {"runs": f"{T}/runs.csv"}, {}),
+    "16": ("fig16_slip_length", {"runs": f"{T}/runs.csv", "fits": f"{F}/global_fits.csv"},
+           dict(gdot_max=FITS.get("gdot_max", 1.6))),
     "17": ("fig17_local_coulomb",
            {"runs": _RUNS_CSV, "profiles": PROFILES, "local": f"{F}/local_coulomb.csv",
             "local_points": f"{F}/local_coulomb_points.csv"},
            dict(bog=25.0, I_targets=[float(t) for t in FITS.get("I_targets", [0.05, 0.1, 0.15])])),
     "18": ("fig18_local_rheology", {"local": f"{F}/local_coulomb.csv", "fits": _FITS_CSV}, {}),
-})
+    "19": ("fig19_restitution",
+           {"runs": f"{T}/runs.csv",
+            "timeseries": expand(f"{RESULTS}/runs/{{rid}}/run_timeseries.csv", rid=RESTITUTION_IDS),
+            "profiles": expand(f"{RESULTS}/runs/{{rid}}/run_profiles.csv", rid=RESTITUTION_IDS),
+            "fits": f"{F}/global_fits.csv"},
+           dict(cutoff=CUTOFFS[0])),
+}
+FIGURE_CODE = [src_file(f"src/chuteflow/figures/{m}.py") for m in ("style", "data", "source_data")]
 FIGURE_NUMBERS = sorted(FIGURES)
 # The Bo_g colour scale of every figure spans the preset's campaign (quick: 0-7.5, paper: 0-50).
 BOG_COLOUR_MAX = max([float(RUNS[r]["bog"]) for r in CAMPAIGN_IDS] + [0.0])
