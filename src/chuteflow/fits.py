@@ -280,7 +280,7 @@ class CampaignFits:
                              for k, v in self.estimates.items()])
 
 
-def _used(runs):
+def used_runs(runs):
     """The steady runs that the analysis analysed (all steady runs without that column)."""
     r = _steady(runs)
     return r[r["analysed"].astype(bool)] if "analysed" in r else r
@@ -297,7 +297,7 @@ def global_fits(runs, cutoffs=DEFAULT_CUTOFFS, phi=None, mu_s=None,
     μ0 unless ``mu_s``; φ = each run's phi_bulk unless ``phi`` (the paper's constant 0.82, say).
     lambda_slip: fit_slip_length over all used runs, γ̇_b/√(g/d) < gdot_max.
     """
-    used = _used(runs)
+    used = used_runs(runs)
     est, notes = {}, {}
 
     def attempt(key, fn):
@@ -366,7 +366,7 @@ def local_coulomb_tables(runs, profiles, I_targets) -> tuple[pd.DataFrame, pd.Da
     """
     fit_rows, point_rows = [], []
     targets = [float(t) for t in I_targets]
-    for b, grp in _used(runs).groupby("Bo_g"):
+    for b, grp in used_runs(runs).groupby("Bo_g"):
         prof = []
         for rid in grp["run_id"]:
             pr = profiles[rid]
@@ -454,7 +454,7 @@ def trend_table(runs, trends=PAPER_TRENDS, n_sigma=2.0, geometry=None) -> pd.Dat
     sign, |slope| > n_sigma·err), "same sign, not resolved", "opposite sign, not resolved",
     "opposite" (the other sign, resolved), or "not fitted: <reason>".
     """
-    r = _used(runs)
+    r = used_runs(runs)
     if "geometry" in r and len(r):
         geometry = geometry if geometry is not None else r["geometry"].value_counts().index[0]
         r = r[r["geometry"] == geometry]
