@@ -7,6 +7,10 @@ own runs: how much each choice moves the numbers it enters.
   μ_s = μ0 = 0.25.
 * **φ in eqs. (10)–(11), (17):** every k route with each run's φ_bulk (chuteflow's default) and
   with the paper's φ = 0.82 for all flows (the fits' ``phi`` setting).
+* **H_c:** a layer difference ΔV/V placed at the boundary of its two layers (chuteflow's) or at
+  the centre of the lower one, and H the flow height of the φ profile (chuteflow's) or the
+  packing's height; both move H_c by a fixed amount where there is a plug, so they are applied to
+  the tables' H_c and the fits redone.
 * **Z:** a grain–bottom contact counted once (a free grain's contact, chuteflow's default) or
   twice (as a contact between two grains), or not at all; the adhesive contacts of Z_c as those
   pulling (fn < 0, default) or those bonded (a bond may carry a compressive force). Measured by
@@ -74,6 +78,25 @@ def main(argv=None):
             rows.append(dict(quantity=key, definition=f"phi = {phi_name}", value=e.value,
                              err=e.err, n=e.n, paper=fits.PAPER_REFERENCE_VALUES[key]))
     mu0 = fits.global_fits(runs, cutoffs=cutoffs).estimates["mu0"].value
+
+    # H_c: a layer difference ΔV/V placed at the boundary (l+1)d of layers l and l+1 (default)
+    # or at the centre of layer l, (l+½)d, which moves Y_c down by d/2 where there is a plug;
+    # and H_c = H − Y_c with H the flow height of the φ profile (default) or the packing's
+    alt = {"placed at the centre of layer l (H_c + d/2)":
+           lambda r, c: np.where(r[f"Hc_star_{c:g}"] > 0, r[f"Hc_star_{c:g}"] + 0.5, 0.0),
+           "H = the packing's height (H_c + H_packing − H)":
+           lambda r, c: np.where(r[f"Hc_star_{c:g}"] > 0,
+                                 r[f"Hc_star_{c:g}"] + r["H_packing_star"] - r["H_star"], 0.0)}
+    for name, shift in alt.items():
+        moved = runs.copy()
+        for c in cutoffs:
+            moved[f"Hc_star_{c:g}"] = shift(runs, c)
+        res = fits.global_fits(moved, cutoffs=cutoffs)
+        for c in cutoffs:
+            e = res.estimates[f"k_Hc_{c:g}"]
+            rows.append(dict(quantity=f"k_Hc_{c:g}", definition=f"ΔV/V {name}" if "placed" in name
+                             else name, value=e.value, err=e.err, n=e.n,
+                             paper=fits.PAPER_REFERENCE_VALUES[f"k_Hc_{c:g}"]))
 
     # Z conventions, from the run files over the analysed window
     used = fits.used_runs(runs)
