@@ -283,3 +283,19 @@ def test_results_do_not_depend_on_the_verlet_skin(tiny_packing):
         np.testing.assert_array_equal(state, runs[0][0])
         np.testing.assert_array_equal(pn, runs[0][1])
     assert runs[0][2] > runs[1][2] > runs[2][2]
+
+
+def test_a_monodisperse_bottom_is_grains_of_diameter_d_touching_on_one_line():
+    """bottom: monodisperse (the paper's "grains with the same diameter d"): round(L/d) glued
+    grains of diameter d, centres d apart at height d/2, so L = n d exactly and the row closes
+    periodically without a gap."""
+    from chuteflow.config import GeometryConfig
+    from chuteflow.engine.packing import bottom_grains
+    geom = GeometryConfig(n_free=10, length_d=20.3, d_mean=4e-3, bottom="monodisperse")
+    x, y, r, L = bottom_grains(geom, np.random.default_rng(0))
+    assert len(r) == 20 and np.all(r == 2e-3) and np.all(y == 2e-3)
+    assert L == pytest.approx(20 * 4e-3, rel=1e-15)
+    np.testing.assert_allclose(np.diff(np.sort(x)), 4e-3, rtol=1e-12)
+    poly = bottom_grains(GeometryConfig(n_free=10, length_d=20.3, d_mean=4e-3),
+                         np.random.default_rng(0))[2]
+    assert np.ptp(poly) > 0  # the default draws the free grains' distribution

@@ -121,6 +121,9 @@ class GeometryConfig:
     deposit_gravity_factor  gravity during deposition, as a fraction of g (reduced gravity)
     deposit_max_steps, deposit_rest_velocity_star  deposition stops when the largest grain
                   speed is below deposit_rest_velocity_star · √(g d) or after the step limit
+    bottom        the glued grains of the rough bottom: "polydisperse" (default; diameters drawn
+                  like the free grains') or "monodisperse" (all of diameter d, the paper's
+                  "grains with the same diameter d", Sec. II), side by side on one line
     deposit_solver_tol  Quad tolerance of the solver during deposition (only the final, resting
                   packing matters). Measured on 330 grains (L = 20 d): 1e-3 deposits 4.6× faster
                   than 1.666e-4, with φ 0.821 instead of 0.819 and the largest overlap 1.1e-4 d
@@ -140,6 +143,7 @@ class GeometryConfig:
     deposit_rest_velocity_star: float = 1.0e-3
     deposit_solver_tol: float = 1.0e-3
     lattice_spacing_factor: float = 1.02
+    bottom: str = "polydisperse"
 
     @property
     def d_min(self) -> float:
@@ -165,6 +169,8 @@ class GeometryConfig:
         _check(self.deposit_rest_velocity_star > 0, "deposit_rest_velocity_star", "must be > 0")
         _check(self.deposit_solver_tol > 0, "deposit_solver_tol", "must be > 0")
         _check(self.lattice_spacing_factor >= 1.0, "lattice_spacing_factor", "must be ≥ 1")
+        _check(self.bottom in ("polydisperse", "monodisperse"), "bottom",
+               f"must be polydisperse or monodisperse, got {self.bottom!r}")
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)

@@ -54,6 +54,7 @@ $defs:
       deposit_dt: {$ref: "#/$defs/positive"}
       deposit_max_steps: {type: integer, minimum: 1}
       deposit_solver_tol: {$ref: "#/$defs/positive"}
+      bottom: {enum: [polydisperse, monodisperse]}
       deposit_rest_velocity_star: {$ref: "#/$defs/positive"}
       lattice_spacing_factor: {type: number, minimum: 1}
 

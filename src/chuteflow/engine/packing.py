@@ -5,7 +5,8 @@ reused by every run on that geometry. SI units throughout.
 
 Construction
 ------------
-1. Bottom: glued grains with diameters uniform in [d_min, d_max], laid side by side on the line
+1. Bottom: glued grains with diameters uniform in [d_min, d_max] (or all d: ``bottom:
+   monodisperse``), laid side by side on the line
    y = 0 (centre of grain j at y = r_j) until their diameters add up to ≈ length_d · d; the box
    length L is exactly the sum of their diameters, so the bottom is periodic without a gap.
 2. Free grains, diameters uniform in [d_min, d_max], on a regular hexagonal mesh of spacing
@@ -55,13 +56,16 @@ class Packing:
 def bottom_grains(geom: GeometryConfig, rng: np.random.Generator):
     """Glued bottom grains: (x, y, radius, L). L (m) is the sum of their diameters."""
     target = geom.length_d * geom.d_mean
-    diam = []
-    total = 0.0
-    while total < target - 0.5 * geom.d_mean or len(diam) < 3:
-        dd = rng.uniform(geom.d_min, geom.d_max)
-        diam.append(dd)
-        total += dd
-    diam = np.array(diam)
+    if geom.bottom == "monodisperse":  # the paper's: all of diameter d
+        diam = np.full(max(3, int(round(geom.length_d))), geom.d_mean)
+    else:
+        diam = []
+        total = 0.0
+        while total < target - 0.5 * geom.d_mean or len(diam) < 3:
+            dd = rng.uniform(geom.d_min, geom.d_max)
+            diam.append(dd)
+            total += dd
+        diam = np.array(diam)
     box_length = float(diam.sum())
     x = np.cumsum(diam) - 0.5 * diam
     r = 0.5 * diam
