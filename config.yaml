@@ -164,6 +164,47 @@ presets:
     resources: {runtime: 60, mem_mb: 3000}
 
   # ------------------------------------------------------------------------------------------
+  # deep: the paper's depth (H ~ 64 d) on a 4x narrower box (L = 20 d, 1320 grains; K(r) needs
+  # r up to 10 d), from rest as the paper does (issue 10). 90000 steps of 2e-4 s = 100 sqrt(H/g)
+  # (one sqrt(H/g) is 900 steps at this depth), a frame every 450 steps (0.5 sqrt(H/g), as the
+  # paper's 500), steady window from 60 sqrt(H/g). The grid gives every figure its data: Bo_g = 0
+  # at 16-22 (mu(I), Figs. 9-10); Bo_g = 15, 30, 45 at three angles each (tau_c routes, local
+  # Coulomb fits, sigma, l_x); the appendix on H ~ 54 d (1114 grains). One run costs ~1 h of one
+  # core (38 ms/step at 1320 grains, 64 d, results/benchmarks/engine.csv): 17 runs, ~17
+  # core-hours, ~9 h on 2 cores -- over the issue's 2 h budget (README, "deep").
+  deep:
+    description: "the paper's depth: 1320 grains (L = 20 d, H ~ 64 d), 13 + 4 runs from rest"
+    geometries:
+      main: {n_free: 1320, length_d: 20.0, seed: 1}
+      restitution: {n_free: 1114, length_d: 20.0, seed: 2}
+    run:
+      dt: 2.0e-4
+      n_steps: 90000
+      record_every: 450
+      checkpoint_every: 9000
+      contact: {mu: 0.2, k_r: 5.0e-4}
+      solver: {threads: 1}
+      regime: {window_star: 10.0, min_time_star: 60.0, steady_rel_change: 0.05}
+    campaign:
+      - {geometry: main, theta_deg: [16.0, 18.0, 20.0, 22.0], bog: [0], e: [0.0]}
+      - {geometry: main, theta_deg: [20.0, 22.0, 24.0, 26.0], bog: [20], e: [0.0]}
+      - {geometry: main, theta_deg: [22.0, 24.0, 26.0], bog: [10], e: [0.0]}
+      - {geometry: main, theta_deg: [24.0, 26.0, 28.0], bog: [30], e: [0.0]}
+      - {geometry: restitution, study: restitution, theta_deg: [24.5], bog: [30],
+         e: [0.0, 0.2, 0.5, 0.8], window_star: [60.0, 80.0]}
+    steady_window_start_star: 60.0
+    analysis:
+      regimes: [steady]
+      cutoffs: [0.01, 0.007, 0.005]
+      min_frames: 20
+      min_blocks: 3
+      n_boot: 200
+      seed: 12345
+      block_factor: 2.0
+    fits: {gdot_max: 1.6, I_targets: [0.05, 0.1, 0.15], phi: null, mu_s: null}
+    resources: {runtime: 240, mem_mb: 4000}
+
+  # ------------------------------------------------------------------------------------------
   # paper: Ma et al. (2026), Sec. II. 5280 grains, L ~ 80 d, H ~ 64 d; 5e5 steps of 2e-4 s
   # (~555 sqrt(H/g)), a frame every 500 steps; steady window = the last ~300 sqrt(H/g).
   #

@@ -288,6 +288,15 @@ def test_a_precision_stop_ends_a_steady_run_early_on_the_same_trajectory(tiny_pa
     assert (Simulation(tiny_packing_file, run_from_dict(precise), tmp_path / "a.h5")
             .trajectory_hash == Simulation(tiny_packing_file, run_from_dict(PRECISE),
                                            tmp_path / "b.h5").trajectory_hash)
+    # where the precision stop's average starts does not change the steps either
+    later = dict(precise, regime=dict(precise["regime"], average_from_star=12.0))
+    assert (Simulation(tiny_packing_file, run_from_dict(later), tmp_path / "c.h5")
+            .trajectory_hash == Simulation(tiny_packing_file, run_from_dict(PRECISE),
+                                           tmp_path / "b.h5").trajectory_hash)
+    other = dict(PRECISE, dt=PRECISE.get("dt", 2e-4) * 0.5)
+    assert (Simulation(tiny_packing_file, run_from_dict(other), tmp_path / "d.h5")
+            .trajectory_hash != Simulation(tiny_packing_file, run_from_dict(PRECISE),
+                                           tmp_path / "b.h5").trajectory_hash)
     # killed before the stop, then resumed: the same stop, the same file
     again = tmp_path / "again.h5"
     assert Simulation(tiny_packing_file, run_from_dict(precise), again).run(

@@ -195,13 +195,14 @@ def threads_of(rid):
 # mem_mb), which act as the per-job limits (a partition's wall-time limit, say). A simulation that
 # hits its time limit is not lost: the retry resumes from its last checkpoint (<run.h5>.parts/).
 #
-# Time: t_step(N) = 2.5 ms x (N / 330)^1.56 per step, one thread, the default solver (nncg), from
-# benchmarks/engine_benchmark.py on this project's machine (results/benchmarks/engine.csv, boxes
-# with the paper's H/L; the VM's speed drifts by up to 1.5x, and the model keeps the slower of the
-# measured runs: 2.2-2.5 ms/step at 330 grains, 19-21 ms at 1320, 173-189 ms at 5280: more
-# contacts, and more sweeps in a deeper layer). runtime = 3 x n_steps x t_step(N) + 5 min
-# (start-up, numba cache); no credit is taken for threads (strips: 2 on 2 threads is 1.5x faster
-# at 5280 grains) or for a precision stop. Packing: deposit_max_steps x t_step(N) + 5 min, without
+# Time: t_step = 2.5 ms x (N / 330) x (h / 16), one thread, the default solver (nncg), with
+# h = N / (L/d) the layer depth in d (H ~ 0.98 h): the cost of a step is the contacts (~N) times
+# the sweeps, and the sweeps grow ~linearly with the depth (benchmarks/engine_benchmark.py,
+# results/benchmarks/engine.csv: 2.2-2.5 ms/step at 330 grains, 16 d; 19-21 ms at 1320, 32 d;
+# 38-47 ms at 1320, 64 d (L = 20 d); 173-189 ms at 5280, 64 d; the model gives 2.5, 20, 40, 160;
+# the VM's speed drifts by up to 1.5x). runtime = 3 x n_steps x t_step + 5 min (start-up, numba
+# cache); no credit is taken for threads (strips: 2 on 2 threads is 1.4x faster at 5280 grains)
+# or for a precision stop. Packing: deposit_max_steps x t_step + 5 min, without
 # the safety factor (deposition mostly stops early, at rest, and its looser solver tolerance makes
 # a step ~4.6x cheaper); packings are not resumable, so their cap is a hard limit.
 # Memory: the run holds its frames (6 float64 per grain) and contacts (~2 per grain, 8 fields)
@@ -211,14 +212,16 @@ def threads_of(rid):
 # is ~3.3 days of one core per run (24-26 h measured, times the safety factor), so a paper run needs
 # several attempts, each resuming from its checkpoint: raise `retries`, or the cap where
 # partitions allow).
-SIM_MS_PER_STEP_330 = 2.5
-SIM_COST_EXPONENT = 1.56
+SIM_MS_PER_STEP_330 = 2.5   # 330 grains on a 16 d layer (L = 20 d)
+SIM_DEPTH_330 = 16.5        # N / (L/d) of that layer
 SIM_TIME_SAFETY = 3.0
 SIM_STARTUP_MIN = 5
 
 
-def _step_ms(n_grains):
-    return SIM_MS_PER_STEP_330 * (n_grains / 330.0) ** SIM_COST_EXPONENT
+def _step_ms(geometry):
+    """Expected ms per step of a run on ``geometry`` (a GeometryConfig dict), one thread."""
+    n = geometry["n_free"]
+    return SIM_MS_PER_STEP_330 * (n / 330.0) * (n / geometry["length_d"] / SIM_DEPTH_330)
 
 
 def _capped(estimate, cap, attempt):
@@ -228,8 +231,7 @@ def _capped(estimate, cap, attempt):
 def sim_runtime(wildcards, attempt):
     """Minutes for one simulation."""
     run = RUNS[wildcards.rid]
-    n = GEOMETRIES[run["geometry"]]["n_free"]
-    est = SIM_TIME_SAFETY * run["run"]["n_steps"] * _step_ms(n) / 60e3 + SIM_STARTUP_MIN
+    est = SIM_TIME_SAFETY * run["run"]["n_steps"] * _step_ms(GEOMETRIES[run["geometry"]]) / 60e3 + SIM_STARTUP_MIN
     return _capped(est, P["resources"]["runtime"], attempt)
 
 
@@ -248,7 +250,7 @@ SOURCES = {r["start_from"] for r in RUNS.values() if r["start_from"]}
 def campaign_projection(cores=2):
     """(core-hours, days on ``cores`` cores) of the preset's simulations by the runtime model
     above (no safety factor: the expected time, one thread per run, every run to n_steps)."""
-    hours = sum(r["run"]["n_steps"] * _step_ms(GEOMETRIES[r["geometry"]]["n_free"])
+    hours = sum(r["run"]["n_steps"] * _step_ms(GEOMETRIES[r["geometry"]])
                 for r in RUNS.values()) / 3.6e6
     return hours, hours / cores / 24.0
 
@@ -271,17 +273,17 @@ if _dry_run():
 
 def sim_priority(wildcards):
     """Scheduling order of the simulations when cores are short: runs that other runs start
-    from first (they gate them), then the longest first (n_steps x N^1.7, the cost model above),
+    from first (they gate them), then the longest first (n_steps x t_step, the cost model above),
     so that two cores do not end on one long run."""
     run = RUNS[wildcards.rid]
-    cost = run["run"]["n_steps"] * _step_ms(GEOMETRIES[run["geometry"]]["n_free"]) / 1e3
+    cost = run["run"]["n_steps"] * _step_ms(GEOMETRIES[run["geometry"]]) / 1e3
     return round(cost + (1e6 if wildcards.rid in SOURCES else 0.0), 3)
 
 
 def packing_runtime(wildcards, attempt):
     """Minutes for one packing: deposit_max_steps at the cost of a step."""
     g = GEOMETRIES[wildcards.geometry]
-    est = g["deposit_max_steps"] * _step_ms(g["n_free"]) / 60e3 + SIM_STARTUP_MIN
+    est = g["deposit_max_steps"] * _step_ms(g) / 60e3 + SIM_STARTUP_MIN
     return _capped(est, P["resources"]["runtime"], attempt)
 
 

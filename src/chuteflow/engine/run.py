@@ -177,12 +177,13 @@ class Simulation:
         hashed["run"]["solver"].pop("threads", None)
         self.hash = config_hash(hashed)
         # the trajectory's hash: neither the run's length, the checkpoint interval nor the
-        # precision target changes the steps it is made of, so a checkpoint of the same
-        # trajectory can be resumed by a longer (or more precise) run, or one that checkpoints
-        # at another interval
+        # precision stop (its target and where its average starts) changes the steps it is
+        # made of, so a checkpoint of the same trajectory can be resumed by a longer (or more
+        # precise) run, or one that checkpoints at another interval
         hashed["run"].pop("n_steps", None)
         hashed["run"].pop("checkpoint_every", None)
         hashed["run"]["regime"].pop("target_rel_error", None)
+        hashed["run"]["regime"].pop("average_from_star", None)
         self.trajectory_hash = config_hash(hashed)
         self.lock_path = self.out_path + ".lock"
         geom = self.packing.geometry
