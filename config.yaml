@@ -167,16 +167,15 @@ presets:
   # deep: the paper's depth (H ~ 64 d) on a 4x narrower box (L = 20 d, 1320 grains; K(r) needs
   # r up to 10 d), from rest as the paper does (issue 10). 90000 steps of 2e-4 s = 100 sqrt(H/g)
   # (one sqrt(H/g) is 900 steps at this depth), a frame every 450 steps (0.5 sqrt(H/g), as the
-  # paper's 500), steady window from 60 sqrt(H/g). The grid gives every figure its data: Bo_g = 0
-  # at 16-22 (mu(I), Figs. 9-10); Bo_g = 15, 30, 45 at three angles each (tau_c routes, local
-  # Coulomb fits, sigma, l_x); the appendix on H ~ 54 d (1114 grains). One run costs ~1 h of one
-  # core (38 ms/step at 1320 grains, 64 d, results/benchmarks/engine.csv): 17 runs, ~17
-  # core-hours, ~9 h on 2 cores -- over the issue's 2 h budget (README, "deep").
-  deep:
-    description: "the paper's depth: 1320 grains (L = 20 d, H ~ 64 d), 13 + 4 runs from rest"
+  # paper's 500), steady window from 60 sqrt(H/g). A flowing run costs ~1.1 h of one core
+  # (340-420 sweeps and ~45 ms per step, measured), a pile that does not flow ~1.5 min. The grid
+  # is chosen by the issue's budget (2 h on 2 cores): Bo_g = 0 at 18, 20, 22 (mu(I), Figs. 9-10),
+  # one cohesive flow, (26, 30), and the point of Fig. 3b, (20, 20), which does not flow from
+  # rest here. What it leaves out is in deep_full (README, "deep").
+  deep: &deep
+    description: "the paper's depth: 1320 grains (L = 20 d, H ~ 64 d), 5 runs from rest"
     geometries:
       main: {n_free: 1320, length_d: 20.0, seed: 1}
-      restitution: {n_free: 1114, length_d: 20.0, seed: 2}
     run:
       dt: 2.0e-4
       n_steps: 90000
@@ -186,12 +185,9 @@ presets:
       solver: {threads: 1}
       regime: {window_star: 10.0, min_time_star: 60.0, steady_rel_change: 0.05}
     campaign:
-      - {geometry: main, theta_deg: [16.0, 18.0, 20.0, 22.0], bog: [0], e: [0.0]}
-      - {geometry: main, theta_deg: [20.0, 22.0, 24.0, 26.0], bog: [20], e: [0.0]}
-      - {geometry: main, theta_deg: [22.0, 24.0, 26.0], bog: [10], e: [0.0]}
-      - {geometry: main, theta_deg: [24.0, 26.0, 28.0], bog: [30], e: [0.0]}
-      - {geometry: restitution, study: restitution, theta_deg: [24.5], bog: [30],
-         e: [0.0, 0.2, 0.5, 0.8], window_star: [60.0, 80.0]}
+      - {geometry: main, theta_deg: [18.0, 20.0, 22.0], bog: [0], e: [0.0]}
+      - {geometry: main, theta_deg: [20.0], bog: [20], e: [0.0]}
+      - {geometry: main, theta_deg: [26.0], bog: [30], e: [0.0]}
     steady_window_start_star: 60.0
     analysis:
       regimes: [steady]
@@ -203,6 +199,25 @@ presets:
       block_factor: 2.0
     fits: {gdot_max: 1.6, I_targets: [0.05, 0.1, 0.15], phi: null, mu_s: null}
     resources: {runtime: 240, mem_mb: 4000}
+
+  # deep_full: the deep preset's runs and everything a figure needs at that depth: Bo_g = 0 at
+  # 16-22; Bo_g = 10, 20, 30 at three or four angles each (tau_c routes, local Coulomb fits of
+  # Figs. 17-18, sigma and l_x); the appendix on H ~ 54 d (1114 grains, Bo_g = 30, theta = 24.5,
+  # e in {0, 0.2, 0.5, 0.8}). 18 runs, ~17 core-hours by the runtime model (less for the piles
+  # that do not flow): a cluster's job, or several sessions (every run resumes).
+  deep_full:
+    <<: *deep
+    description: "the deep preset and the rest of the grid: 14 + 4 runs from rest at H ~ 64 d"
+    geometries:
+      main: {n_free: 1320, length_d: 20.0, seed: 1}
+      restitution: {n_free: 1114, length_d: 20.0, seed: 2}
+    campaign:
+      - {geometry: main, theta_deg: [16.0, 18.0, 20.0, 22.0], bog: [0], e: [0.0]}
+      - {geometry: main, theta_deg: [20.0, 22.0, 24.0, 26.0], bog: [20], e: [0.0]}
+      - {geometry: main, theta_deg: [22.0, 24.0, 26.0], bog: [10], e: [0.0]}
+      - {geometry: main, theta_deg: [24.0, 26.0, 28.0], bog: [30], e: [0.0]}
+      - {geometry: restitution, study: restitution, theta_deg: [24.5], bog: [30],
+         e: [0.0, 0.2, 0.5, 0.8], window_star: [60.0, 80.0]}
 
   # ------------------------------------------------------------------------------------------
   # paper: Ma et al. (2026), Sec. II. 5280 grains, L ~ 80 d, H ~ 64 d; 5e5 steps of 2e-4 s
