@@ -244,6 +244,23 @@ def test_paper_preset_lists_75_simulations(tmp_path):
     assert len(set(restitution)) == 6
 
 
+def test_deep_full_holds_the_deep_presets_runs_unchanged(tmp_path):
+    """deep (the budget's grid) is a part of deep_full: the same run ids on the same geometry
+    with the same run settings, so results/deep/runs can be copied into results/deep_full/runs
+    and only the rest of the grid runs."""
+    wd = _copy_workflow(tmp_path / "wf")
+    ids = {}
+    for preset in ("deep", "deep_full"):
+        p = _smk(wd, "-n", "--config", f"preset={preset}", env=_env(tmp_path))
+        ids[preset] = set(re.findall(r"runs/([^/\s]+)/run\.h5", p.stdout))
+    assert len(ids["deep"]) == 5 and len(ids["deep_full"]) == 18
+    assert ids["deep"] <= ids["deep_full"]
+    presets = yaml.safe_load((wd / "config.yaml").read_text())["presets"]
+    for key in ("run", "steady_window_start_star", "analysis", "fits"):
+        assert presets["deep"][key] == presets["deep_full"][key], key
+    assert presets["deep"]["geometries"]["main"] == presets["deep_full"]["geometries"]["main"]
+
+
 def _set_n_steps(smoke):
     smoke["run"]["n_steps"] = -5
 
