@@ -165,15 +165,18 @@ presets:
 
   # ------------------------------------------------------------------------------------------
   # deep: the paper's depth (H ~ 64 d) on a 4x narrower box (L = 20 d, 1320 grains; K(r) needs
-  # r up to 10 d), from rest as the paper does (issue 10). 90000 steps of 2e-4 s = 100 sqrt(H/g)
-  # (one sqrt(H/g) is 900 steps at this depth), a frame every 450 steps (0.5 sqrt(H/g), as the
-  # paper's 500), steady window from 60 sqrt(H/g). A flowing run costs ~1.1 h of one core
-  # (340-420 sweeps and ~45 ms per step, measured), a pile that does not flow ~1.5 min. The grid
-  # is chosen by the issue's budget (2 h on 2 cores): Bo_g = 0 at 18, 20, 22 (mu(I), Figs. 9-10),
-  # one cohesive flow, (26, 30), and the point of Fig. 3b, (20, 20), which does not flow from
-  # rest here. What it leaves out is in deep_full (README, "deep").
-  deep: &deep
-    description: "the paper's depth: 1320 grains (L = 20 d, H ~ 64 d), 5 runs from rest"
+  # r up to 10 d), from rest as the paper does (issue 10), over 90000 steps of 2e-4 s =
+  # 100 sqrt(H/g) (one sqrt(H/g) is 900 steps at this depth), a frame every 450 steps
+  # (0.5 sqrt(H/g), as the paper's 500). The grid is chosen by the issue's budget (2 h on 2 cores):
+  # Bo_g = 0 at 18, 20, 22 (mu(I), Figs. 9-10), the point of Fig. 3b (20, 20), and one cohesive
+  # flow, (26, 30). What it measures (docs/results.md, "The paper's depth"): which points flow
+  # from rest -- (20, 20) does not -- and how the flows develop. They are not steady within
+  # 100 sqrt(H/g): V approaches its plateau with a time constant of ~45 sqrt(H/g) (measured on
+  # (26, 30)), so (18, 0) is stopped as accelerating at 68 sqrt(H/g) and (26, 30) ends at 0.9 of
+  # its plateau. A flowing run costs 0.5-1 h of one core (150-420 sweeps per step), a pile that
+  # does not flow ~1.5 min. Steady values at this depth need deep_steady.
+  deep:
+    description: "the paper's depth from rest: 1320 grains (L = 20 d, H ~ 64 d), 5 runs of 100 sqrt(H/g)"
     geometries:
       main: {n_free: 1320, length_d: 20.0, seed: 1}
     run:
@@ -200,24 +203,45 @@ presets:
     fits: {gdot_max: 1.6, I_targets: [0.05, 0.1, 0.15], phi: null, mu_s: null}
     resources: {runtime: 240, mem_mb: 4000}
 
-  # deep_full: the deep preset's runs and everything a figure needs at that depth: Bo_g = 0 at
-  # 16-22; Bo_g = 10, 20, 30 at three or four angles each (tau_c routes, local Coulomb fits of
-  # Figs. 17-18, sigma and l_x); the appendix on H ~ 54 d (1114 grains, Bo_g = 30, theta = 24.5,
-  # e in {0, 0.2, 0.5, 0.8}). 18 runs, ~17 core-hours by the runtime model (less for the piles
-  # that do not flow): a cluster's job, or several sessions (every run resumes).
-  deep_full:
-    <<: *deep
-    description: "the deep preset and the rest of the grid: 14 + 4 runs from rest at H ~ 64 d"
+  # ------------------------------------------------------------------------------------------
+  # deep_steady: the paper's protocol (5e5 steps, ~555 sqrt(H/g); the regime rule and the steady
+  # window of `paper`) on the deep preset's box, for steady values at the paper's depth. The
+  # grid keeps the points that flow from rest at this depth (benchmarks/onset_probe.py,
+  # docs/results.md): Bo_g = 0 at 16-22; Bo_g = 10 at 20-24; Bo_g = 20 at 24-28; Bo_g = 30 at
+  # 26-28 (at 24 it does not flow); (20, 20) for Fig. 3b; the appendix on H ~ 54 d (1114 grains).
+  # ~5.5 h of one core per flowing run (40 ms per step): ~80 core-hours, a cluster's job (every
+  # run resumes from its checkpoints, so it can also be run over several sessions).
+  deep_steady:
+    description: "the paper's protocol at the paper's depth on L = 20 d: 13 + 4 runs of 5e5 steps"
     geometries:
       main: {n_free: 1320, length_d: 20.0, seed: 1}
       restitution: {n_free: 1114, length_d: 20.0, seed: 2}
+    run:
+      dt: 2.0e-4
+      n_steps: 500000
+      record_every: 450
+      checkpoint_every: 45000
+      contact: {mu: 0.2, k_r: 5.0e-4}
+      solver: {threads: 1}
+      regime: {window_star: 20.0, min_time_star: 200.0}
     campaign:
       - {geometry: main, theta_deg: [16.0, 18.0, 20.0, 22.0], bog: [0], e: [0.0]}
-      - {geometry: main, theta_deg: [20.0, 22.0, 24.0, 26.0], bog: [20], e: [0.0]}
-      - {geometry: main, theta_deg: [22.0, 24.0, 26.0], bog: [10], e: [0.0]}
-      - {geometry: main, theta_deg: [24.0, 26.0, 28.0], bog: [30], e: [0.0]}
+      - {geometry: main, theta_deg: [20.0, 22.0, 24.0], bog: [10], e: [0.0]}
+      - {geometry: main, theta_deg: [20.0, 24.0, 26.0, 28.0], bog: [20], e: [0.0]}
+      - {geometry: main, theta_deg: [26.0, 28.0], bog: [30], e: [0.0]}
       - {geometry: restitution, study: restitution, theta_deg: [24.5], bog: [30],
-         e: [0.0, 0.2, 0.5, 0.8], window_star: [60.0, 80.0]}
+         e: [0.0, 0.2, 0.5, 0.8], window_star: [100.0, 120.0]}
+    steady_window_start_star: 255.0
+    analysis:
+      regimes: [steady]
+      cutoffs: [0.01, 0.007, 0.005]
+      min_frames: 20
+      min_blocks: 3
+      n_boot: 400
+      seed: 12345
+      block_factor: 5.0
+    fits: {gdot_max: 1.6, I_targets: [0.05, 0.1, 0.15], phi: null, mu_s: null}
+    resources: {runtime: 2880, mem_mb: 8000}
 
   # ------------------------------------------------------------------------------------------
   # paper: Ma et al. (2026), Sec. II. 5280 grains, L ~ 80 d, H ~ 64 d; 5e5 steps of 2e-4 s

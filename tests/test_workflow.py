@@ -244,21 +244,23 @@ def test_paper_preset_lists_75_simulations(tmp_path):
     assert len(set(restitution)) == 6
 
 
-def test_deep_full_holds_the_deep_presets_runs_unchanged(tmp_path):
-    """deep (the budget's grid) is a part of deep_full: the same run ids on the same geometry
-    with the same run settings, so results/deep/runs can be copied into results/deep_full/runs
-    and only the rest of the grid runs."""
+def test_deep_steady_runs_the_deep_points_with_the_papers_protocol(tmp_path):
+    """deep (the budget's grid, 100 sqrt(H/g) from rest) and deep_steady (the paper's protocol)
+    share the geometry, and every point of deep is in deep_steady, which runs the paper
+    preset's steps, regime rule and steady window."""
     wd = _copy_workflow(tmp_path / "wf")
     ids = {}
-    for preset in ("deep", "deep_full"):
+    for preset in ("deep", "deep_steady"):
         p = _smk(wd, "-n", "--config", f"preset={preset}", env=_env(tmp_path))
         ids[preset] = set(re.findall(r"runs/([^/\s]+)/run\.h5", p.stdout))
-    assert len(ids["deep"]) == 5 and len(ids["deep_full"]) == 18
-    assert ids["deep"] <= ids["deep_full"]
+    assert len(ids["deep"]) == 5 and len(ids["deep_steady"]) == 17
+    assert ids["deep"] <= ids["deep_steady"]
     presets = yaml.safe_load((wd / "config.yaml").read_text())["presets"]
-    for key in ("run", "steady_window_start_star", "analysis", "fits"):
-        assert presets["deep"][key] == presets["deep_full"][key], key
-    assert presets["deep"]["geometries"]["main"] == presets["deep_full"]["geometries"]["main"]
+    deep, steady, paper = presets["deep"], presets["deep_steady"], presets["paper"]
+    assert deep["geometries"]["main"] == steady["geometries"]["main"]
+    assert steady["run"]["n_steps"] == paper["run"]["n_steps"]
+    assert steady["run"]["regime"] == paper["run"]["regime"]
+    assert steady["steady_window_start_star"] == paper["steady_window_start_star"]
 
 
 def _set_n_steps(smoke):
