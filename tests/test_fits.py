@@ -250,10 +250,14 @@ def test_comparison_table_uses_the_callers_paper_values():
     measured = {"k_umax": fits.Estimate(0.083, 0.002, 12, "x"), "mu0": (0.30, 0.01), "other": (1.0, 0.1)}
     t = fits.comparison_table(measured, {"k_umax": 0.08, "mu0": 0.253})
     assert list(t.columns) == ["quantity", "paper", "measured", "uncertainty", "n", "agree"]
-    assert t.agree.tolist() == [True, False, False]
+    assert t.agree.tolist() == [True, False, None]  # "other": no paper value, nothing to compare
     assert t.paper.iloc[0] == 0.08 and np.isnan(t.paper.iloc[2]) and t.n.iloc[0] == 12
     t2 = fits.comparison_table(measured, {"k_umax": 0.09, "mu0": 0.29})
-    assert t2.agree.tolist() == [False, True, False]
+    assert t2.agree.tolist() == [False, True, None]
+    # a quantity that could not be fitted neither agrees nor disagrees
+    t3 = fits.comparison_table({"mu0": fits.Estimate(float("nan"), float("nan"), 0, "x")},
+                               {"mu0": 0.253})
+    assert t3.agree.tolist() == [None]
 
 
 def test_every_fitted_quantity_has_a_paper_reference_and_a_description():

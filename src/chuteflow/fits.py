@@ -486,13 +486,14 @@ def comparison_table(measured: Mapping, paper: Mapping[str, float]) -> pd.DataFr
     """Rows (quantity, paper, measured, uncertainty, n, agree) for every key of ``measured``.
 
     measured: {quantity: Estimate or (value, err)}; paper: {quantity: paper's value}, passed
-    by the caller (e.g. PAPER_REFERENCE_VALUES). agree = |measured − paper| ≤ 2 uncertainty
-    (False when the paper value is missing, NaN).
+    by the caller (e.g. PAPER_REFERENCE_VALUES). agree = |measured − paper| ≤ 2 uncertainty,
+    None where there is nothing to compare (the quantity not measured, or no paper value).
     """
     rows = []
     for q, m in measured.items():
         v, e, n = (m.value, m.err, m.n) if isinstance(m, Estimate) else (m[0], m[1], np.nan)
         p = float(paper.get(q, np.nan))
+        comparable = bool(np.isfinite(v) and np.isfinite(e) and np.isfinite(p))
         rows.append(dict(quantity=q, paper=p, measured=float(v), uncertainty=float(e), n=n,
-                         agree=bool(abs(v - p) <= 2 * e)))
+                         agree=bool(abs(v - p) <= 2 * e) if comparable else None))
     return pd.DataFrame(rows, columns=["quantity", "paper", "measured", "uncertainty", "n", "agree"])

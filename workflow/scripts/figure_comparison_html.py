@@ -30,6 +30,8 @@ def table(df, column, colour):
 
 
 def agree_colour(v):
+    if v is None or (isinstance(v, float) and v != v) or str(v) in ("", "nan", "None"):
+        return MEH  # nothing to compare: not measured, or no paper value
     return GOOD if v is True or str(v) == "True" else BAD
 
 

@@ -10,6 +10,7 @@ from pathlib import Path
 
 sys.stdout = sys.stderr = open(snakemake.log[0], "w", buffering=1)  # noqa: F821
 
+import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from chuteflow import fits  # noqa: E402
@@ -37,8 +38,9 @@ points.to_csv(sm.output.local_points, index=False)
 def write_markdown(path, title, intro, df):
     """df as a Markdown table under a title and an introductory paragraph; also printed."""
     shown = df.copy()
-    for col in shown.columns:  # booleans as yes/no
-        if shown[col].dtype == bool:
+    for col in shown.columns:  # booleans as yes/no (a missing one, nothing to compare: a dash)
+        values = shown[col].dropna()
+        if len(values) and all(isinstance(v, (bool, np.bool_)) for v in values):
             shown[col] = shown[col].map({True: "yes", False: "no"})
     shown = shown.astype(object).where(shown.notna(), None)  # missing values as a dash
     text = (f"# {title} (preset `{sm.params.preset}`)\n\n{intro}\n\n"
