@@ -171,10 +171,11 @@ presets:
   # Bo_g = 0 at 18, 20, 22 (mu(I), Figs. 9-10), the point of Fig. 3b (20, 20), and one cohesive
   # flow, (26, 30). What it measures (docs/results.md, "The paper's depth"): which points flow
   # from rest -- (20, 20) does not -- and how the flows develop. They are not steady within
-  # 100 sqrt(H/g): V approaches its plateau with a time constant of ~45 sqrt(H/g) (measured on
-  # (26, 30)), so (18, 0) is stopped as accelerating at 68 sqrt(H/g) and (26, 30) ends at 0.9 of
-  # its plateau. A flowing run costs 0.5-1 h of one core (150-420 sweeps per step), a pile that
-  # does not flow ~1.5 min. Steady values at this depth need deep_steady.
+  # 100 sqrt(H/g): V approaches its plateau with a time constant of 24-44 sqrt(H/g) (measured),
+  # so (18, 0) and (20, 0) are stopped as accelerating at 68-71 sqrt(H/g) and (22, 0), (26, 30)
+  # end at 0.90-0.95 of their plateau. 1.7 core-hours in all (measured cpu time): a flowing run
+  # costs 21-27 min of one core (120-210 sweeps per step), a pile that does not flow ~1.2 min.
+  # Steady values at this depth need deep_steady.
   deep:
     description: "the paper's depth from rest: 1320 grains (L = 20 d, H ~ 64 d), 5 runs of 100 sqrt(H/g)"
     geometries:
