@@ -210,8 +210,9 @@ presets:
   # grid keeps the points that flow from rest at this depth (benchmarks/onset_probe.py,
   # docs/results.md): Bo_g = 0 at 16-22; Bo_g = 10 at 20-24; Bo_g = 20 at 24-28; Bo_g = 30 at
   # 26-28 (at 24 it does not flow); (20, 20) for Fig. 3b; the appendix on H ~ 54 d (1114 grains).
-  # ~5.5 h of one core per flowing run (40 ms per step): ~80 core-hours, a cluster's job (every
-  # run resumes from its checkpoints, so it can also be run over several sessions).
+  # ~2.5-3.5 h of one core per flowing run (18-25 ms per step over a deep run, measured; the
+  # runtime model says 88 core-hours): a cluster's job (every run resumes from its checkpoints,
+  # so it can also be run over several sessions).
   deep_steady:
     description: "the paper's protocol at the paper's depth on L = 20 d: 13 + 4 runs of 5e5 steps"
     geometries:
