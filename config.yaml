@@ -222,7 +222,7 @@ presets:
       dt: 2.0e-4
       n_steps: 500000
       record_every: 450
-      checkpoint_every: 45000
+      checkpoint_every: 18000
       contact: {mu: 0.2, k_r: 5.0e-4}
       solver: {threads: 1}
       regime: {window_star: 20.0, min_time_star: 200.0}
