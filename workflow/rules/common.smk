@@ -231,7 +231,8 @@ def _capped(estimate, cap, attempt):
 def sim_runtime(wildcards, attempt):
     """Minutes for one simulation."""
     run = RUNS[wildcards.rid]
-    est = SIM_TIME_SAFETY * run["run"]["n_steps"] * _step_ms(GEOMETRIES[run["geometry"]]) / 60e3 + SIM_STARTUP_MIN
+    steps = run["run"]["n_steps"]
+    est = SIM_TIME_SAFETY * steps * _step_ms(GEOMETRIES[run["geometry"]]) / 60e3 + SIM_STARTUP_MIN
     return _capped(est, P["resources"]["runtime"], attempt)
 
 
@@ -267,8 +268,7 @@ if _dry_run():
     _h, _d = campaign_projection()
     print(f"preset {PRESET}: {len(RUNS)} simulations, projected {_h:.3g} core-hours by the "
           f"runtime model of workflow/rules/common.smk: {24 * _d:.3g} h ({_d:.3g} days) on 2 cores "
-          f"(every run to "
-          f"n_steps; early and precision stops end runs sooner)", file=sys.stderr)
+          f"(every run to n_steps; early and precision stops end runs sooner)", file=sys.stderr)
 
 
 def sim_priority(wildcards):
@@ -296,8 +296,6 @@ def src_file(rel):
     working directory: a checkout or result tree moved or copied elsewhere names the same
     inputs, so nothing reruns for the move."""
     return os.path.relpath(Path(workflow.basedir) / rel)
-
-
 
 
 # Code inputs of the measurement stages: editing the analysis package reruns the per-run tables

@@ -77,8 +77,8 @@ DEFAULTS = dict(style=None, rc={}, single_column_in=SINGLE, double_column_in=DOU
                 formats=list(FORMATS), dpi=DPI)
 
 
-def configure(style=None, rc=None, single_column_in=3.4, double_column_in=7.0,
-              formats=("pdf", "png"), dpi=200):
+def configure(style=None, rc=None, single_column_in=SINGLE, double_column_in=DOUBLE,
+              formats=FORMATS, dpi=DPI):
     """Apply the ``figures`` section of the config (a journal's style without touching the
     package): chuteflow's look (RC) first, then a Matplotlib ``style`` (a .mplstyle file or a
     built-in style name), then the ``rc`` overrides; the single and double column widths
