@@ -225,7 +225,9 @@ presets:
       checkpoint_every: 18000
       contact: {mu: 0.2, k_r: 5.0e-4}
       solver: {threads: 1}
-      regime: {window_star: 20.0, min_time_star: 200.0}
+      # precision stop (issue 9, sec. 4): a steady run ends once V and the contact count over
+      # the steady window (from 255 sqrt(H/g)) are known to 2 %, without drift, so >= 295
+      regime: {window_star: 20.0, min_time_star: 200.0, target_rel_error: 0.02}
     campaign:
       - {geometry: main, theta_deg: [16.0, 18.0, 20.0, 22.0], bog: [0], e: [0.0]}
       - {geometry: main, theta_deg: [20.0, 22.0, 24.0], bog: [10], e: [0.0]}
@@ -271,7 +273,9 @@ presets:
       contact: {mu: 0.2, k_r: 5.0e-4}
       # two strips swept by two threads: 1.5x faster per run at 5280 grains (README, "Two cores")
       solver: {threads: 2, strips: 2}
-      regime: {window_star: 20.0, min_time_star: 200.0}
+      # the precision stop as in deep_steady: a steady run ends once V and the contact count over
+      # the steady window are known to 2 % (no drift), from ~295 sqrt(H/g) on
+      regime: {window_star: 20.0, min_time_star: 200.0, target_rel_error: 0.02}
     campaign:
       - {geometry: main, bog: [0], e: [0.0],
          theta_deg: [12.0, 14.0, 16.0, 18.0, 20.0, 22.0, 24.0, 26.0, 28.0]}

@@ -247,7 +247,7 @@ def test_paper_preset_lists_75_simulations(tmp_path):
 def test_deep_steady_runs_the_deep_points_with_the_papers_protocol(tmp_path):
     """deep (the budget's grid, 100 sqrt(H/g) from rest) and deep_steady (the paper's protocol)
     share the geometry, and every point of deep is in deep_steady, which runs the paper
-    preset's steps, regime rule and steady window."""
+    preset's steps, regime rule (with its precision stop) and steady window."""
     wd = _copy_workflow(tmp_path / "wf")
     ids = {}
     for preset in ("deep", "deep_steady"):
@@ -260,6 +260,8 @@ def test_deep_steady_runs_the_deep_points_with_the_papers_protocol(tmp_path):
     assert deep["geometries"]["main"] == steady["geometries"]["main"]
     assert steady["run"]["n_steps"] == paper["run"]["n_steps"]
     assert steady["run"]["regime"] == paper["run"]["regime"]
+    # both stop a steady run by its precision (issue 9, sec. 4) rather than at n_steps
+    assert 0.0 < steady["run"]["regime"]["target_rel_error"] <= 0.05
     assert steady["steady_window_start_star"] == paper["steady_window_start_star"]
 
 
