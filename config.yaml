@@ -3,6 +3,8 @@
 #   snakemake --cores 2                          # the default preset (quick)
 #   snakemake --cores 2 --config preset=paper    # the paper's campaign (75 simulations)
 #   snakemake --cores 2 --config preset=smoke results_dir=/tmp/cf   # seconds; the test's DAG
+#   snakemake --cores 2 --config preset=deep_steady 'runs=[theta20.0_bog0_e0.00,theta22.0_bog0_e0.00]'
+#                          # some runs of a preset only: its tables, fits and figures from them
 #
 # Outputs: <results_dir>/<preset>/{packings,runs,fits,tables,figures}.
 #

@@ -244,6 +244,25 @@ def test_paper_preset_lists_75_simulations(tmp_path):
     assert len(set(restitution)) == 6
 
 
+def test_the_runs_key_makes_only_the_selected_runs(tmp_path):
+    """--config runs=[...] restricts the campaign: the DAG holds those simulations only; an id
+    that is not a run of the preset, or a run selected without the run it starts from, is
+    refused by name before anything is written."""
+    wd = _copy_workflow(tmp_path / "wf")
+    env = _env(tmp_path)
+    p = _smk(wd, "-n", "--config", "preset=paper",
+             "runs=[theta20.0_bog0_e0.00,theta20.0_bog20_e0.00]", env=env)
+    assert _job_counts(p.stdout)["simulate"] == 2
+    assert set(re.findall(r"runs/([^/\s]+)/run\.h5", p.stdout)) == {
+        "theta20.0_bog0_e0.00", "theta20.0_bog20_e0.00"}
+    for runs, expect in (("[theta20.0_bog0_e0.00,theta99.0_bog0_e0.00]", "'theta99.0_bog0_e0.00'"),
+                         ("[theta26.0_bog10_e0.00_fromflow]", "which is not selected")):
+        p = _smk(wd, "-n", "--config", "preset=smoke", f"runs={runs}", env=env, check=False)
+        out = p.stdout + p.stderr
+        assert p.returncode != 0 and "'runs'" in out and expect in out, out[-3000:]
+    assert not (wd / "results").exists()
+
+
 def test_deep_steady_runs_the_deep_points_with_the_papers_protocol(tmp_path):
     """deep (the budget's grid, 100 sqrt(H/g) from rest) and deep_steady (the paper's protocol)
     share the geometry, and every point of deep is in deep_steady, which runs the paper

@@ -154,7 +154,28 @@ def _expand_campaign():
     return runs
 
 
-RUNS = _expand_campaign()
+def _select_runs(runs, selected):
+    """The runs named by the config key ``runs`` (all when it is absent), checked: every id must
+    be a run of the preset, and a run that starts from another run needs its source selected."""
+    if selected is None:
+        return runs, ""
+    unknown = [r for r in selected if r not in runs]
+    if unknown:
+        raise WorkflowError(
+            f"invalid config value at 'runs': {', '.join(map(repr, unknown))} "
+            f"{'is not a run' if len(unknown) == 1 else 'are not runs'} of preset {PRESET!r} "
+            f"(known: {', '.join(sorted(runs))})")
+    for rid in selected:
+        src = runs[rid]["start_from"]
+        if src is not None and src not in selected:
+            raise WorkflowError(f"invalid config value at 'runs': {rid!r} starts from {src!r}, "
+                                f"which is not selected")
+    note = (f"Made from {len(selected)} of the preset's {len(runs)} runs (config `runs`: "
+            f"{', '.join(sorted(selected))}).")
+    return {rid: runs[rid] for rid in selected}, note
+
+
+RUNS, SELECTION_NOTE = _select_runs(_expand_campaign(), config.get("runs"))
 RUN_IDS = sorted(RUNS)
 CAMPAIGN_IDS = [r for r in RUN_IDS if RUNS[r]["study"] == "campaign"]
 RESTITUTION_IDS = [r for r in RUN_IDS if RUNS[r]["study"] == "restitution"]

@@ -20,6 +20,7 @@ rule fits:
         cutoffs=CUTOFFS,
         campaign_ids=CAMPAIGN_IDS,
         preset=PRESET,
+        selection=SELECTION_NOTE,
     log:
         f"{RESULTS}/logs/fits.log",
     benchmark:

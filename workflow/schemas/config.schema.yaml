@@ -15,6 +15,14 @@ properties:
     minLength: 1
     default: results
     description: root of every output; results go to <results_dir>/<preset>/
+  runs:
+    type: array
+    minItems: 1
+    uniqueItems: true
+    items: {type: string, minLength: 1}
+    description: >
+      run ids of the preset to make (default: all); the tables, fits and figures then use these
+      runs only, and the tables say so (e.g. --config 'runs=[theta20.0_bog0_e0.00]')
   presets:
     type: object
     minProperties: 1

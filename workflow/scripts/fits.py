@@ -43,7 +43,8 @@ def write_markdown(path, title, intro, df):
         if len(values) and all(isinstance(v, (bool, np.bool_)) for v in values):
             shown[col] = shown[col].map({True: "yes", False: "no"})
     shown = shown.astype(object).where(shown.notna(), None)  # missing values as a dash
-    text = (f"# {title} (preset `{sm.params.preset}`)\n\n{intro}\n\n"
+    selection = f" {sm.params.selection}" if sm.params.selection else ""
+    text = (f"# {title} (preset `{sm.params.preset}`)\n\n{intro}{selection}\n\n"
             + shown.to_markdown(index=False, floatfmt=".4g", missingval="–") + "\n")
     Path(path).write_text(text)
     print(text)
