@@ -17,19 +17,27 @@ TIGHT = SolverConfig(tol=1e-13, max_iterations=20000, overlap_tol_d=1e-12)
 _METHOD = {"name": "nlgs"}
 
 
-@pytest.fixture(autouse=True, params=SOLVER_METHODS)
+SLABS = "nncg_slabs"  # NNCG with the slab correction at every iteration, slabs of 1 d
+
+
+@pytest.fixture(autouse=True, params=[*SOLVER_METHODS, SLABS])
 def solver_method(request):
     """Every analytic scene is solved by each contact solver (issue 9: the new solver passes
-    every analytic test as the reference NLGS does)."""
+    every analytic test as the reference NLGS does), and by NNCG with the slab correction."""
     _METHOD["name"] = request.param
     yield request.param
     _METHOD["name"] = "nlgs"
 
 
 def engine(scene, gravity=(0.0, -G), contact=None, solver=TIGHT, dt=DT):
-    solver = dataclasses.replace(solver, method=_METHOD["name"])
-    return ContactDynamics(scene, gravity, dt, contact or ContactLawConfig(), solver,
-                           d_ref=2 * R, g_abs=G)
+    contact = contact or ContactLawConfig()
+    if _METHOD["name"] == SLABS:
+        # (the correction needs the shifted friction threshold; other scenes run without it)
+        slab = 1.0 if contact.friction_threshold == "shifted" else 0.0
+        solver = dataclasses.replace(solver, method="nncg", coarse_slab_d=slab, coarse_every=1)
+    else:
+        solver = dataclasses.replace(solver, method=_METHOD["name"])
+    return ContactDynamics(scene, gravity, dt, contact, solver, d_ref=2 * R, g_abs=G)
 
 
 def free_fall_y(y0, v0, n, theta):

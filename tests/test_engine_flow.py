@@ -299,3 +299,76 @@ def test_a_monodisperse_bottom_is_grains_of_diameter_d_touching_on_one_line():
     poly = bottom_grains(GeometryConfig(n_free=10, length_d=20.3, d_mean=4e-3),
                          np.random.default_rng(0))[2]
     assert np.ptp(poly) > 0  # the default draws the free grains' distribution
+
+
+def _grain_impulse_balance(sc, eng, v_before, gravity, dt):
+    """Per free grain: m Δv − m g Δt − Σ its contact impulses (N·s/m), and I Δω − Σ torques."""
+    ct = eng.contact_table(active_only=False)
+    pn, pt = ct["fn"] * dt, ct["ft"] * dt
+    px = pn * ct["nx"] - pt * ct["ny"]
+    py = pn * ct["ny"] + pt * ct["nx"]
+    n = sc.n
+    fx = np.bincount(ct["i"], px, n) - np.bincount(ct["j"], px, n)
+    fy = np.bincount(ct["i"], py, n) - np.bincount(ct["j"], py, n)
+    tq = -(np.bincount(ct["i"], sc.radius[ct["i"]] * pt, n)
+           + np.bincount(ct["j"], sc.radius[ct["j"]] * pt, n))
+    nf = sc.n_free
+    m = sc.mass[:nf]
+    inertia = 0.5 * m * sc.radius[:nf] ** 2
+    rx = m * (sc.vx[:nf] - v_before[0][:nf] - gravity[0] * dt) - fx[:nf]
+    ry = m * (sc.vy[:nf] - v_before[1][:nf] - gravity[1] * dt) - fy[:nf]
+    rw = inertia * (sc.omega[:nf] - v_before[2][:nf]) - tq[:nf]
+    return rx, ry, rw, ct
+
+
+@pytest.mark.parametrize("bog", [0.0, 3.0])
+def test_slab_correction_keeps_every_grain_in_balance_and_every_impulse_admissible(
+        tiny_packing, bog):
+    """The slab correction (solver.coarse_slab_d) rescales impulses and moves velocities by
+    M⁻¹ Hᵀ ΔP: stopped after a few sweeps (mid-iteration, corrected at every iteration), each
+    grain still satisfies m Δv = m g Δt + Σ H P (to rounding) and every impulse lies in the
+    shifted Coulomb cone with P_n ≥ −A."""
+    state, _, gravity, d = _flowing(tiny_packing, bog)
+    sc = tiny_packing.scene()
+    eng = ContactDynamics(sc, gravity, 2e-4, ContactLawConfig(bog=bog),
+                          SolverConfig(coarse_slab_d=1.0, coarse_every=1, max_iterations=6,
+                                       min_iterations=6, tol=1e-30), d_ref=d, g_abs=9.8)
+    eng.set_state(state)
+    for _ in range(5):
+        v_before = (sc.vx.copy(), sc.vy.copy(), sc.omega.copy())
+        eng.step(1)
+        rx, ry, rw, ct = _grain_impulse_balance(sc, eng, v_before, gravity, 2e-4)
+        scale = sc.mass.max() * 9.8 * 2e-4
+        assert np.abs(rx).max() < 1e-9 * scale and np.abs(ry).max() < 1e-9 * scale
+        assert np.abs(rw).max() < 1e-9 * scale * d
+        fc = bog * 2 / (1 / sc.mass[ct["i"]] + 1 / sc.mass[ct["j"]]) * 9.8 * ct["bonded"]
+        assert np.all(ct["fn"] >= -fc * (1 + 1e-9) - 1e-15)
+        assert np.all(np.abs(ct["ft"]) <= 0.2 * (ct["fn"] + fc) * (1 + 1e-9) + 1e-15)
+
+
+@pytest.mark.parametrize("method", SOLVER_METHODS)
+@pytest.mark.parametrize("bog", [0.0, 3.0])
+def test_slab_correction_changes_the_path_not_the_solution(tiny_packing, method, bog):
+    """One step from a flowing state solved to Quad < 1e-12 with and without the slab
+    correction gives the same velocities (to 1e-8 √(gd)), by a different path."""
+    state, _, gravity, d = _flowing(tiny_packing, bog)
+    out = []
+    for slab in (0.0, 2.0):
+        sc = tiny_packing.scene()
+        eng = ContactDynamics(sc, gravity, 2e-4, ContactLawConfig(bog=bog),
+                              SolverConfig(method=method, tol=1e-12, max_iterations=100000,
+                                           overlap_tol_d=1e-12, coarse_slab_d=slab,
+                                           coarse_every=3), d_ref=d, g_abs=9.8)
+        eng.set_state(state)
+        diag = eng.step(1)[0]
+        assert diag[0] < 100000 and diag[2] < 1e-12
+        out.append((np.c_[sc.vx, sc.vy, sc.omega * sc.radius], diag[0]))
+    np.testing.assert_allclose(out[1][0], out[0][0], rtol=0, atol=1e-8 * math.sqrt(9.8 * d))
+    assert out[1][1] != out[0][1]
+
+
+def test_slab_correction_needs_the_shifted_friction_threshold(tiny_packing):
+    with pytest.raises(ValueError, match="coarse_slab_d.*shifted"):
+        ContactDynamics(tiny_packing.scene(), (0.0, -9.8), 2e-4,
+                        ContactLawConfig(friction_threshold="normal"),
+                        SolverConfig(coarse_slab_d=4.0), d_ref=tiny_packing.geometry.d_mean)

@@ -250,6 +250,12 @@ class SolverConfig:
                     at the end of the step is ≥ 0; "next_prediction", u_n⁺ ≥ −g_m/Δt, LMGC90's
                     (docs/contact-law.md, D3), so that the next step's predicted gap is ≥ 0. The
                     two coincide at θ = 1
+    coarse_slab_d   the slab correction (engine.solver, "Slab correction"): every coarse_every
+                    iterations the impulses of each horizontal slab of this thickness (in d_mean)
+                    are rescaled at once by a small Galerkin solve; 0 (default): off. Needs the
+                    shifted friction threshold (contact.friction_threshold, the default). It
+                    changes the path of the iteration, not the problem or its stopping test
+    coarse_every    iterations between two slab corrections (an nncg iteration is two sweeps)
     method          the contact solver: "nncg" (default; the nonsmooth nonlinear conjugate
                     gradient of Silcowitz, Niebe & Erleben 2010 over symmetric Gauss–Seidel
                     sweeps) or "nlgs" (nonlinear Gauss–Seidel, LMGC90's, the reference); both
@@ -271,6 +277,8 @@ class SolverConfig:
     method: str = "nncg"
     open_contact_bound: str = "end_of_step"
     strips: int = 1
+    coarse_slab_d: float = 0.0
+    coarse_every: int = 20
 
     def validate(self) -> None:
         _check(0.5 <= self.theta_mj <= 1.0, "theta_mj",
@@ -286,6 +294,10 @@ class SolverConfig:
         _check(self.threads >= 1, "threads", "must be ≥ 1")
         _check(isinstance(self.strips, int) and 1 <= self.strips <= 64, "strips",
                f"must be an integer in [1, 64], got {self.strips!r}")
+        _check(self.coarse_slab_d == 0 or self.coarse_slab_d >= 1.0, "coarse_slab_d",
+               f"must be 0 (off) or a slab thickness >= 1 d, got {self.coarse_slab_d}")
+        _check(isinstance(self.coarse_every, int) and self.coarse_every >= 1, "coarse_every",
+               f"must be an integer >= 1, got {self.coarse_every!r}")
         _check(self.open_contact_bound in OPEN_CONTACT_BOUNDS, "open_contact_bound",
                f"must be one of {', '.join(OPEN_CONTACT_BOUNDS)}, got "
                f"{self.open_contact_bound!r}")

@@ -111,6 +111,11 @@ class ContactDynamics:
         self.dt = float(dt)
         self.contact = contact
         self.solver = solver
+        if solver.coarse_slab_d > 0 and contact.friction_threshold != "shifted":
+            raise ValueError(
+                "solver.coarse_slab_d > 0 needs contact.friction_threshold = 'shifted' (its "
+                "rescaling keeps an impulse admissible only in the shifted Coulomb cone), got "
+                f"{contact.friction_threshold!r}")
         self.g_abs = float(g_abs) if g_abs is not None else math.hypot(self.gx, self.gy)
         self.d_ref = float(d_ref) if d_ref is not None else 2.0 * float(np.mean(scene.radius))
         self.contacts = ContactState()
@@ -147,6 +152,7 @@ class ContactDynamics:
             SWEEP_ORDERS.index(v.sweep_order), SOLVER_METHODS.index(v.method),
             c.adhesion_onset == "wet_thickness", v.open_contact_bound == "next_prediction",
             v.strips, self.parallel_min_contacts * v.strips if v.threads > 1 else 2 ** 62,
+            v.coarse_slab_d * self.d_ref, v.coarse_every,
             self.contacts.key, self.contacts.pn, self.contacts.pt, self.contacts.bonded,
             self._nb_i, self._nb_j, self._ref_x, self._ref_y, self._nb_extra,
             diag, 0,

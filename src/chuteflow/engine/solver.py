@@ -77,6 +77,25 @@ and the result is bit for bit that of one thread (tested). Only the order of the
 with k, so k = 2 converges to the same solution within the tolerance as k = 1, in a few per cent
 more sweeps (benchmarks/engine_benchmark.py). ``threads`` beyond ``strips`` stay idle.
 
+Slab correction (``solver.coarse_slab_d`` > 0, with ``nncg`` or ``nlgs``)
+-------------------------------------------------------------------------
+In a deep layer the slow part of the Gauss–Seidel error is vertical: after a collisional step
+the warm start carries too much (or too little) impulse through whole horizontal bands of the
+column, and sweeps remove it one contact at a time. Every ``coarse_every`` iterations (and once
+before the first), the contacts are grouped into horizontal slabs of thickness
+``coarse_slab_d`` · d (by the height of the contact point) and each slab's impulses are rescaled
+at once, (P_n + A, P_t) → (1 + c_s)(P_n + A, P_t), with c the minimiser of the quadratic
+½ ΔPᵀ W ΔP + ΔPᵀ (u − b) over that K-dimensional subspace (K slabs; G c = −g with
+G_st = D_sᵀ W D_t, a Gram matrix of the slabs' velocity fields M⁻¹ Hᵀ D_s, and g_s = D_sᵀ (u − b),
+in which a sliding contact's tangential term is left out: its friction is not a potential). The
+step is shortened so that every 1 + c_s ≥ 0, which keeps each impulse admissible (a positive
+scaling of (P_n + A, P_t) stays in the shifted Coulomb cone). Velocities move by Σ_s c_s M⁻¹ Hᵀ D_s,
+so v = v_free + M⁻¹ Hᵀ P holds throughout (tested). The correction changes the path of the
+iteration, not the problem: the step still ends on a sweep that passes the same test, and with
+``nncg`` the conjugate direction restarts after each correction. A two-level method in the
+spirit of the coarse corrections of multigrid for contact problems; benchmarks/engine_benchmark.py
+``--coarse`` measures it (README, "Speed").
+
 The overlap guard is the max-norm check that catches the known failure of mean norms (a newly
 formed contact left unresolved while the average has converged).
 """
@@ -290,8 +309,133 @@ def _momentum(vel, vel_start, s_p, dp, dir_p, dir_v, beta):
 
 
 @njit(cache=True)
+def _slab_correction(vel, s_i, s_j, s_f, s_p, mu, slab, n_slabs, lo, inv_m, inv_i, V):
+    """The slab correction of the module docstring, in place on s_p and vel.
+
+    slab: (nc,) slab of each packed contact; lo: (N,) the lowest slab among each grain's
+    contacts (-1: none); V: (N, n_slots, 3) work array, V[a, s − lo[a]] the velocity field of slab
+    s at grain a (m/s per unit c); inv_m, inv_i: (N,) 1/m (m/kg), 1/I, in the rows of vel.
+    Returns the step length τ ∈ (0, 1] the admissibility needed (1: the minimiser itself).
+    """
+    n = vel.shape[0]
+    nc = s_i.shape[0]
+    V[:, :, :] = 0.0
+    g = np.zeros(n_slabs)
+    for c in range(nc):
+        s = slab[c]
+        f = s_f[c]
+        dn = s_p[c, 0] + f[F_A]
+        dt_ = s_p[c, 1]
+        if dn == 0.0 and dt_ == 0.0:
+            continue
+        i = s_i[c]
+        j = s_j[c]
+        px = dn * f[F_NX] - dt_ * f[F_NY]
+        py = dn * f[F_NY] + dt_ * f[F_NX]
+        qi = s - lo[i]
+        qj = s - lo[j]
+        V[i, qi, 0] += f[F_MI] * px
+        V[i, qi, 1] += f[F_MI] * py
+        V[i, qi, 2] -= f[F_KI] * dt_
+        V[j, qj, 0] -= f[F_MJ] * px
+        V[j, qj, 1] -= f[F_MJ] * py
+        V[j, qj, 2] -= f[F_KJ] * dt_
+        dvx = vel[i, 0] - vel[j, 0]
+        dvy = vel[i, 1] - vel[j, 1]
+        un = dvx * f[F_NX] + dvy * f[F_NY]
+        g[s] += dn * (un - f[F_BN])
+        if abs(dt_) < (1.0 - 1e-9) * mu * dn:  # sticking: its tangential part is a potential
+            ut = -dvx * f[F_NY] + dvy * f[F_NX] - (f[F_RI] * vel[i, 2] + f[F_RJ] * vel[j, 2])
+            g[s] += dt_ * (ut - f[F_BT])
+    n_slots = V.shape[1]
+    G = np.zeros((n_slabs, n_slabs))
+    for a in range(n):
+        if lo[a] < 0 or inv_m[a] == 0.0:
+            continue
+        ma = 1.0 / inv_m[a]
+        ia = 1.0 / inv_i[a] if inv_i[a] > 0.0 else 0.0
+        for p in range(n_slots):
+            for q in range(n_slots):
+                G[lo[a] + p, lo[a] + q] += (ma * (V[a, p, 0] * V[a, q, 0] + V[a, p, 1] * V[a, q, 1])
+                                            + ia * V[a, p, 2] * V[a, q, 2])
+    # G c = −g by Gaussian elimination (G is a Gram matrix, symmetric positive semi-definite;
+    # a slab that carries no impulse has a zero row and gets c = 0)
+    rhs = -g
+    for s in range(n_slabs):
+        if G[s, s] <= 0.0:
+            G[s, :] = 0.0
+            G[:, s] = 0.0
+            G[s, s] = 1.0
+            rhs[s] = 0.0
+    for k in range(n_slabs):
+        for r in range(k + 1, n_slabs):
+            if G[r, k] != 0.0:
+                fac = G[r, k] / G[k, k]
+                for q in range(k, n_slabs):
+                    G[r, q] -= fac * G[k, q]
+                rhs[r] -= fac * rhs[k]
+    cvec = np.zeros(n_slabs)
+    for k in range(n_slabs - 1, -1, -1):
+        acc = rhs[k]
+        for q in range(k + 1, n_slabs):
+            acc -= G[k, q] * cvec[q]
+        cvec[k] = acc / G[k, k]
+    tau = 1.0
+    for s in range(n_slabs):
+        if not math.isfinite(cvec[s]):
+            return 0.0  # a degenerate system: leave the iterate as it is
+        if cvec[s] < -1.0:
+            tau = min(tau, -1.0 / cvec[s])
+    for c in range(nc):
+        cs = tau * cvec[slab[c]]
+        s_p[c, 0] += cs * (s_p[c, 0] + s_f[c, F_A])
+        s_p[c, 1] += cs * s_p[c, 1]
+    for a in range(n):
+        if lo[a] < 0:
+            continue
+        for p in range(n_slots):
+            cs = tau * cvec[lo[a] + p]
+            for k in range(3):
+                vel[a, k] += cs * V[a, p, k]
+    return tau
+
+
+@njit(cache=True)
+def _slabs(s_i, s_j, s_f, order, height, n_grains, slab_thickness):
+    """Slab of each packed contact (by the height of its contact point, slabs of
+    ``slab_thickness`` (m) from the lowest contact up), the lowest slab among each grain's
+    contacts (−1: none) and the number of slots a grain needs. Returns (slab, n_slabs, lo,
+    n_slots)."""
+    nc = s_i.shape[0]
+    slab = np.zeros(nc, dtype=np.int64)
+    lo = -np.ones(n_grains, dtype=np.int64)
+    hi = -np.ones(n_grains, dtype=np.int64)
+    if nc == 0:
+        return slab, 1, lo, 1
+    hmin = np.inf
+    hmax = -np.inf
+    for kk in range(nc):
+        hmin = min(hmin, height[order[kk]])
+        hmax = max(hmax, height[order[kk]])
+    n_slabs = max(1, int((hmax - hmin) / slab_thickness) + 1)
+    for kk in range(nc):
+        s = min(int((height[order[kk]] - hmin) / slab_thickness), n_slabs - 1)
+        slab[kk] = s
+        for a in (s_i[kk], s_j[kk]):
+            if lo[a] < 0 or s < lo[a]:
+                lo[a] = s
+            hi[a] = max(hi[a], s)
+    n_slots = 1
+    for a in range(n_grains):
+        if lo[a] >= 0:
+            n_slots = max(n_slots, hi[a] - lo[a] + 1)
+    return slab, n_slabs, lo, n_slots
+
+
+@njit(cache=True)
 def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_iterations,
-           min_iterations, viol_tol, method, bounds, parallel):
+           min_iterations, viol_tol, method, bounds, parallel, coarse_every, slab, n_slabs, lo,
+           n_slots, inv_m, inv_i):
     """Solve one step's contact problem by Gauss–Seidel sweeps (see the module docstring).
 
     method 0 (``nlgs``): one sweep per iteration, the direction alternating (symmetric GS).
@@ -304,6 +448,9 @@ def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_i
     is NLGS's, on the last sweep's own change, checked before the momentum step: a converged
     step is a fixed point of the same sweep, and its impulses are the sweep's (admissible) ones.
 
+    coarse_every > 0: the slab correction (module docstring) before the first iteration and
+    after every ``coarse_every`` iterations (slab, n_slabs, lo, n_slots from :func:`_slabs`;
+    inv_m, inv_i per row of vel); 0: none.
     viol_tol: the overlap guard as a velocity (m/s). Returns (sweeps, quad, residual,
     max violation (m/s)); an nncg iteration counts as two sweeps.
     """
@@ -319,7 +466,17 @@ def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_i
     dir_v = np.zeros(vel.shape) if nncg else np.zeros((0, 3))
     vel_start = vel.copy() if nncg else np.zeros((0, 3))
     prev_dv2 = 0.0
+    V = np.zeros((vel.shape[0] if coarse_every > 0 else 0, n_slots, 3))
+    n_iter = 0
     while it < max_iterations and nc > 0:
+        if coarse_every > 0 and n_iter % coarse_every == 0:
+            _slab_correction(vel, s_i, s_j, s_f, s_p, mu, slab, n_slabs, lo, inv_m, inv_i, V)
+            if nncg:  # restart the conjugate direction from the corrected iterate
+                dir_p[:, :] = 0.0
+                dir_v[:, :] = 0.0
+                prev_dv2 = 0.0
+                vel_start[:, :] = vel
+        n_iter += 1
         sum_dv2, sum_wr2, max_dv, max_viol = _sweep_all(
             vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, nncg or it % 2 == 0,
             False, bounds, part, parallel)
@@ -420,6 +577,7 @@ def advance(
     method,                              # index into config.SOLVER_METHODS: 0 nlgs, 1 nncg
     wet_onset, next_prediction_bound,    # contact.adhesion_onset, solver.open_contact_bound
     n_strips, parallel_from,             # solver.strips; strips in parallel from this many contacts
+    coarse_slab, coarse_every,           # slab correction: thickness (m; 0: off), every k iterations
     c_key, c_pn, c_pt, c_bond,           # persistent contact state, sorted by key
     nb_i, nb_j, ref_x, ref_y, nb_extra,  # Verlet list, the positions it was built at, its reach
     diag, diag_row,                      # (rows, N_DIAG) float64 output, first row to fill
@@ -438,6 +596,8 @@ def advance(
     vx0 = np.empty(n)
     vy0 = np.empty(n)
     om0 = np.empty(n)
+    inv_m_s = np.empty(n)
+    inv_i_s = np.empty(n)
     c_nx = np.empty(0)
     c_ny = np.empty(0)
     c_gap = np.empty(0)
@@ -616,10 +776,19 @@ def advance(
             s_p[kk, 1] = pt[c]
             _push(vel, slot[i], slot[j], f, pn[c], pt[c])  # the warm start
         # ---- nonlinear Gauss–Seidel ----
+        every = coarse_every if coarse_slab > 0.0 else 0
+        if every > 0:
+            slab, n_slabs, lo, n_slots = _slabs(s_i, s_j, s_f, order, height, n, coarse_slab)
+            for a in range(n):
+                inv_m_s[slot[a]] = inv_mass[a]
+                inv_i_s[slot[a]] = inv_inertia[a]
+        else:
+            slab, n_slabs, lo, n_slots = np.zeros(0, dtype=np.int64), 1, np.zeros(0, dtype=np.int64), 1
         it, quad, residual, max_viol = _solve(
             vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_iterations,
             min_iterations, overlap_tol / (theta * dt), method, bounds,
-            n_strips > 1 and nc >= parallel_from)
+            n_strips > 1 and nc >= parallel_from, every, slab, n_slabs, lo, n_slots, inv_m_s,
+            inv_i_s)
         for kk in range(nc):
             c = order[kk]
             pn[c] = s_p[kk, 0]
