@@ -11,6 +11,7 @@ Writes results/benchmarks/engine.csv (one row per case, solver and strips × thr
     python benchmarks/engine_benchmark.py                          # every case
     python benchmarks/engine_benchmark.py --cases 330,20,20,0,10,200
     python benchmarks/engine_benchmark.py --methods nncg --parallel 1:1 2:1 2:2 --repeats 3
+    python benchmarks/engine_benchmark.py --methods nncg --coarse 0 2:20   # the slab correction
 
 ``--parallel strips:threads ...``: the sweep split into strips (solver.strips) and swept by that
 many threads. The virtual machine's speed drifts by up to 1.5× within minutes, so the settings
@@ -62,6 +63,7 @@ def bench(n_free, length_d, theta_deg, bog, develop_star, steps, solver, develop
     return {
         "n_free": n_free, "theta_deg": theta_deg, "bog": bog, "method": solver.method,
         "strips": solver.strips, "threads": solver.threads,
+        "coarse_slab_d": solver.coarse_slab_d, "coarse_every": solver.coarse_every,
         "L_over_d": packing.box_length / geom.d_mean, "H_over_d": packing.height / geom.d_mean,
         "developed_star": develop_star, "developed_with": develop_method, "steps_timed": steps,
         "mean_velocity_star": float(np.mean(scene.vx[:scene.n_free])
@@ -81,6 +83,19 @@ def bench(n_free, length_d, theta_deg, bog, develop_star, steps, solver, develop
     }
 
 
+def _cpu_model() -> str:
+    """The processor's model name (/proc/cpuinfo), else what platform knows: the machine a
+    timing was taken on (this project's VMs change processor between sessions)."""
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -91,10 +106,17 @@ def main(argv=None):
     p.add_argument("--develop-method", default="nlgs",
                    help="solver that develops the common flowing state")
     p.add_argument("--parallel", nargs="+", default=["1:1"], metavar="STRIPS:THREADS")
+    p.add_argument("--coarse", nargs="+", default=["0"], metavar="SLAB_D[:EVERY]",
+                   help="the slab correction (solver.coarse_slab_d, coarse_every); 0: off")
     p.add_argument("--repeats", type=int, default=1)
     p.add_argument("--out", default=os.path.join("results", "benchmarks", "engine.csv"))
     args = p.parse_args(argv)
-    settings = [(m, *map(int, st.split(":"))) for m in args.methods for st in args.parallel]
+    coarse = []
+    for c in args.coarse:
+        v = c.split(":")
+        coarse.append((float(v[0]), int(v[1]) if len(v) > 1 else SolverConfig().coarse_every))
+    settings = [(m, *map(int, st.split(":")), *co) for m in args.methods for st in args.parallel
+                for co in coarse]
     cases = CASES
     if args.cases:
         cases = []
@@ -107,20 +129,24 @@ def main(argv=None):
     if old is not None:
         for col in ("strips", "threads"):  # rows written before the strips existed
             old[col] = old[col].fillna(1).astype(int) if col in old else 1
+        if "coarse_slab_d" not in old:  # rows written before the slab correction: off
+            old["coarse_slab_d"] = 0.0
+            old["coarse_every"] = SolverConfig().coarse_every
     rows = []
     for case in cases:
         best = {}
         for _ in range(args.repeats):
-            for method, strips, threads in settings:
+            for setting in settings:
+                method, strips, threads, slab, every = setting
                 row = bench(*case, SolverConfig(tol=args.tol, method=method, strips=strips,
-                                                threads=threads), args.develop_method)
-                if (method, strips, threads) not in best or \
-                        row["ms_per_step"] < best[method, strips, threads]["ms_per_step"]:
-                    best[method, strips, threads] = row
+                                                threads=threads, coarse_slab_d=slab,
+                                                coarse_every=every), args.develop_method)
+                if setting not in best or row["ms_per_step"] < best[setting]["ms_per_step"]:
+                    best[setting] = row
         for row in best.values():
             row.update(repeats=args.repeats,
-                       machine=f"{platform.processor() or platform.machine()}, "
-                               f"{os.cpu_count()} cores", chuteflow=__version__,
+                       machine=f"{_cpu_model()}, {os.cpu_count()} cores",
+                       chuteflow=__version__,
                        date=time.strftime("%Y-%m-%d"))
             rows.append(row)
             print({k: (round(v, 4) if isinstance(v, float) else v) for k, v in row.items()},
@@ -128,7 +154,7 @@ def main(argv=None):
             new = pd.DataFrame(rows)
             if old is not None:  # keep the rows of other cases
                 key = ["n_free", "L_over_d", "theta_deg", "bog", "method", "strips", "threads",
-                       "tol"]
+                       "coarse_slab_d", "coarse_every", "tol"]
                 keep = old.merge(new[key].drop_duplicates(), on=key, how="left",
                                  indicator=True)["_merge"] == "left_only"
                 new = pd.concat([old[keep.to_numpy()], new], ignore_index=True)

@@ -10,6 +10,7 @@ the solution of the same discrete problem each setting stops.
 
     python benchmarks/step_accuracy.py --case 330,20,22,0,10
     python benchmarks/step_accuracy.py --case 1320,20,20,0,5 --states 5
+    python benchmarks/step_accuracy.py --case 1320,20,20,0,5 --settings nncg_tol1.666e-04 nncg_slabs2_tol1.666e-04
 
 Writes results/benchmarks/step_accuracy_<case>.csv (one row per setting) and prints it.
 """
@@ -36,6 +37,9 @@ SETTINGS = {
     "nncg_tol1.666e-04": dict(method="nncg", tol=1.666e-4),
     "nncg_tol1e-03": dict(method="nncg", tol=1e-3),
     "nncg_tol1e-05": dict(method="nncg", tol=1e-5, max_iterations=20000),
+    # the slab correction (solver.coarse_slab_d): slabs of 2 d, every 20 iterations
+    "nncg_slabs2_tol1.666e-04": dict(method="nncg", tol=1.666e-4, coarse_slab_d=2.0,
+                                     coarse_every=20),
 }
 CONVERGED = dict(method="nncg", tol=1e-10, overlap_tol_d=1e-10, max_iterations=200000)
 
@@ -53,7 +57,10 @@ def main(argv=None):
     p.add_argument("--states", type=int, default=10)
     p.add_argument("--stride", type=int, default=20)
     p.add_argument("--out", default=os.path.join("results", "benchmarks"))
+    p.add_argument("--settings", nargs="+", choices=list(SETTINGS), default=list(SETTINGS),
+                   help="the settings to compare (default: all)")
     a = p.parse_args(argv)
+    settings = {name: SETTINGS[name] for name in a.settings}
     n, length, theta, bog, dev = (float(v) for v in a.case.split(","))
     n = int(n)
     packing = packing_for(n, length)
@@ -64,13 +71,13 @@ def main(argv=None):
     for _ in range(a.states):
         traj.step(a.stride)
         states.append(traj.get_state())
-    results = {name: [] for name in SETTINGS}
+    results = {name: [] for name in settings}
     for st in states:
         ref = make_engine(packing, theta, bog, SolverConfig(**CONVERGED))
         ref.set_state(st)
         d = ref.step(1)[0]
         v_ref = _velocities(ref)
-        for name, kw in SETTINGS.items():
+        for name, kw in settings.items():
             eng = make_engine(packing, theta, bog, SolverConfig(**kw))
             eng.set_state(st)
             eng.step(1)  # compile / warm

@@ -25,9 +25,15 @@ def engine() -> str:
     e["capped"] = (100 * e.fraction_capped).round(0).astype(int).astype(str) + " %"
     for col in ("strips", "threads"):  # rows written before the strips existed
         e[col] = e[col].fillna(1).astype(int) if col in e else 1
-    e = e.sort_values(["n_free", "H_over_d", "theta_deg", "bog", "method", "strips", "threads"])
-    e["method"] = e["method"] + [f", {s} strips × {t} thread{'s' if t > 1 else ''}"
-                                 if s > 1 or t > 1 else "" for s, t in zip(e.strips, e.threads)]
+    if "coarse_slab_d" not in e:  # rows written before the slab correction: off
+        e["coarse_slab_d"], e["coarse_every"] = 0.0, 20
+    e = e.sort_values(["n_free", "H_over_d", "theta_deg", "bog", "method", "coarse_slab_d",
+                       "strips", "threads"])
+    e["method"] = (e["method"]
+                   + [f", slabs {c:g} d every {k}" if c > 0 else ""
+                      for c, k in zip(e.coarse_slab_d, e.coarse_every)]
+                   + [f", {s} strips × {t} thread{'s' if t > 1 else ''}"
+                      if s > 1 or t > 1 else "" for s, t in zip(e.strips, e.threads)])
     cols = {"case": "N free", "θ, Bo_g": "θ, Bo_g", "method": "solver",
             "mean_velocity_star": "V/√(gd)", "ms_per_step": "ms/step",
             "wall_s_per_simulated_s": "s per simulated s", "mean_sweeps": "sweeps/step",
