@@ -274,9 +274,9 @@ presets:
       checkpoint_every: 50000
       contact: {mu: 0.2, k_r: 5.0e-4}
       # two strips swept by two threads: 1.5x faster per run at 5280 grains (README, "Two cores");
-      # the slab correction: 1.6x fewer sweeps at 5280 grains, 64 d, and at the paper's depth
+      # the slab correction: 1.5x fewer sweeps at 5280 grains, 64 d, and at the paper's depth
       # 2.7x closer to the converged step at the same tolerance (docs/results.md, "Slab correction")
-      solver: {threads: 2, strips: 2, coarse_slab_d: 2.0, coarse_every: 20}
+      solver: {threads: 2, strips: 2, coarse_slab_d: 2.0, coarse_every: 25}
       # the precision stop as in deep_steady: a steady run ends once V and the contact count over
       # the steady window are known to 2 % (no drift), from ~295 sqrt(H/g) on
       regime: {window_star: 20.0, min_time_star: 200.0, target_rel_error: 0.02}

@@ -37,9 +37,9 @@ SETTINGS = {
     "nncg_tol1.666e-04": dict(method="nncg", tol=1.666e-4),
     "nncg_tol1e-03": dict(method="nncg", tol=1e-3),
     "nncg_tol1e-05": dict(method="nncg", tol=1e-5, max_iterations=20000),
-    # the slab correction (solver.coarse_slab_d): slabs of 2 d, every 20 iterations
+    # the slab correction (solver.coarse_slab_d): slabs of 2 d, every 25 iterations
     "nncg_slabs2_tol1.666e-04": dict(method="nncg", tol=1.666e-4, coarse_slab_d=2.0,
-                                     coarse_every=20),
+                                     coarse_every=25),
 }
 CONVERGED = dict(method="nncg", tol=1e-10, overlap_tol_d=1e-10, max_iterations=200000)
 

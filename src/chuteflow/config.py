@@ -255,7 +255,8 @@ class SolverConfig:
                     are rescaled at once by a small Galerkin solve; 0 (default): off. Needs the
                     shifted friction threshold (contact.friction_threshold, the default). It
                     changes the path of the iteration, not the problem or its stopping test
-    coarse_every    iterations between two slab corrections (an nncg iteration is two sweeps)
+    coarse_every    iterations between two slab corrections, the first after as many (an nncg
+                    iteration is two sweeps); a step converged sooner is not corrected
     method          the contact solver: "nncg" (default; the nonsmooth nonlinear conjugate
                     gradient of Silcowitz, Niebe & Erleben 2010 over symmetric Gauss–Seidel
                     sweeps) or "nlgs" (nonlinear Gauss–Seidel, LMGC90's, the reference); both
@@ -278,7 +279,7 @@ class SolverConfig:
     open_contact_bound: str = "end_of_step"
     strips: int = 1
     coarse_slab_d: float = 0.0
-    coarse_every: int = 20
+    coarse_every: int = 25
 
     def validate(self) -> None:
         _check(0.5 <= self.theta_mj <= 1.0, "theta_mj",

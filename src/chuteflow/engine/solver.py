@@ -81,8 +81,8 @@ Slab correction (``solver.coarse_slab_d`` > 0, with ``nncg`` or ``nlgs``)
 -------------------------------------------------------------------------
 In a deep layer the slow part of the Gauss–Seidel error is vertical: after a collisional step
 the warm start carries too much (or too little) impulse through whole horizontal bands of the
-column, and sweeps remove it one contact at a time. Every ``coarse_every`` iterations (and once
-before the first), the contacts are grouped into horizontal slabs of thickness
+column, and sweeps remove it one contact at a time. After every ``coarse_every`` iterations of a
+step (so a step that converges sooner is not touched), the contacts are grouped into horizontal slabs of thickness
 ``coarse_slab_d`` · d (by the height of the contact point) and each slab's impulses are rescaled
 at once, (P_n + A, P_t) → (1 + c_s)(P_n + A, P_t), with c the minimiser of the quadratic
 ½ ΔPᵀ W ΔP + ΔPᵀ (u − b) over that K-dimensional subspace (K slabs; G c = −g with
@@ -448,8 +448,8 @@ def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_i
     is NLGS's, on the last sweep's own change, checked before the momentum step: a converged
     step is a fixed point of the same sweep, and its impulses are the sweep's (admissible) ones.
 
-    coarse_every > 0: the slab correction (module docstring) before the first iteration and
-    after every ``coarse_every`` iterations (slab, n_slabs, lo, n_slots from :func:`_slabs`;
+    coarse_every > 0: the slab correction (module docstring) after every ``coarse_every``
+    iterations (slab, n_slabs, lo, n_slots from :func:`_slabs`;
     inv_m, inv_i per row of vel); 0: none.
     viol_tol: the overlap guard as a velocity (m/s). Returns (sweeps, quad, residual,
     max violation (m/s)); an nncg iteration counts as two sweeps.
@@ -469,7 +469,7 @@ def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_i
     V = np.zeros((vel.shape[0] if coarse_every > 0 else 0, n_slots, 3))
     n_iter = 0
     while it < max_iterations and nc > 0:
-        if coarse_every > 0 and n_iter % coarse_every == 0:
+        if coarse_every > 0 and n_iter > 0 and n_iter % coarse_every == 0:
             _slab_correction(vel, s_i, s_j, s_f, s_p, mu, slab, n_slabs, lo, inv_m, inv_i, V)
             if nncg:  # restart the conjugate direction from the corrected iterate
                 dir_p[:, :] = 0.0
