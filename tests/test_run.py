@@ -11,7 +11,7 @@ import h5py
 import numpy as np
 import pytest
 
-from chuteflow.config import RegimeConfig, run_from_dict
+from chuteflow.config import RegimeConfig, config_hash, run_from_dict
 from chuteflow.engine.regime import certain_regime, classify, precision_reached
 from chuteflow.engine.run import Simulation, simulate
 
@@ -646,3 +646,25 @@ def test_a_full_disk_is_one_line_and_leaves_no_file(tiny_packing_file, tiny_file
     assert str(tiny_filesystem) in lines[0] and "Traceback" not in res.stderr
     assert not out.exists()
     assert not list(tiny_filesystem.glob("**/*.tmp"))
+
+
+def test_the_slab_correction_enters_the_hashes_only_when_on(tiny_packing_file, tmp_path):
+    """Off (coarse_slab_d = 0), its interval changes nothing, and a run keeps the hashes of the
+    solver without the option (a checkpoint made before it existed still resumes); on, it
+    changes the path of the iteration, so both hashes change."""
+    def hashes(solver, name):
+        sim = Simulation(tiny_packing_file, run_from_dict(dict(PRECISE, solver=solver)),
+                         tmp_path / f"{name}.h5")
+        return sim.hash, sim.trajectory_hash
+
+    off = hashes({}, "off")
+    assert hashes({"coarse_every": 7}, "off7") == off
+    on = hashes({"coarse_slab_d": 2.0}, "on")
+    assert on[0] != off[0] and on[1] != off[1]
+    assert hashes({"coarse_slab_d": 2.0, "coarse_every": 7}, "on7") != on
+    # the pre-option hash: the same configuration without the two keys
+    sim = Simulation(tiny_packing_file, run_from_dict(PRECISE), tmp_path / "plain.h5")
+    legacy = json.loads(json.dumps(sim.full_config))
+    for k in ("threads", "coarse_slab_d", "coarse_every"):
+        legacy["run"]["solver"].pop(k)
+    assert config_hash(legacy) == off[0]

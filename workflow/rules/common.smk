@@ -191,7 +191,11 @@ def physics_params(rid):
     (checkpoint_every, solver.threads): as a tracked parameter, changing those reruns nothing."""
     cfg = copy.deepcopy(RUNS[rid]["run"])
     cfg.pop("checkpoint_every", None)
-    cfg.get("solver", {}).pop("threads", None)
+    solver = cfg.get("solver", {})
+    solver.pop("threads", None)
+    if not solver.get("coarse_slab_d", 0.0):  # the slab correction off: its interval is inert
+        solver.pop("coarse_slab_d", None)
+        solver.pop("coarse_every", None)
     return cfg
 
 

@@ -172,9 +172,15 @@ class Simulation:
         if start_from is not None:
             self._start, start_info = read_start_state(start_from, self.packing)
         self.full_config = _full_config(cfg, self.packing, start_info)
-        # the hash identifies the physics: the thread count does not change the results
+        # the hash identifies the physics: the thread count does not change the results, nor
+        # does the slab correction's interval while the correction is off (the steps are those
+        # of the solver without it, bit for bit, so runs made before it existed keep their hash)
         hashed = json.loads(json.dumps(self.full_config))
-        hashed["run"]["solver"].pop("threads", None)
+        solver = hashed["run"]["solver"]
+        solver.pop("threads", None)
+        if not solver.get("coarse_slab_d", 0.0):
+            solver.pop("coarse_slab_d", None)
+            solver.pop("coarse_every", None)
         self.hash = config_hash(hashed)
         # the trajectory's hash: neither the run's length, the checkpoint interval nor the
         # precision stop (its target and where its average starts) changes the steps it is
