@@ -372,3 +372,15 @@ def test_slab_correction_needs_the_shifted_friction_threshold(tiny_packing):
         ContactDynamics(tiny_packing.scene(), (0.0, -9.8), 2e-4,
                         ContactLawConfig(friction_threshold="normal"),
                         SolverConfig(coarse_slab_d=4.0), d_ref=tiny_packing.geometry.d_mean)
+
+
+def test_order_by_height_sorts_as_a_stable_argsort():
+    """The sweep order's bucket sort is a stable argsort: ascending with ties in index order,
+    descending its reverse, on spread heights, on heights with ties and on equal heights."""
+    from chuteflow.engine.solver import _order_by_height
+    rng = np.random.default_rng(3)
+    for h in (rng.uniform(0.0, 0.3, 997), np.round(rng.uniform(0.0, 1.0, 500), 2),
+              np.full(7, 0.1), np.array([0.2]), np.zeros(0), rng.exponential(1.0, 300)):
+        up = _order_by_height(h, False)
+        np.testing.assert_array_equal(up, np.argsort(h, kind="stable"))
+        np.testing.assert_array_equal(_order_by_height(h, True), up[::-1])

@@ -45,7 +45,8 @@ Gauss–Seidel and its convergence norms
 --------------------------------------
 Warm start: every persisting contact starts from its impulse of the previous step (bonded or not,
 clamped to its admissible set). Contacts are swept in the order ``sweep_order`` (by height of the
-contact point from the top down — the default —, from the bottom up, or in pair-key order),
+contact point from the top down — the default —, from the bottom up, or in pair-key order;
+equal heights in reversed, resp. increasing, detection order),
 alternating the direction at each sweep (symmetric GS).
 After each sweep, with ΔU_c = W ΔP_c the change of the local velocity of contact c in that sweep:
 
@@ -511,6 +512,46 @@ def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_i
 
 
 @njit(cache=True)
+def _order_by_height(height, descending):
+    """Indices that sort ``height`` (m) ascending, or descending; ties keep index order
+    (ascending) or reversed index order (descending). A bucket sort (one bucket per contact on
+    average, then an insertion sort within each): O(n) for heights spread over the layer, where
+    np.argsort costs O(n log n) every step."""
+    n = height.shape[0]
+    order = np.empty(n, dtype=np.int64)
+    if n == 0:
+        return order
+    hmin = height.min()
+    span = height.max() - hmin
+    start = np.zeros(n + 1, dtype=np.int64)
+    bucket = np.zeros(n, dtype=np.int64)
+    if span > 0.0:
+        scale = (n - 1) / span
+        for c in range(n):
+            bucket[c] = min(int((height[c] - hmin) * scale), n - 1)
+    for c in range(n):
+        start[bucket[c] + 1] += 1
+    for b in range(n):
+        start[b + 1] += start[b]
+    fill = start[:-1].copy()
+    for c in range(n):  # stable: index order within a bucket
+        order[fill[bucket[c]]] = c
+        fill[bucket[c]] += 1
+    for b in range(n):  # stable insertion sort of each bucket by height
+        for k in range(start[b] + 1, start[b + 1]):
+            c = order[k]
+            h = height[c]
+            q = k - 1
+            while q >= start[b] and height[order[q]] > h:
+                order[q + 1] = order[q]
+                q -= 1
+            order[q + 1] = c
+    if descending:
+        order = order[::-1].copy()
+    return order
+
+
+@njit(cache=True)
 def _split_strips(order, ci, cj, x, n_strips, box_length):
     """Regroup the contacts of ``order`` (sweep order) by strip: x ∈ [0, L) is cut into
     ``n_strips`` equal strips; a contact whose grains lie in the same strip belongs to it, any
@@ -728,9 +769,9 @@ def advance(
                       + radius[j] * radius[j] * inv_inertia[j])
             height[c] = y[j] + radius[j] * nyc
         if sweep_order == 0:
-            order = np.argsort(-height)
+            order = _order_by_height(height, True)
         elif sweep_order == 1:
-            order = np.argsort(height)
+            order = _order_by_height(height, False)
         else:
             order = np.arange(nc)
         order, bounds = _split_strips(order, ci, cj, x, n_strips, box_length)
