@@ -273,10 +273,11 @@ presets:
       record_every: 500
       checkpoint_every: 50000
       contact: {mu: 0.2, k_r: 5.0e-4}
-      # two strips swept by two threads: 1.5x faster per run at 5280 grains (README, "Two cores");
-      # the slab correction: 1.5x fewer sweeps at 5280 grains, 64 d, and at the paper's depth
-      # 2.7x closer to the converged step at the same tolerance (docs/results.md, "Slab correction")
-      solver: {threads: 2, strips: 2, coarse_slab_d: 2.0, coarse_every: 25}
+      # two strips swept by two threads: 1.5x faster per run at 5280 grains (README, "Two cores").
+      # The slab correction (solver.coarse_slab_d) stays off: it saves 1.3-1.5x of the sweeps
+      # while a deep layer develops, but costs 7-20 % in the developed flow a paper run spends
+      # most of its steps in (docs/results.md, "The slab correction", "In a developed flow")
+      solver: {threads: 2, strips: 2}
       # the precision stop as in deep_steady: a steady run ends once V and the contact count over
       # the steady window are known to 2 % (no drift), from ~295 sqrt(H/g) on
       regime: {window_star: 20.0, min_time_star: 200.0, target_rel_error: 0.02}
