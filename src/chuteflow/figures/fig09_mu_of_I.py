@@ -1,5 +1,8 @@
 """Fig. 9: (a) I(y) at Bo_g = 0, θ = 16°–22°; (b) μ = tan θ vs I(y/H = 0.5) with the affine fit
-(and the paper's law as a labelled reference)."""
+(and the paper's law as a labelled reference).
+
+In (a) the x axis spans the bulk (y/H ≤ 0.9, 1.5× its largest I): at the free surface the
+pressure vanishes and I = d γ̇ / √(P/ρ) diverges, so the top layer alone would set the scale."""
 import numpy as np
 import pandas as pd
 
@@ -16,10 +19,16 @@ def plot(inputs, theta_range=(16.0, 22.0), **_):
     if len(sel) < min(3, len(r0)):  # a preset whose Bo_g = 0 runs lie mostly outside the range
         sel = r0
         title += f"\n(all runs; paper: {theta_range[0]:g}–{theta_range[1]:g}°)"
+    bulk_max = 0.0
     for rid, th in zip(sel["run_id"], sel["theta_deg"]):
         p = data.read(prof[rid])
         a.plot(p["I"], p["y_over_H"], "-o", ms=2, color=style.theta_color(th),
                label=rf"$\theta={th:g}°$")
+        bulk = p["I"][(p["y_over_H"] <= 0.9) & np.isfinite(p["I"])]
+        if len(bulk):
+            bulk_max = max(bulk_max, float(bulk.max()))
+    if bulk_max > 0:
+        a.set_xlim(0, 1.5 * bulk_max)
     if sel.empty:
         style.no_data(a, f"no steady Bo_g = 0 run with θ in [{theta_range[0]:g}°, {theta_range[1]:g}°]")
     else:
