@@ -359,8 +359,8 @@ def _slab_correction(vel, s_i, s_j, s_f, s_p, mu, slab, n_slabs, lo, inv_m, inv_
             for q in range(n_slots):
                 G[lo[a] + p, lo[a] + q] += (ma * (V[a, p, 0] * V[a, q, 0] + V[a, p, 1] * V[a, q, 1])
                                             + ia * V[a, p, 2] * V[a, q, 2])
-    # G c = −g by Gaussian elimination (G is a Gram matrix, symmetric positive semi-definite;
-    # a slab that carries no impulse has a zero row and gets c = 0)
+    # G c = −g (G is a Gram matrix, symmetric positive semi-definite; a slab that carries no
+    # impulse has a zero row and gets c = 0)
     rhs = -g
     for s in range(n_slabs):
         if G[s, s] <= 0.0:
@@ -368,19 +368,7 @@ def _slab_correction(vel, s_i, s_j, s_f, s_p, mu, slab, n_slabs, lo, inv_m, inv_
             G[:, s] = 0.0
             G[s, s] = 1.0
             rhs[s] = 0.0
-    for k in range(n_slabs):
-        for r in range(k + 1, n_slabs):
-            if G[r, k] != 0.0:
-                fac = G[r, k] / G[k, k]
-                for q in range(k, n_slabs):
-                    G[r, q] -= fac * G[k, q]
-                rhs[r] -= fac * rhs[k]
-    cvec = np.zeros(n_slabs)
-    for k in range(n_slabs - 1, -1, -1):
-        acc = rhs[k]
-        for q in range(k + 1, n_slabs):
-            acc -= G[k, q] * cvec[q]
-        cvec[k] = acc / G[k, k]
+    cvec = np.linalg.solve(G, rhs)
     tau = 1.0
     for s in range(n_slabs):
         if not math.isfinite(cvec[s]):
@@ -402,7 +390,7 @@ def _slab_correction(vel, s_i, s_j, s_f, s_p, mu, slab, n_slabs, lo, inv_m, inv_
 
 
 @njit(cache=True)
-def _slabs(s_i, s_j, s_f, order, height, n_grains, slab_thickness):
+def _slabs(s_i, s_j, order, height, n_grains, slab_thickness):
     """Slab of each packed contact (by the height of its contact point, slabs of
     ``slab_thickness`` (m) from the lowest contact up), the lowest slab among each grain's
     contacts (−1: none) and the number of slots a grain needs. Returns (slab, n_slabs, lo,
@@ -819,7 +807,7 @@ def advance(
         # ---- nonlinear Gauss–Seidel ----
         every = coarse_every if coarse_slab > 0.0 else 0
         if every > 0:
-            slab, n_slabs, lo, n_slots = _slabs(s_i, s_j, s_f, order, height, n, coarse_slab)
+            slab, n_slabs, lo, n_slots = _slabs(s_i, s_j, order, height, n, coarse_slab)
             for a in range(n):
                 inv_m_s[slot[a]] = inv_mass[a]
                 inv_i_s[slot[a]] = inv_inertia[a]
