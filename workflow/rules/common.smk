@@ -220,23 +220,31 @@ def threads_of(rid):
 # mem_mb), which act as the per-job limits (a partition's wall-time limit, say). A simulation that
 # hits its time limit is not lost: the retry resumes from its last checkpoint (<run.h5>.parts/).
 #
-# Time: t_step = 2.5 ms x (N / 330) x (h / 16), one thread, the default solver (nncg), with
-# h = N / (L/d) the layer depth in d (H ~ 0.98 h): the cost of a step is the contacts (~N) times
-# the sweeps, and the sweeps grow ~linearly with the depth (benchmarks/engine_benchmark.py,
-# results/benchmarks/engine.csv: 2.2-2.5 ms/step at 330 grains, 16 d; 19-21 ms at 1320, 32 d;
-# 38-47 ms at 1320, 64 d (L = 20 d); 173-189 ms at 5280, 64 d; the model gives 2.5, 20, 40, 160;
-# the VM's speed drifts by up to 1.5x). runtime = 3 x n_steps x t_step + 5 min (start-up, numba
-# cache); no credit is taken for threads (strips: 2 on 2 threads is 1.4x faster at 5280 grains)
-# or for a precision stop. Packing: deposit_max_steps x t_step + 5 min, without
+# Time: t_step = 2.5 ms x (N / 330) x (h / 16.5)^0.5, one thread, the default solver (nncg),
+# with h = N / (L/d) the layer depth in d (H ~ 0.98 h): the cost of a step is the contacts (~N)
+# times the sweeps. A developed flow needs as many sweeps at the paper's depth as on a 16 d layer
+# (84-102 against 86; benchmarks/developed_flow.py), but the development from rest costs 3-5x
+# more per step at 64 d (engine_benchmark.py's states: 362-427 sweeps), so the mean over a whole
+# run grows with the depth, roughly as its square root. Calibrated on whole runs, on the slower
+# of the two processors measured (x86_64 Xeon, 2 GHz; the AMD EPYC is ~2.5x faster per
+# contact-sweep): 330 grains, 16 d: 2.2-2.5 ms; 1320 grains, 65 d (L = 20 d), the deep preset's
+# 100 sqrt(H/g) runs from rest: 17.7-24.6 ms (cpu time of the rule's benchmark file over its
+# steps), deep_steady's 3e5-step runs: 7.4 ms on the EPYC (~18 ms in Xeon time); the model gives
+# 2.5 and 20 ms, and 80 ms at 5280 grains, 64 d (developed flow: 20-23 ms on the EPYC, ~55 ms
+# Xeon; from rest more). Until 2026-12-17 the model was linear in h, calibrated on the developing
+# states alone (40 ms at 1320 grains, 65 d): 2-5x too long for a whole deep run.
+# runtime = 3 x n_steps x t_step + 5 min (start-up, numba
+# cache); no credit is taken for threads or for a precision stop. Packing: deposit_max_steps x
+# t_step + 5 min, without
 # the safety factor (deposition mostly stops early, at rest, and its looser solver tolerance makes
 # a step ~4.6x cheaper); packings are not resumable, so their cap is a hard limit.
 # Memory: the run holds its frames (6 float64 per grain) and contacts (~2 per grain, 8 fields)
 # twice while it assembles run.h5, plus 12 diagnostics per step:
 # mem_mb = 1.5 x (500 + 2 x n_frames x 176 N / 1e6 + 2 x n_steps x 96 / 1e6).
-# Simulations ask for: smoke 5 min (cap); quick ~7 min; paper 2880 min (the cap; the raw estimate
-# is ~3.3 days of one core per run (24-26 h measured, times the safety factor), so a paper run needs
-# several attempts, each resuming from its checkpoint: raise `retries`, or the cap where
-# partitions allow).
+# Simulations ask for: smoke 5 min (cap); quick ~7 min; deep_steady ~505 min (5e5 steps of
+# 20 ms, times the safety factor: the whole run, measured ~1 h of one core when the precision stop
+# does not end it); paper ~2005 min (5e5 steps of 80 ms, times the safety factor; 2880 min is the
+# cap, and a retry resumes from the run's checkpoint).
 SIM_MS_PER_STEP_330 = 2.5   # 330 grains on a 16 d layer (L = 20 d)
 SIM_DEPTH_330 = 16.5        # N / (L/d) of that layer
 SIM_TIME_SAFETY = 3.0
@@ -246,7 +254,7 @@ SIM_STARTUP_MIN = 5
 def _step_ms(geometry):
     """Expected ms per step of a run on ``geometry`` (a GeometryConfig dict), one thread."""
     n = geometry["n_free"]
-    return SIM_MS_PER_STEP_330 * (n / 330.0) * (n / geometry["length_d"] / SIM_DEPTH_330)
+    return SIM_MS_PER_STEP_330 * (n / 330.0) * (n / geometry["length_d"] / SIM_DEPTH_330) ** 0.5
 
 
 def _capped(estimate, cap, attempt):
