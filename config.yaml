@@ -60,7 +60,9 @@ presets:
       - {geometry: main, theta_deg: [24.0, 28.0], bog: [0], e: [0.0]}
       - {geometry: main, theta_deg: [22.0], bog: [5], e: [0.0]}
       - {geometry: main, theta_deg: [26.0], bog: [10], e: [0.0], start_from: theta28.0_bog0_e0.00}
-      - {geometry: restitution, study: restitution, theta_deg: [24.5], bog: [30], e: [0.2]}
+      # a window with an end: the run ends there (regime.end_star), as the appendix's runs do
+      - {geometry: restitution, study: restitution, theta_deg: [24.5], bog: [30], e: [0.2],
+         window_star: [1.0, 3.0]}
     steady_window_start_star: 2.0
     analysis:
       regimes: [steady]
@@ -236,6 +238,8 @@ presets:
       - {geometry: main, theta_deg: [20.0, 22.0, 24.0], bog: [10], e: [0.0]}
       - {geometry: main, theta_deg: [20.0, 24.0, 26.0, 28.0], bog: [20], e: [0.0]}
       - {geometry: main, theta_deg: [26.0, 28.0], bog: [30], e: [0.0]}
+      # the appendix: "the last moments of the flow", t/sqrt(H/g) in [100, 120], so the runs
+      # end at 120 (the window's end sets regime.end_star): ~1e5 steps, not 5e5
       - {geometry: restitution, study: restitution, theta_deg: [24.5], bog: [30],
          e: [0.0, 0.2, 0.5, 0.8], window_star: [100.0, 120.0]}
     steady_window_start_star: 255.0
@@ -289,6 +293,7 @@ presets:
          theta_deg: [14.0, 16.0, 18.0, 20.0, 22.0, 24.0, 26.0, 28.0]}
       - {geometry: main, bog: [30, 35, 45, 50], e: [0.0],
          theta_deg: [16.0, 18.0, 20.0, 22.0, 24.0, 26.0, 28.0]}
+      # the appendix's runs end at 120 sqrt(H/g), the end of its window (regime.end_star)
       - {geometry: restitution, study: restitution, theta_deg: [24.5], bog: [30],
          e: [0.0, 0.05, 0.1, 0.2, 0.5, 0.8], window_star: [100.0, 120.0]}
     steady_window_start_star: 255.0

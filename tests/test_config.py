@@ -56,9 +56,10 @@ def _schema():
 
 
 # keys a preset may not set, each for a reason: the campaign sets them per run (theta_deg, bog,
-# e_n, e_t), or the workflow does (average_from_star: the preset's steady_window_start_star)
+# e_n, e_t), or the workflow does (average_from_star: the preset's steady_window_start_star;
+# end_star: the end of a block's window_star)
 NOT_IN_SCHEMA = {"run": {"theta_deg"}, "contact": {"bog", "e_n", "e_t"},
-                 "regime": {"average_from_star"}}
+                 "regime": {"average_from_star", "end_star"}}
 
 
 def _sections():

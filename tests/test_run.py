@@ -1,4 +1,5 @@
 """Runs: the HDF5 file, checkpoints and resume after SIGKILL, early stop, regime rule, CLI."""
+import dataclasses
 import json
 import math
 import os
@@ -12,7 +13,7 @@ import numpy as np
 import pytest
 
 from chuteflow.config import RegimeConfig, config_hash, run_from_dict
-from chuteflow.engine.regime import certain_regime, classify, precision_reached
+from chuteflow.engine.regime import certain_regime, classify, end_reached, precision_reached
 from chuteflow.engine.run import Simulation, simulate
 
 RUN = dict(theta_deg=24.0, dt=2e-4, n_steps=600, record_every=50, checkpoint_every=200,
@@ -212,6 +213,63 @@ def test_early_stop_rule_on_synthetic_velocities():
     assert (start_up[-1] - start_up[-101]) / start_up[-1] > REG.steady_rel_change
     assert certain_regime(t, start_up, REG) is None
     assert certain_regime(t, 0.05 * t**2, REG)[0] == "accelerating"
+
+
+def test_end_star_rule_on_synthetic_velocities():
+    """With end_star = 30 the run ends at its first frame at t* >= 30, classified by the
+    regime rule over its last windows; with end_star = 0 never."""
+    t = np.linspace(0, 60, 601)  # frames every 0.1
+    cfg = dataclasses.replace(REG, end_star=30.0)
+    first = next(k for k in range(1, t.size + 1) if end_reached(t[:k], 5 + 0 * t[:k], cfg))
+    assert t[first - 1] == pytest.approx(30.0) and t[first - 2] < 30.0
+    regime, reason = end_reached(t[:first], np.full(first, 5.0), cfg)
+    assert regime == "steady" and reason.startswith("end of the run at t* = 30")
+    assert end_reached(t[:first], 1e-3 * np.ones(first), cfg)[0] == "no_flow"
+    assert end_reached(t[:first], 0.5 * t[:first], cfg)[0] == "accelerating"
+    assert all(end_reached(t[:k], np.ones(k), REG) is None for k in range(1, t.size + 1))
+
+
+def test_a_run_ends_at_its_end_star_on_the_same_trajectory(reference_run, tiny_packing_file,
+                                                            tmp_path):
+    """end_star between the 5th and 6th frames of the 600-step reference run: the run ends at
+    its 6th frame (step 250), with the reason; its frames are the reference's first six, bit
+    for bit; it has the reference's trajectory hash and a hash of its own, while end_star = 0
+    keeps the reference's hash; killed on the way, it resumes to the same file; and a
+    checkpoint past its end is refused."""
+    ref_path, _ = reference_run
+    ref = _read_all(ref_path)
+    t_unit = math.sqrt(ref["attrs"]["height"] / ref["attrs"]["g"])
+    t_star = ref["frames/time"] / t_unit
+    end = 0.5 * (t_star[4] + t_star[5])
+    ended = run_from_dict(dict(RUN, regime={"end_star": float(end)}))
+    out = tmp_path / "ended.h5"
+    s = simulate(tiny_packing_file, ended, out)
+    assert s.steps_done == 250 and s.stopped_early
+    got = _read_all(out)
+    assert got["attrs"]["stop_reason"].startswith("end of the run at t* = ")
+    assert got["frames/x"].shape[0] == 6
+    for name in ("frames/x", "frames/y", "frames/vx", "frames/omega"):
+        np.testing.assert_array_equal(got[name], ref[name][:6], err_msg=name)
+    plain = Simulation(tiny_packing_file, run_from_dict(RUN), tmp_path / "p.h5")
+    zero = Simulation(tiny_packing_file, run_from_dict(dict(RUN, regime={"end_star": 0.0})),
+                      tmp_path / "z.h5")
+    other = Simulation(tiny_packing_file, ended, tmp_path / "o.h5")
+    assert zero.hash == plain.hash == ref["attrs"]["config_hash"]
+    assert other.hash != plain.hash and other.trajectory_hash == plain.trajectory_hash
+    # killed at step 200 (its checkpoint), then resumed: the same stop, the same file
+    again = tmp_path / "again.h5"
+    assert Simulation(tiny_packing_file, ended, again).run(stop_after_steps=200) is None
+    Simulation(tiny_packing_file, ended, again).run()
+    resumed = _read_all(again)
+    for name, v in got.items():
+        if name != "attrs":
+            np.testing.assert_array_equal(resumed[name], v, err_msg=name)
+    # a checkpoint at step 400 of the run without an end is beyond this one's end
+    past = tmp_path / "past.h5"
+    assert Simulation(tiny_packing_file, run_from_dict(RUN), past).run(
+        stop_after_steps=400) is None
+    with pytest.raises(ValueError, match="beyond this run's end_star"):
+        Simulation(tiny_packing_file, ended, past).run()
 
 
 def _first_stop(t, v, n_c, cfg, every=10):
@@ -667,4 +725,5 @@ def test_the_slab_correction_enters_the_hashes_only_when_on(tiny_packing_file, t
     legacy = json.loads(json.dumps(sim.full_config))
     for k in ("threads", "coarse_slab_d", "coarse_every"):
         legacy["run"]["solver"].pop(k)
+    legacy["run"]["regime"].pop("end_star")  # a later key, inert at 0
     assert config_hash(legacy) == off[0]

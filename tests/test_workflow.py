@@ -147,6 +147,25 @@ def test_a_block_with_start_from_continues_its_source_run(smoke):
     assert phase.loc[hot, "start"] == src and phase.loc[src, "start"] == "rest"
 
 
+def test_a_block_window_with_an_end_ends_its_runs_there(smoke):
+    """The smoke preset's restitution block has window_star [1, 3]: its run ends at its first
+    frame at t* >= 3 (regime.end_star, set by the workflow), as the paper's appendix runs end
+    at the end of their window."""
+    import json as _json
+    import math as _math
+
+    import h5py
+
+    wd, _ = smoke
+    run = wd / "results" / "smoke" / "runs" / "theta24.5_bog30_e0.20_restitution"
+    with h5py.File(run / "run.h5") as f:
+        a = dict(f.attrs)
+        t_star = f["frames/time"][()] / _math.sqrt(a["height"] / a["g"])
+    assert _json.loads(a["config_json"])["run"]["regime"]["end_star"] == 3.0
+    assert a["stop_reason"].startswith("end of the run at t* = ")
+    assert t_star[-1] >= 3.0 > t_star[-2]
+
+
 def test_a_moved_result_tree_is_up_to_date(smoke, tmp_path):
     """issue 12, item 10: the code inputs are relative paths, so a checkout with its results
     copied elsewhere (mtimes kept, as cp -a or rsync -a do) has nothing to rerun."""

@@ -330,6 +330,10 @@ class RegimeConfig:
                          relative standard error ≤ this (engine.regime, "Precision stop")
     average_from_star    start of the time average of the precision stop; the workflow sets it
                          to the preset's steady_window_start_star, where the analysis starts
+    end_star             the run ends at the first frame with t* ≥ this (0: none, the run goes
+                         to n_steps or an early stop); the workflow sets it to the end of a
+                         campaign block's window_star: the paper's appendix averages "the last
+                         moments of the flow", t* ∈ [100, 120], so its runs end at 120
     """
 
     window_star: float = 20.0
@@ -340,12 +344,13 @@ class RegimeConfig:
     early_stop: bool = True
     target_rel_error: float = 0.0
     average_from_star: float = 0.0
+    end_star: float = 0.0
 
     def validate(self) -> None:
         for k in ("window_star", "no_flow_velocity_star", "steady_rel_change", "min_time_star",
                   "accelerating_velocity_star"):
             _check(getattr(self, k) > 0, k, f"must be > 0, got {getattr(self, k)}")
-        for k in ("target_rel_error", "average_from_star"):
+        for k in ("target_rel_error", "average_from_star", "end_star"):
             _check(getattr(self, k) >= 0, k, f"must be ≥ 0, got {getattr(self, k)}")
 
 

@@ -128,6 +128,10 @@ def _expand_campaign():
                     cfg["theta_deg"] = float(theta)
                     contact = cfg.setdefault("contact", {})
                     contact.update(bog=float(bog), e_n=float(e), e_t=float(e))
+                    if window[1] is not None:
+                        # a window with an end is the last moments of the flow (the paper's
+                        # appendix: [100, 120]): the run ends there
+                        cfg.setdefault("regime", {})["end_star"] = window[1]
                     if cfg.get("regime", {}).get("target_rel_error", 0) > 0:
                         # the precision stop averages where the analysis does (one source)
                         cfg["regime"]["average_from_star"] = window[0]
@@ -196,6 +200,9 @@ def physics_params(rid):
     if not solver.get("coarse_slab_d", 0.0):  # the slab correction off: its interval is inert
         solver.pop("coarse_slab_d", None)
         solver.pop("coarse_every", None)
+    regime = cfg.get("regime", {})
+    if not regime.get("end_star", 0.0):  # no end before n_steps (runs made before the key)
+        regime.pop("end_star", None)
     return cfg
 
 
@@ -257,6 +264,17 @@ def _step_ms(geometry):
     return SIM_MS_PER_STEP_330 * (n / 330.0) * (n / geometry["length_d"] / SIM_DEPTH_330) ** 0.5
 
 
+def _expected_steps(run, geometry):
+    """The steps a run makes at most: n_steps, or fewer if its regime.end_star comes first
+    (t* = t / sqrt(H/g), with H ~ 0.98 N / (L/d) d before the packing exists)."""
+    steps = run["n_steps"]
+    end = run.get("regime", {}).get("end_star", 0.0)
+    if end > 0:
+        height = 0.98 * geometry["n_free"] / geometry["length_d"] * geometry["d_mean"]
+        steps = min(steps, math.ceil(end * math.sqrt(height / geometry["g"]) / run["dt"]))
+    return steps
+
+
 def _capped(estimate, cap, attempt):
     return int(min(int(cap), math.ceil(estimate) * max(int(attempt), 1)))
 
@@ -264,7 +282,7 @@ def _capped(estimate, cap, attempt):
 def sim_runtime(wildcards, attempt):
     """Minutes for one simulation."""
     run = RUNS[wildcards.rid]
-    steps = run["run"]["n_steps"]
+    steps = _expected_steps(run["run"], GEOMETRIES[run["geometry"]])
     est = SIM_TIME_SAFETY * steps * _step_ms(GEOMETRIES[run["geometry"]]) / 60e3 + SIM_STARTUP_MIN
     return _capped(est, P["resources"]["runtime"], attempt)
 
@@ -283,9 +301,10 @@ SOURCES = {r["start_from"] for r in RUNS.values() if r["start_from"]}
 
 def campaign_projection(cores=2):
     """(core-hours, days on ``cores`` cores) of the preset's simulations by the runtime model
-    above (no safety factor: the expected time, one thread per run, every run to n_steps)."""
-    hours = sum(r["run"]["n_steps"] * _step_ms(GEOMETRIES[r["geometry"]])
-                for r in RUNS.values()) / 3.6e6
+    above (no safety factor: the expected time, one thread per run, every run to n_steps or
+    its end_star)."""
+    hours = sum(_expected_steps(r["run"], GEOMETRIES[r["geometry"]])
+                * _step_ms(GEOMETRIES[r["geometry"]]) for r in RUNS.values()) / 3.6e6
     return hours, hours / cores / 24.0
 
 
@@ -301,7 +320,7 @@ if _dry_run():
     _h, _d = campaign_projection()
     print(f"preset {PRESET}: {len(RUNS)} simulations, projected {_h:.3g} core-hours by the "
           f"runtime model of workflow/rules/common.smk: {24 * _d:.3g} h ({_d:.3g} days) on 2 cores "
-          f"(every run to n_steps; early and precision stops end runs sooner)", file=sys.stderr)
+          f"(every run to n_steps or its end_star; early and precision stops end runs sooner)", file=sys.stderr)
 
 
 def sim_priority(wildcards):
@@ -309,7 +328,8 @@ def sim_priority(wildcards):
     from first (they gate them), then the longest first (n_steps x t_step, the cost model above),
     so that two cores do not end on one long run."""
     run = RUNS[wildcards.rid]
-    cost = run["run"]["n_steps"] * _step_ms(GEOMETRIES[run["geometry"]]) / 1e3
+    cost = (_expected_steps(run["run"], GEOMETRIES[run["geometry"]])
+            * _step_ms(GEOMETRIES[run["geometry"]]) / 1e3)
     return round(cost + (1e6 if wildcards.rid in SOURCES else 0.0), 3)
 
 

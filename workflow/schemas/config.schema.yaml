@@ -153,7 +153,10 @@ $defs:
       window_star:
         description: >-
           [start, end] of the analysed window in sqrt(H/g) for this block's runs, instead of
-          [steady_window_start_star, end of run] (the paper's Fig. 19 uses [100, 120])
+          [steady_window_start_star, end of run] (the paper's Fig. 19 uses [100, 120]). A
+          window with an end is the last moments of the flow: the runs end there (at the first
+          frame with t >= end; their regime.end_star), unless n_steps or an early stop comes
+          first
         type: array
         minItems: 2
         maxItems: 2

@@ -29,6 +29,10 @@ autocorrelation time in frames, :func:`chuteflow.stats.mean_and_error`; the drif
 limit of the block bootstrap the analysis uses; it is trusted from F ≥ 20 τ_int (ten
 independent samples) on, and the run goes on until then. V and n_c stand for the profiles, the
 plug and the coordination the figures need: the engine records no analysis.
+
+End of the run (only if ``end_star`` > 0): a run ends at its first frame with t* ≥ ``end_star``,
+classified by rule 3 over its last windows (the paper's appendix averages "the last moments of
+the flow", t* ∈ [100, 120], so its runs end at 120).
 """
 from __future__ import annotations
 
@@ -122,3 +126,16 @@ def precision_reached(t_star, v_star, n_contacts, cfg: RegimeConfig) -> tuple[st
     return "steady", (f"precision stop: {', '.join(parts)} (target "
                       f"{100 * cfg.target_rel_error:g} %) over t* = {cfg.average_from_star:g}–"
                       f"{t[-1]:.4g}")
+
+
+def end_reached(t_star, v_star, cfg: RegimeConfig) -> tuple[str, str] | None:
+    """(regime by :func:`classify`, reason) once the last frame is at t* ≥ ``cfg.end_star``
+    (module docstring, "End of the run"), else None; never with ``end_star`` = 0.
+    t_star (√(H/g)), v_star (√(g d)): per frame."""
+    if cfg.end_star <= 0.0:
+        return None
+    t = np.asarray(t_star, dtype=float)
+    if t.size == 0 or t[-1] < cfg.end_star:
+        return None
+    regime, reason = classify(t, v_star, cfg)
+    return regime, f"end of the run at t* = {t[-1]:.4g} (end_star {cfg.end_star:g}): {reason}"

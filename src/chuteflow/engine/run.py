@@ -31,7 +31,7 @@ import numpy as np
 from .. import __version__
 from ..config import GeometryConfig, RunConfig, config_hash
 from .packing import Packing, read_packing
-from .regime import certain_regime, classify, precision_reached
+from .regime import certain_regime, classify, end_reached, precision_reached
 from .scene import ContactDynamics
 from .solver import DIAGNOSTIC_UNITS, DIAGNOSTICS
 
@@ -181,15 +181,18 @@ class Simulation:
         if not solver.get("coarse_slab_d", 0.0):
             solver.pop("coarse_slab_d", None)
             solver.pop("coarse_every", None)
+        if not hashed["run"]["regime"].get("end_star", 0.0):  # no end: runs keep their hash
+            hashed["run"]["regime"].pop("end_star", None)
         self.hash = config_hash(hashed)
-        # the trajectory's hash: neither the run's length, the checkpoint interval nor the
-        # precision stop (its target and where its average starts) changes the steps it is
+        # the trajectory's hash: neither the run's length (n_steps, end_star), the checkpoint
+        # interval nor the precision stop (its target and where its average starts) changes the steps it is
         # made of, so a checkpoint of the same trajectory can be resumed by a longer (or more
         # precise) run, or one that checkpoints at another interval
         hashed["run"].pop("n_steps", None)
         hashed["run"].pop("checkpoint_every", None)
         hashed["run"]["regime"].pop("target_rel_error", None)
         hashed["run"]["regime"].pop("average_from_star", None)
+        hashed["run"]["regime"].pop("end_star", None)
         self.trajectory_hash = config_hash(hashed)
         self.lock_path = self.out_path + ".lock"
         geom = self.packing.geometry
@@ -275,6 +278,11 @@ class Simulation:
                     why = f"that run stopped early at step {step}"
                 elif step > self.cfg.n_steps:
                     why = f"it is at step {step}, beyond this run's n_steps {self.cfg.n_steps}"
+                elif (self.cfg.regime.end_star > 0 and step * self.cfg.dt / self.t_unit
+                      >= self.cfg.regime.end_star + self.cfg.record_every * self.cfg.dt
+                      / self.t_unit):
+                    why = (f"it is at t* = {step * self.cfg.dt / self.t_unit:.4g}, beyond this "
+                           f"run's end_star {self.cfg.regime.end_star:g}")
                 elif step % self.cfg.record_every != 0:
                     why = (f"its last frame (step {step}) is not on this run's record_every "
                            f"{self.cfg.record_every} grid")
@@ -408,7 +416,8 @@ class Simulation:
                 t_star = np.asarray(self._t_rec) / self.t_unit
                 v_star = np.asarray(self._mean_v) / self.v_unit
                 early = (certain_regime(t_star, v_star, cfg.regime)
-                         or precision_reached(t_star, v_star, self._n_contacts, cfg.regime))
+                         or precision_reached(t_star, v_star, self._n_contacts, cfg.regime)
+                         or end_reached(t_star, v_star, cfg.regime))
             last = step == cfg.n_steps or early is not None
             if step % cfg.checkpoint_every == 0 or last:
                 self._write_segment(nseg)
