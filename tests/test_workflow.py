@@ -150,7 +150,8 @@ def test_a_block_with_start_from_continues_its_source_run(smoke):
 def test_a_block_window_with_an_end_ends_its_runs_there(smoke):
     """The smoke preset's restitution block has window_star [1, 3]: its run ends at its first
     frame at t* >= 3 (regime.end_star, set by the workflow), as the paper's appendix runs end
-    at the end of their window."""
+    at the end of their window; and, the restitution study being measured whenever it flows,
+    its regime is never the reason it is not analysed."""
     import json as _json
     import math as _math
 
@@ -164,6 +165,11 @@ def test_a_block_window_with_an_end_ends_its_runs_there(smoke):
     assert _json.loads(a["config_json"])["run"]["regime"]["end_star"] == 3.0
     assert a["stop_reason"].startswith("end of the run at t* = ")
     assert t_star[-1] >= 3.0 > t_star[-2]
+    # the restitution study is measured whenever it flows (common.smk, analysis_settings), so
+    # its regime, whichever it is, is not what keeps it from being analysed
+    scalars = pd.read_csv(run / "run_scalars.csv")
+    note = str(scalars.loc[0, "analysis_note"]) if not bool(scalars.loc[0, "analysed"]) else ""
+    assert scalars.loc[0, "regime"] == "no_flow" or "not in" not in note, note
 
 
 def test_a_moved_result_tree_is_up_to_date(smoke, tmp_path):

@@ -2,7 +2,8 @@
 #
 # Decision: every run gets the same set of tables, so the DAG does not depend on the outcome of a
 # simulation. Runs whose regime is in analysis.regimes (default: steady) are measured over the
-# steady window [steady_window_start_star sqrt(H/g), end] (or the block's window_star). Any other run, or a steady run whose
+# steady window [steady_window_start_star sqrt(H/g), end] (or the block's window_star); the
+# restitution study's runs whenever they flow (analysis_settings in common.smk). Any other run, or a steady run whose
 # window is too short for a block-bootstrap error, gets its scalar row with the regime, the reason
 # (column analysis_note) and NaN measurements, and header-only profile, correlation and PDF tables.
 # The time series V(t) and the last-frame snapshot are written for every run.
@@ -20,7 +21,7 @@ rule analyse:
         **{name: f"{RESULTS}/runs/{{rid}}/run_{name}.csv" for name in RUN_TABLES},
     params:
         meta=lambda wc: {k: RUNS[wc.rid][k] for k in ("run_id", "geometry", "study", "theta_deg", "bog", "e", "start_from")},
-        analysis=ANALYSIS,
+        analysis=lambda wc: analysis_settings(wc.rid),
         window_star=lambda wc: RUNS[wc.rid]["window_star"],
     log:
         f"{RESULTS}/logs/analyse/{{rid}}.log",

@@ -42,6 +42,21 @@ PRESET = config["preset"]
 P = config["presets"][PRESET]
 RESULTS = f"{config.get('results_dir', 'results').rstrip('/')}/{PRESET}"
 ANALYSIS = P["analysis"]
+# The restitution study is measured over its fixed window whenever its layer flows, steady or
+# not: the paper's Fig. 19(b) shows the profiles of e = 0.5 and 0.8 over t* in [100, 120]
+# "since the stationary regime was not attained for e = 0.5 and e = 0.8, we cannot conclude on
+# the basis of the corresponding profiles" (appendix). Their regime stays in every table; the
+# fits use the campaign's runs only.
+RESTITUTION_REGIMES = ["steady", "accelerating", "undetermined"]
+
+
+def analysis_settings(rid):
+    """The analysis section for run ``rid``: the preset's, with the regimes it measures widened
+    to RESTITUTION_REGIMES for the restitution study."""
+    if RUNS[rid]["study"] != "restitution":
+        return ANALYSIS
+    regimes = list(ANALYSIS.get("regimes", ["steady"]))
+    return dict(ANALYSIS, regimes=regimes + [r for r in RESTITUTION_REGIMES if r not in regimes])
 FITS = P["fits"]
 CUTOFFS = [float(c) for c in ANALYSIS.get("cutoffs", DEFAULT_CUTOFFS)]
 

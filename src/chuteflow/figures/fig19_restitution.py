@@ -1,6 +1,7 @@
 """Fig. 19 (appendix): restitution study, Bo_g = 30, θ = 24.5°, e = 0 … 0.8 on the thinner layer.
 (a) V/√(gH) vs t/√(H/g); (b) V(y) over the analysed window (the paper: t/√(H/g) ∈ [100, 120], the
-block's ``window_star``; the window is in the panel title) with the plug top Y_c = H − H_c predicted
+block's ``window_star``; the window is in the panel title) of every run that flows, steady or
+not (as the paper shows e = 0.5 and 0.8; a run not steady is marked so), with the plug top Y_c = H − H_c predicted
 by eq. (17) with the k fitted on H_c (cutoff 0.01), falling back to k from u_max when no plug was
 measured; the paper's H_c/d = 18.4 (for its own H ≈ 54 d) is quoted as a labelled reference."""
 import numpy as np
@@ -27,13 +28,14 @@ def plot(inputs, cutoff=0.01, **_):
         p = data.read(prof[r.run_id])
         if len(p):
             shown += 1
-            b.plot(p["V_star"], p["y_star"], "-o", ms=2, color=c, label=f"e = {r.e:g}")
+            note = "" if r.regime == "steady" else f" ({r.regime})"
+            b.plot(p["V_star"], p["y_star"], "-o", ms=2, color=c, label=f"e = {r.e:g}{note}")
     if rest.empty:
         style.no_data(a, "no restitution run in this preset")
     else:
         a.legend()
     if not shown:
-        style.no_data(b, "no steady analysed restitution run in this preset")
+        style.no_data(b, "no analysed (flowing) restitution run in this preset")
     else:
         done = rest[rest["analysed"].astype(bool)] if "analysed" in rest else rest
         if "window_start_star" in done and len(done):
