@@ -42,6 +42,9 @@ SETTINGS = {
     "nlgs": dict(method="nlgs"),
     "nncg": dict(method="nncg"),
     "nncg_slabs2": dict(method="nncg", coarse_slab_d=2.0, coarse_every=25),
+    # the first correction after 100 or 200 sweeps: only the steps a developed flow finds hard
+    "nncg_slabs2_every50": dict(method="nncg", coarse_slab_d=2.0, coarse_every=50),
+    "nncg_slabs2_every100": dict(method="nncg", coarse_slab_d=2.0, coarse_every=100),
     "nncg_strips2x2": dict(method="nncg", strips=2, threads=2),
     "nncg_slabs2_strips2x2": dict(method="nncg", coarse_slab_d=2.0, coarse_every=25, strips=2,
                                   threads=2),
