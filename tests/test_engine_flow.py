@@ -6,7 +6,9 @@ import pytest
 
 from chuteflow.config import SOLVER_METHODS, ContactLawConfig, SolverConfig
 from chuteflow.engine import ContactDynamics
-from chuteflow.engine.partition import brute_force_pairs, build_neighbor_list
+from chuteflow.engine.partition import (brute_force_pairs, build_neighbor_list, list_margin,
+                                       profile_at, streaming_profile)
+from chuteflow.engine.space import minimum_image, minimum_image_array
 
 
 def test_neighbor_list_equals_brute_force():
@@ -283,6 +285,121 @@ def test_results_do_not_depend_on_the_verlet_skin(tiny_packing):
         np.testing.assert_array_equal(state, runs[0][0])
         np.testing.assert_array_equal(pn, runs[0][1])
     assert runs[0][2] > runs[1][2] > runs[2][2]
+
+
+def test_streaming_profile_of_a_linear_shear_and_its_interpolation():
+    """Known answer: grains streaming at vx = G (y − y_b) give nodes U_k = G k b (bins whose
+    grains are placed symmetrically about the node), Λ = G, U linear between the nodes, 0 below
+    y_b and the last node's value above; an empty bin repeats the node below it."""
+    y_b, b, G = 0.01, 0.004, 30.0
+    ks = np.array([1, 2, 3, 5])  # bin 4 left empty
+    y = np.concatenate([y_b + k * b + np.array([-0.3, 0.3]) * b for k in ks])
+    vx = G * (y - y_b)
+    u, lip = streaming_profile(y, vx, y.size, y_b, b)
+    np.testing.assert_allclose(u[ks], G * ks * b, rtol=1e-12)
+    assert u[0] == 0.0 and u[4] == u[3]
+    assert lip == pytest.approx(G * 2 * b / b)  # the steepest step: node 4 -> 5, G 2b over b
+    assert profile_at(u, y_b, b, y_b - 0.002) == 0.0
+    assert profile_at(u, y_b, b, y_b + 2.5 * b) == pytest.approx(G * 2.5 * b)
+    assert profile_at(u, y_b, b, y_b + 99 * b) == u[-1]
+
+
+def test_list_margin_without_a_profile_is_the_absolute_displacement_test():
+    """With Λ = 0 the margin is e − alert − 2 D − 2 (2 − θ) Δt V, the classic Verlet test."""
+    e, alert, D, V, dt = 3e-3, 2.5e-4, 4e-4, 0.7, 2e-4
+    for theta in (0.5, 1.0):
+        got = list_margin(e, 3e-3, 0.0, 5e-3, D, V, alert, theta, dt)
+        assert got == pytest.approx(e - alert - 2 * D - 2 * (2 - theta) * dt * V, rel=1e-12)
+    assert list_margin(e, 3e-3, 300.0, 4e-3, 0.0, 0.0, alert, 1.0, dt) < 0  # Λτ ≥ 1
+
+
+def test_a_list_with_a_positive_margin_holds_every_pair_the_solver_needs():
+    """Invariant, brute force: grains in a strong shear (up to 40 √(gd) at the top) displaced
+    by the profile U(y_ref) τ plus random deviations, with velocities U(y) plus random ones.
+    Whenever list_margin > 0, every pair whose predicted gap is below alert + Δt |v_i − v_j|
+    (what the solver detects) is in the list built at τ = 0; the margin is positive in many
+    draws, at τ of several steps, where the absolute-displacement test fails; and dropping the
+    shear term Λ τ from the margin (keeping a list for as long as the deviations allow) would
+    miss pairs in these draws, so the term is needed."""
+    rng = np.random.default_rng(3)
+    box, dt, theta, alert, skin = 0.1, 2e-4, 1.0, 2.5e-4, 2.5e-3
+    n_free, n_glued = 500, 20
+    r = np.r_[rng.uniform(2e-3, 3e-3, n_free), np.full(n_glued, 2.5e-3)]
+    x0 = np.r_[rng.uniform(0, box, n_free), (np.arange(n_glued) + 0.5) * box / n_glued]
+    y0 = np.r_[rng.uniform(0.004, 0.1, n_free), np.zeros(n_glued)]
+    shear = 150.0  # 1/s: 68 √(g d) over the 0.1 m layer, d = 5 mm
+    vx0 = np.r_[shear * y0[:n_free], np.zeros(n_glued)]
+    u, lip = streaming_profile(y0, vx0, n_free, 0.0, 4 * r.max())
+    dev_v = 0.5
+    e = (2 * r.max() + alert + skin + 2 * (2 - theta) * dt * dev_v) / (
+        1 - (2 - theta) * dt * lip) - 2 * r.max()
+    listed = set(zip(*build_neighbor_list(x0, y0, r, n_free, box, e)))
+    ref_u = np.array([profile_at(u, 0.0, 4 * r.max(), yy) for yy in y0[:n_free]])
+    used = longest = missed_without_shear_term = 0
+    for _ in range(200):
+        steps = rng.integers(1, 60)
+        tau = steps * dt
+        dev = rng.uniform(0, 1, (n_free, 2)) * rng.uniform(0, 4e-4)
+        x = np.r_[(x0[:n_free] + ref_u * tau + dev[:, 0]) % box, x0[n_free:]]
+        y = np.r_[y0[:n_free] + dev[:, 1], y0[n_free:]]
+        vrand = rng.uniform(-1, 1, (n_free, 2)) * dev_v / np.sqrt(2)
+        vx = np.r_[[profile_at(u, 0.0, 4 * r.max(), yy) for yy in y[:n_free]] + vrand[:, 0],
+                   np.zeros(n_glued)]
+        vy = np.r_[vrand[:, 1], np.zeros(n_glued)]
+        ddx = minimum_image_array(x[:n_free] - x0[:n_free] - ref_u * tau, box)
+        D = np.hypot(ddx, y[:n_free] - y0[:n_free]).max()
+        V = np.hypot(vx[:n_free] - [profile_at(u, 0.0, 4 * r.max(), yy) for yy in y[:n_free]],
+                     vy[:n_free]).max()
+        valid = list_margin(e, r.max(), lip, tau, D, V, alert, theta, dt) > 0
+        valid_without = list_margin(e, r.max(), 0.0, 0.0, D, V, alert, theta, dt) > 0
+        if not valid_without:
+            continue
+        used += valid
+        longest = max(longest, steps if valid else 0)
+        cand = brute_force_pairs(x, y, r, n_free, box, 4 * r.max())
+        for i, j in zip(*cand):
+            h1 = (1 - theta) * dt
+            dx = minimum_image(x[i] - x[j] + h1 * (vx[i] - vx[j]), box)
+            dy = y[i] - y[j] + h1 * (vy[i] - vy[j])
+            gm = math.hypot(dx, dy) - r[i] - r[j]
+            reach = alert + dt * math.hypot(vx[i] - vx[j], vy[i] - vy[j])
+            if gm < reach and (i, j) not in listed:
+                assert not valid, (i, j, steps)
+                missed_without_shear_term += 1
+    assert used >= 20 and longest >= 3 and missed_without_shear_term > 0
+    # the classic test on absolute displacements would have rebuilt at every step here
+    assert 2 * shear * y0.max() * dt * 2 > e - alert
+
+
+def test_a_list_kept_in_the_streaming_frame_gives_the_trajectory_of_a_list_built_every_step(
+        tiny_packing):
+    """A cohesive flow given a shear of 30 √(g d) across its 7.5 d on top of its own motion:
+    120 steps with the list kept while its margin allows are bit-identical to 120 steps with
+    the list rebuilt at every step (set_state forces a rebuild), and it was rebuilt at 46 of
+    them (the absolute-displacement test of 2026-12-16: at 62)."""
+    th = math.radians(24.0)
+    d = tiny_packing.geometry.d_mean
+    law = ContactLawConfig(bog=3.0)
+
+    def fresh():
+        sc = tiny_packing.scene()
+        nf = sc.n_free
+        y_base, top = sc.y[nf:].max(), sc.y[:nf].max()
+        sc.vx[:nf] += 30.0 * math.sqrt(9.8 * d) * (sc.y[:nf] - y_base) / (top - y_base)
+        return sc, ContactDynamics(sc, (9.8 * math.sin(th), -9.8 * math.cos(th)), 2e-4, law,
+                                   SolverConfig(), d_ref=d, g_abs=9.8)
+
+    sc_a, kept = fresh()
+    kept.step(120)
+    sc_b, rebuilt = fresh()
+    for _ in range(120):
+        rebuilt.set_state(rebuilt.get_state())
+        rebuilt.step(1)
+    assert rebuilt.n_rebuilds == 120 and kept.n_rebuilds <= 50
+    np.testing.assert_array_equal(np.c_[sc_a.x, sc_a.y, sc_a.vx, sc_a.vy, sc_a.omega],
+                                  np.c_[sc_b.x, sc_b.y, sc_b.vx, sc_b.vy, sc_b.omega])
+    np.testing.assert_array_equal(kept.contacts.pn, rebuilt.contacts.pn)
+    np.testing.assert_array_equal(kept.contacts.key, rebuilt.contacts.key)
 
 
 def test_a_monodisperse_bottom_is_grains_of_diameter_d_touching_on_one_line():

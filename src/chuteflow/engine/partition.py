@@ -1,11 +1,41 @@
-"""Neighbour search: a cell list that builds a Verlet neighbour list in linear time.
+r"""Neighbour search: a cell list that builds a Verlet neighbour list in linear time, and the
+streaming profile that keeps the list valid in a fast shear flow.
 
 The neighbour list holds every pair (i < j) with at least one free grain whose surfaces are closer
 than ``extra`` (m), sorted by the pair key ``i * N + j``. The solver reuses it over many steps and
-asks for a rebuild once a grain has moved more than half the Verlet skin (see solver.advance), so
-the contacts it derives do not depend on when the list was built.
+asks for a rebuild once a pair it did not list could have come within reach (see
+:func:`list_margin`), so the contacts it derives do not depend on when the list was built.
+
+Streaming profile (a list valid in a moving frame)
+--------------------------------------------------
+A flow down the incline carries every grain along x at up to tens of √(g d): a list checked
+against the grains' absolute displacements would be rebuilt every step although neighbours
+barely move with respect to each other. The validity test therefore measures displacements
+from a streaming profile U(y) (m/s, along x), piecewise linear on nodes y_k = y_b + k b
+(y_b the highest centre of a glued grain, b the bin width) with U(y ≤ y_b) = 0 and U constant
+above the last node; U_k (k ≥ 1) is the mean x-velocity of the free grains within b/2 of y_k
+when the list is built (the previous node's value where a bin is empty). Any U would do for
+correctness: only its Lipschitz constant Λ = max_k |U_k − U_(k−1)| / b enters the bound. A glued
+grain is taken to stream with 0, which is U at its height or within Λ |y_i − y_j| of it.
+
+With τ the time since the build, a free grain's displacement Δ_a splits into U(y_a,ref) τ x̂
+and a deviation d̃_a; its velocity into U(y_a) x̂ and ṽ_a. For any pair, |U(y_i) − U(y_j)| ≤
+Λ |y_i − y_j|, so a pair whose centres were more than ρ + e apart at the build (ρ = r_i + r_j,
+e = ``extra``) is now more than (ρ + e)(1 − Λ τ) − 2 D̃ apart (D̃ = max_a |d̃_a|), and its
+relative velocity is at most 2 Ṽ + Λ s at separation s (Ṽ = max_a |ṽ_a|). The solver needs
+every pair whose gap at the predicted configuration (a further (1 − θ) Δt of relative motion)
+is below alert + Δt |v_i − v_j|. That holds for every unlisted pair while
+
+    M = (2 r_max + e)(1 − Λ τ)(1 − c) − 2 r_max − 2 D̃ (1 − c) − alert − 2 (2 − θ) Δt Ṽ > 0,
+
+with c = (2 − θ) Δt Λ (the worst pair has ρ = 2 r_max). With U = 0 this is the classic test on
+absolute displacements. In a steady chute flow the deviations are the granular agitation,
+~1 √(g d), so a list lasts several steps where the absolute test rebuilt it every step, with a
+reach e of about alert + skin instead of alert + skin + 4 Δt max |v|.
 """
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from numba import njit
@@ -145,3 +175,53 @@ def brute_force_pairs(x, y, radius, n_free, box_length, extra):
                 out_i.append(i)
                 out_j.append(j)
     return np.array(out_i, dtype=np.int64), np.array(out_j, dtype=np.int64)
+
+
+@njit(cache=True)
+def streaming_profile(y, vx, n_free, y_base, bin_width):
+    """Nodes U_k (m/s) of the streaming profile (module docstring) and its Lipschitz constant Λ
+    (1/s), from the free grains' heights y (m) and x-velocities vx (m/s); y_base (m) the
+    highest glued centre, bin_width b (m). U_0 = 0 at y_base."""
+    top = y_base
+    for a in range(n_free):
+        top = max(top, y[a])
+    k_max = int((top - y_base) / bin_width) + 2
+    total = np.zeros(k_max + 1)
+    count = np.zeros(k_max + 1)
+    for a in range(n_free):
+        k = int(math.floor((y[a] - y_base) / bin_width + 0.5))
+        if 1 <= k <= k_max:
+            total[k] += vx[a]
+            count[k] += 1.0
+    u = np.zeros(k_max + 1)
+    lip = 0.0
+    for k in range(1, k_max + 1):
+        u[k] = total[k] / count[k] if count[k] > 0.0 else u[k - 1]
+        lip = max(lip, abs(u[k] - u[k - 1]) / bin_width)
+    return u, lip
+
+
+@njit(cache=True, inline="always")
+def profile_at(u, y_base, bin_width, yy):
+    """U(yy) (m/s) of the streaming profile with nodes u (module docstring)."""
+    s = (yy - y_base) / bin_width
+    if s <= 0.0:
+        return 0.0
+    k = int(s)
+    if k >= u.shape[0] - 1:
+        return u[u.shape[0] - 1]
+    w = s - k
+    return (1.0 - w) * u[k] + w * u[k + 1]
+
+
+@njit(cache=True)
+def list_margin(extra, r_max, lip, tau, dev_disp, dev_speed, alert, theta, dt):
+    """M (m) of the module docstring: the list built with reach ``extra`` (m) still holds every
+    pair the solver needs while M > 0. r_max (m) the largest radius, lip Λ (1/s), tau τ (s) the
+    time since the build, dev_disp D̃ (m), dev_speed Ṽ (m/s), alert (m), theta θ, dt Δt (s)."""
+    a = lip * tau
+    c = (2.0 - theta) * dt * lip
+    if a >= 1.0 or c >= 1.0:
+        return -1.0
+    return ((2.0 * r_max + extra) * (1.0 - a) * (1.0 - c) - 2.0 * r_max
+            - 2.0 * dev_disp * (1.0 - c) - alert - 2.0 * (2.0 - theta) * dt * dev_speed)

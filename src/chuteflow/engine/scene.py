@@ -124,6 +124,9 @@ class ContactDynamics:
         self._ref_x = np.zeros(0)
         self._ref_y = np.zeros(0)
         self._nb_extra = 0.0  # reach (m) of the neighbour list (built on the first step)
+        self._ref_u = np.zeros(0)     # its streaming profile (engine.partition)
+        self._prof_u = np.zeros(1)
+        self._prof_par = np.zeros(4)
         self.n_rebuilds = 0
         self._mass = scene.mass
         self._inv_mass = scene.inv_mass
@@ -155,10 +158,12 @@ class ContactDynamics:
             v.coarse_slab_d * self.d_ref, v.coarse_every,
             self.contacts.key, self.contacts.pn, self.contacts.pt, self.contacts.bonded,
             self._nb_i, self._nb_j, self._ref_x, self._ref_y, self._nb_extra,
+            self._ref_u, self._prof_u, self._prof_par,
             diag, 0,
         )
         (key, pn, pt, bonded, nx, ny, gap,
-         self._nb_i, self._nb_j, self._ref_x, self._ref_y, self._nb_extra, nreb) = out
+         self._nb_i, self._nb_j, self._ref_x, self._ref_y, self._nb_extra,
+         self._ref_u, self._prof_u, self._prof_par, nreb) = out
         self.contacts = ContactState(key, pn, pt, bonded, nx, ny, gap)
         self.n_rebuilds += nreb
         return diag

@@ -107,7 +107,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .partition import build_neighbor_list
+from .partition import build_neighbor_list, list_margin, profile_at, streaming_profile
 from .space import minimum_image, wrap
 
 # columns of the per-step diagnostics array
@@ -609,6 +609,7 @@ def advance(
     coarse_slab, coarse_every,           # slab correction: thickness (m; 0: off), every k iterations
     c_key, c_pn, c_pt, c_bond,           # persistent contact state, sorted by key
     nb_i, nb_j, ref_x, ref_y, nb_extra,  # Verlet list, the positions it was built at, its reach
+    ref_u, prof_u, prof_par,             # its streaming profile (partition module docstring)
     diag, diag_row,                      # (rows, N_DIAG) float64 output, first row to fill
 ):
     """Advance the scene by ``n_steps`` steps of ``dt`` (s). See the module docstring.
@@ -616,7 +617,10 @@ def advance(
     Modifies x, y, angle, vx, vy, omega in place and writes one diagnostics row per step.
     Returns the new contact state and neighbour list:
     (c_key, c_pn, c_pt, c_bond, c_nx, c_ny, c_gap, nb_i, nb_j, ref_x, ref_y, nb_extra,
-    n_rebuilds); nb_extra (m) is the reach the neighbour list was built with.
+    ref_u, prof_u, prof_par, n_rebuilds); nb_extra (m) is the reach the neighbour list was built
+    with; ref_u (N,) the streaming velocity (m/s) of each grain at the build, prof_u the
+    profile's nodes (m/s) and prof_par [y_base (m), bin width (m), Λ (1/s), steps since the
+    build] (partition module docstring). An empty nb_i forces a build.
     c_pn, c_pt are impulses (N·s/m) of the last step; c_gap the gap (m) at its start.
     ``rupture_factor`` gives ℓ_r = rupture_factor · (r_i + r_j).
     """
@@ -631,27 +635,56 @@ def advance(
     c_ny = np.empty(0)
     c_gap = np.empty(0)
     n_rebuilds = 0
+    r_max = radius.max() if n > 0 else 0.0
+    y_base = -np.inf  # the highest glued centre; U = 0 below it (partition module docstring)
+    for a in range(n_free, n):
+        y_base = max(y_base, y[a])
+    if n_free == n and n > 0:
+        y_base = y[:n_free].min()
+    bin_width = 4.0 * r_max
     for step in range(n_steps):
-        # ---- neighbour list (Verlet, rebuilt when a grain may have moved half the skin) ----
+        # ---- neighbour list (Verlet, in the frame of the streaming profile) ----
         # A pair is a contact of the step when its predicted gap is below alert + Δt |v_i − v_j|
         # (so that a fast pair closing within the step is never missed). The list, built with
-        # the reach nb_extra, holds every such pair while 2 max_a(|q_a − q_a,ref| + (1 − θ) Δt
-        # |v_a|) + 2 Δt max_a |v_a| ≤ nb_extra − alert; it is rebuilt when that fails.
-        vmax = 0.0
-        dmax = 0.0
-        for a in range(n_free):
-            sp = math.sqrt(vx[a] * vx[a] + vy[a] * vy[a])
-            vmax = max(vmax, sp)
-            if nb_i.shape[0] > 0:
-                ddx = minimum_image(x[a] - ref_x[a], box_length)
-                ddy = y[a] - ref_y[a]
-                dmax = max(dmax, math.sqrt(ddx * ddx + ddy * ddy) + (1.0 - theta) * dt * sp)
-        need = (nb_i.shape[0] == 0 and n > 1) or 2.0 * dmax + 2.0 * dt * vmax > nb_extra - alert
+        # the reach nb_extra, holds every such pair while list_margin > 0 (partition module
+        # docstring: displacements and velocities measured from the streaming profile); it is
+        # rebuilt when that fails.
+        need = nb_i.shape[0] == 0 and n > 1
+        if not need and n > 1:
+            tau = prof_par[3] * dt
+            dev_d = 0.0
+            dev_v = 0.0
+            for a in range(n):
+                ux = vx[a]
+                if a < n_free:
+                    ddx = minimum_image(x[a] - ref_x[a] - ref_u[a] * tau, box_length)
+                    ddy = y[a] - ref_y[a]
+                    dev_d = max(dev_d, math.sqrt(ddx * ddx + ddy * ddy))
+                    ux -= profile_at(prof_u, prof_par[0], prof_par[1], y[a])
+                dev_v = max(dev_v, math.sqrt(ux * ux + vy[a] * vy[a]))
+            need = list_margin(nb_extra, r_max, prof_par[2], tau, dev_d, dev_v, alert, theta,
+                               dt) <= 0.0
         if need:
-            nb_extra = alert + skin + 2.0 * (2.0 - theta) * dt * vmax
+            prof_u, lip = streaming_profile(y, vx, n_free, y_base, bin_width)
+            if (2.0 - theta) * dt * lip >= 0.5:  # a profile too steep to help: the lab frame
+                prof_u = np.zeros(1)
+                lip = 0.0
+            dev_v = 0.0
+            for a in range(n):
+                ux = vx[a]
+                if a < n_free:
+                    ux -= profile_at(prof_u, y_base, bin_width, y[a])
+                dev_v = max(dev_v, math.sqrt(ux * ux + vy[a] * vy[a]))
+            c_l = (2.0 - theta) * dt * lip
+            nb_extra = ((2.0 * r_max + alert + skin + 2.0 * (2.0 - theta) * dt * dev_v)
+                        / (1.0 - c_l) - 2.0 * r_max)
             nb_i, nb_j = build_neighbor_list(x, y, radius, n_free, box_length, nb_extra)
             ref_x = x.copy()
             ref_y = y.copy()
+            ref_u = np.zeros(n)
+            for a in range(n_free):
+                ref_u[a] = profile_at(prof_u, y_base, bin_width, y[a])
+            prof_par = np.array([y_base, bin_width, lip, 0.0])
             n_rebuilds += 1
         # ---- contacts at the predicted configuration ----
         npairs = nb_i.shape[0]
@@ -870,5 +903,7 @@ def advance(
         c_nx = cnx
         c_ny = cny
         c_gap = cgap
+        if prof_par.shape[0] == 4:
+            prof_par[3] += 1.0
     return (c_key, c_pn, c_pt, c_bond, c_nx, c_ny, c_gap, nb_i, nb_j, ref_x, ref_y, nb_extra,
-            n_rebuilds)
+            ref_u, prof_u, prof_par, n_rebuilds)
