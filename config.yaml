@@ -214,10 +214,11 @@ presets:
   # grid keeps the points that flow from rest at this depth (benchmarks/onset_probe.py,
   # docs/results.md): Bo_g = 0 at 16-22; Bo_g = 10 at 20-24; Bo_g = 20 at 24-28; Bo_g = 30 at
   # 26-28 (at 24 it does not flow); (20, 20) for Fig. 3b; the appendix on H ~ 54 d (1114 grains).
-  # With the precision stop a flowing run ends at ~295-340 sqrt(H/g): about half an hour of one
-  # core (AMD EPYC, 2026-12-17; 94-143 sweeps per step over a run; the runtime model, which
-  # charges every run to n_steps at the developing flow's cost, says 88 core-hours). Every run
-  # resumes from its checkpoints; --config 'runs=[...]' makes a part of the grid.
+  # With the precision stop a flowing run ends at ~295-340 sqrt(H/g): 20-30 min of one core
+  # (AMD EPYC, 2026-12-17, the streaming-frame neighbour list; 94-143 sweeps per step over a run;
+  # the runtime model, which charges every run to n_steps, says 38 core-hours); the development
+  # from rest at 16-20 degrees costs ~3x more. The restitution runs end at 120 sqrt(H/g). Every
+  # run resumes from its checkpoints; --config 'runs=[...]' makes a part of the grid.
   deep_steady:
     description: "the paper's protocol at the paper's depth on L = 20 d: 13 + 4 runs of 5e5 steps"
     geometries:
