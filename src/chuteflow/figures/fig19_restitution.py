@@ -24,7 +24,8 @@ def plot(inputs, cutoff=0.01, **_):
     for r in rest.itertuples():
         c = cm(min(r.e / 0.8, 1.0) * 0.9)
         t = data.read(ts[r.run_id])
-        a.plot(t["t_star"], t["V_over_sqrt_gH"], color=c, label=f"e = {r.e:g} ({r.regime})")
+        a.plot(t["t_star"], t["V_over_sqrt_gH"], color=c,
+               label=f"e = {r.e:g} ({r.regime.replace('_', ' ')})")
         p = data.read(prof[r.run_id])
         if len(p):
             shown += 1
