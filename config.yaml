@@ -256,6 +256,42 @@ presets:
     resources: {runtime: 2880, mem_mb: 8000}
 
   # ------------------------------------------------------------------------------------------
+  # deep_bottom: the bottom the paper leaves open, at its depth (issue 10, sec. 2). The paper's
+  # bottom is "made rough with grains with the same diameter d"; chuteflow's default draws the
+  # glued grains like the free ones. The deep_steady box, packing seed and run settings as its
+  # runs were made (3.06e5 steps, ~340 sqrt(H/g), the window from 255 sqrt(H/g), blocks of
+  # 2 tau_int), on glued grains of diameter d: compare u_slip, gdot_b and lambda_slip with
+  # deep_steady's runs at the same (theta, Bo_g) (docs/results.md, "The bottom at the paper's
+  # depth"). Too few runs for mu(I) or the tau_c fits, which say "not fitted".
+  deep_bottom:
+    description: "deep_steady's box and runs on a bottom of glued grains of diameter d: 3 runs"
+    geometries:
+      main: {n_free: 1320, length_d: 20.0, seed: 1, bottom: monodisperse}
+    run:
+      dt: 2.0e-4
+      n_steps: 306000
+      record_every: 450
+      checkpoint_every: 18000
+      contact: {mu: 0.2, k_r: 5.0e-4}
+      solver: {threads: 1}
+      regime: {window_star: 20.0, min_time_star: 200.0, target_rel_error: 0.02}
+    campaign:
+      - {geometry: main, theta_deg: [22.0], bog: [0], e: [0.0]}
+      - {geometry: main, theta_deg: [24.0], bog: [20], e: [0.0]}
+      - {geometry: main, theta_deg: [26.0], bog: [30], e: [0.0]}
+    steady_window_start_star: 255.0
+    analysis:
+      regimes: [steady]
+      cutoffs: [0.01, 0.007, 0.005]
+      min_frames: 20
+      min_blocks: 3
+      n_boot: 400
+      seed: 12345
+      block_factor: 2.0
+    fits: {gdot_max: 1.6, I_targets: [0.05, 0.1, 0.15], phi: null, mu_s: null}
+    resources: {runtime: 2880, mem_mb: 8000}
+
+  # ------------------------------------------------------------------------------------------
   # paper: Ma et al. (2026), Sec. II. 5280 grains, L ~ 80 d, H ~ 64 d; 5e5 steps of 2e-4 s
   # (~555 sqrt(H/g)), a frame every 500 steps; steady window = the last ~300 sqrt(H/g).
   #
