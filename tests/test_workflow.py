@@ -313,6 +313,33 @@ def _set_n_steps(smoke):
     smoke["run"]["n_steps"] = -5
 
 
+def _points(preset):
+    return {(float(t), float(b), float(e)) for block in preset["campaign"]
+            if block.get("study", "campaign") == "campaign"
+            for t in block["theta_deg"] for b in block["bog"] for e in block.get("e", [0.0])}
+
+
+def test_deep_bottom_differs_from_deep_steady_in_the_bottom_only(tmp_path):
+    """deep_bottom (the paper's monodisperse bottom at its depth) is a like-for-like comparison:
+    its runs are points of deep_steady, on the same box and packing seed, with the run settings
+    deep_steady's runs were made with (3.06e5 steps, blocks of 2 tau_int); only the glued grains
+    differ."""
+    wd = _copy_workflow(tmp_path / "wf")
+    presets = yaml.safe_load((wd / "config.yaml").read_text())["presets"]
+    bottom, steady = presets["deep_bottom"], presets["deep_steady"]
+    geo = dict(bottom["geometries"]["main"])
+    assert geo.pop("bottom") == "monodisperse"
+    assert geo == steady["geometries"]["main"] and "bottom" not in steady["geometries"]["main"]
+    assert _points(bottom) <= _points(steady) and len(_points(bottom)) == 3
+    run = dict(bottom["run"])
+    assert run.pop("n_steps") == 306000
+    assert run == {k: v for k, v in steady["run"].items() if k != "n_steps"}
+    assert bottom["analysis"] == dict(steady["analysis"], block_factor=2.0)
+    assert bottom["steady_window_start_star"] == steady["steady_window_start_star"]
+    p = _smk(wd, "-n", "--config", "preset=deep_bottom", env=_env(tmp_path))
+    assert _job_counts(p.stdout)["simulate"] == 3
+
+
 def _set_mu_string(smoke):
     smoke["run"]["contact"]["mu"] = "lots"
 
