@@ -45,7 +45,11 @@ SETTINGS = {
     # the first correction after 100 or 200 sweeps: only the steps a developed flow finds hard
     "nncg_slabs2_every50": dict(method="nncg", coarse_slab_d=2.0, coarse_every=50),
     "nncg_slabs2_every100": dict(method="nncg", coarse_slab_d=2.0, coarse_every=100),
+    "nncg_strips2x1": dict(method="nncg", strips=2, threads=1),
     "nncg_strips2x2": dict(method="nncg", strips=2, threads=2),
+    # the step's work outside the sweeps: two sweeps a step (the state drifts from the flow's
+    # within the timed steps, so time few of them)
+    "nncg_sweeps2": dict(method="nncg", max_iterations=2, min_iterations=1),
     "nncg_slabs2_strips2x2": dict(method="nncg", coarse_slab_d=2.0, coarse_every=25, strips=2,
                                   threads=2),
 }

@@ -1,0 +1,177 @@
+"""The engine against an earlier commit of itself, on one machine, from one developed state.
+
+Issue 9's targets are factors over the engine "today" (the day it was filed: 364 ms per step at
+5280 grains on the Xeon it was measured on). Machines differ by 2-3x per contact-sweep (the
+Xeon against the AMD EPYC of later sessions), so a factor across tables mixes the machine in.
+This benchmark times both engines here, from the same state:
+
+* the state: the last frame of a finished run (``--run``), tiled ``--tile`` times along x, run
+  ``--warmup`` steps with today's default solver (developed_flow.py, whose state it shares), and
+  written with its contact impulses to an .npz file (no pickle);
+* each engine runs in a subprocess of its own with PYTHONPATH set to its ``src`` folder
+  (``--then``: the src folder of a checkout of the earlier commit, e.g. ``git worktree add
+  /tmp/then d6b7418``; the current checkout for "now"): it reads the state, compiles, and times
+  ``--steps`` steps; the engines alternate, ``--repeats`` times, and the fastest of each is kept
+  (the VM's speed drifts);
+* the earlier engine runs its only solver (NLGS, its defaults); today's runs each of
+  ``--settings`` (``nlgs``, ``nncg``, the default). Every other solver and contact setting is the
+  default of both, which are the same keys and values (θ_MJ = 1, tolerance 1.666e-4, 1000 sweeps).
+
+    python benchmarks/engine_then_and_now.py --run results/deep_steady/runs/theta22.0_bog0_e0.00/run.h5 \\
+        --tile 4 --then /tmp/then/src --then-label d6b7418
+
+Writes results/benchmarks/engine_then_and_now.csv (rows of other runs, tiles and labels kept):
+ms per step, sweeps per step, ns per contact-sweep, and which chuteflow each subprocess imported.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+import pandas as pd
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+NOW_SRC = os.path.join(os.path.dirname(HERE), "src")
+STATE_KEYS = ("x", "y", "angle", "vx", "vy", "omega", "c_key", "c_pn", "c_pt", "c_bonded")
+
+
+def write_state(path, run, tile, warmup):
+    """Develop the state with today's engine and write it (SI units) to ``path`` (.npz)."""
+    sys.path.insert(0, HERE)
+    from developed_flow import developed_state  # noqa: E402  (today's chuteflow)
+
+    from chuteflow.config import SolverConfig
+    from chuteflow.engine import ContactDynamics
+
+    packing = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(
+        os.path.abspath(run)))), "packings", "main.h5")
+    scene, theta, contact, g, d, height, dt = developed_state(run, packing, tile)
+    th = math.radians(theta)
+    eng = ContactDynamics(scene, (g * math.sin(th), -g * math.cos(th)), dt, contact,
+                          SolverConfig(), d_ref=d, g_abs=g)
+    eng.step(warmup)
+    st = eng.get_state()
+    np.savez(path, radius=scene.radius, n_free=scene.n_free, box_length=scene.box_length,
+             rho=scene.rho, theta_deg=theta, g=g, d=d, height=height, dt=dt, mu=contact.mu,
+             bog=contact.bog, k_r=contact.k_r, e_n=contact.e_n, e_t=contact.e_t,
+             **{k: st[k] for k in STATE_KEYS})
+
+
+def worker(state_path, steps, method):
+    """Time ``steps`` steps of the chuteflow on sys.path from the state; print one JSON line."""
+    import chuteflow
+    from chuteflow.config import ContactLawConfig, SolverConfig
+    from chuteflow.engine import ContactDynamics, Scene
+    from chuteflow.engine.solver import DIAGNOSTICS
+
+    z = np.load(state_path, allow_pickle=False)
+    st = {k: z[k] for k in STATE_KEYS}
+    scene = Scene(st["x"].copy(), st["y"].copy(), z["radius"], int(z["n_free"]),
+                  float(z["box_length"]), rho=float(z["rho"]))
+    contact = ContactLawConfig(mu=float(z["mu"]), bog=float(z["bog"]), k_r=float(z["k_r"]),
+                               e_n=float(z["e_n"]), e_t=float(z["e_t"]))
+    solver = SolverConfig() if method == "default" else SolverConfig(method=method)
+    th = math.radians(float(z["theta_deg"]))
+    g = float(z["g"])
+    eng = ContactDynamics(scene, (g * math.sin(th), -g * math.cos(th)), float(z["dt"]), contact,
+                          solver, d_ref=float(z["d"]), g_abs=g)
+    eng.set_state(st)
+    eng.step(1)  # compile outside the timing
+    eng.set_state(st)
+    t0 = time.perf_counter()
+    diag = eng.step(steps)
+    wall = time.perf_counter() - t0
+    it = diag[:, DIAGNOSTICS.index("iterations")]
+    nc = diag[:, DIAGNOSTICS.index("n_solver_contacts")]
+    print(json.dumps({
+        "ms_per_step": 1e3 * wall / steps, "mean_sweeps": float(it.mean()),
+        "ns_per_contact_sweep": 1e9 * wall / max(float(np.sum(it * nc)), 1.0),
+        "fraction_capped": float(np.mean(it >= solver.max_iterations)),
+        "mean_vx_star_end": float(np.mean(scene.vx[:scene.n_free]) / math.sqrt(g * float(z["d"]))),
+        "chuteflow": os.path.dirname(os.path.abspath(chuteflow.__file__)),
+    }))
+
+
+def _time_one(state_path, steps, method, src):
+    env = dict(os.environ, PYTHONPATH=src, NUMBA_NUM_THREADS="1")
+    out = subprocess.run([sys.executable, os.path.abspath(__file__), "--worker", state_path,
+                          "--steps", str(steps), "--method", method], env=env, check=True,
+                         capture_output=True, text=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--run", help="a finished run file (run.h5) whose last frame is the state")
+    p.add_argument("--tile", type=int, default=1)
+    p.add_argument("--warmup", type=int, default=200)
+    p.add_argument("--steps", type=int, default=100)
+    p.add_argument("--repeats", type=int, default=2)
+    p.add_argument("--then", help="src folder of a checkout of the earlier commit")
+    p.add_argument("--then-label", default="then", help="its name in the table (a commit)")
+    p.add_argument("--settings", nargs="+", default=["nlgs", "nncg"], choices=["nlgs", "nncg"],
+                   help="today's solvers to time")
+    p.add_argument("--out", default=os.path.join("results", "benchmarks",
+                                                 "engine_then_and_now.csv"))
+    p.add_argument("--worker", help=argparse.SUPPRESS)
+    p.add_argument("--method", default="default", help=argparse.SUPPRESS)
+    a = p.parse_args(argv)
+    if a.worker:
+        worker(a.worker, a.steps, a.method)
+        return
+    if not a.run or not a.then:
+        p.error("--run and --then are required")
+    if not os.path.isfile(os.path.join(a.then, "chuteflow", "engine", "solver.py")):
+        p.error(f"--then {a.then!r} is not a chuteflow src folder (no chuteflow/engine/solver.py)")
+    if a.tile < 1 or a.steps < 1 or a.warmup < 0 or a.repeats < 1:
+        p.error("--tile, --steps and --repeats must be >= 1, --warmup >= 0")
+    engines = [(a.then_label, "default", os.path.abspath(a.then))]
+    engines += [("now", m, NOW_SRC) for m in a.settings]
+    best = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        state = os.path.join(tmp, "state.npz")
+        write_state(state, a.run, a.tile, a.warmup)
+        z = np.load(state, allow_pickle=False)
+        for _ in range(a.repeats):
+            for label, method, src in engines:
+                r = _time_one(state, a.steps, method, src)
+                if not os.path.samefile(r["chuteflow"], os.path.join(src, "chuteflow")):
+                    raise RuntimeError(f"{label}: imported {r['chuteflow']}, not {src}")
+                row = dict(run=os.path.basename(os.path.dirname(os.path.abspath(a.run))),
+                           tile=a.tile, n_free=int(z["n_free"]), theta_deg=float(z["theta_deg"]),
+                           bog=float(z["bog"]), engine=label,
+                           solver="nlgs" if method == "default" else method,
+                           warmup_steps=a.warmup, steps_timed=a.steps, **r,
+                           date=time.strftime("%Y-%m-%d %H:%M"), repeats=a.repeats)
+                print({k: (round(v, 4) if isinstance(v, float) else v) for k, v in row.items()},
+                      flush=True)
+                key = (label, row["solver"])
+                if key not in best or row["ms_per_step"] < best[key]["ms_per_step"]:
+                    best[key] = row
+    sys.path.insert(0, HERE)
+    from engine_benchmark import _cpu_model  # noqa: E402
+    new = pd.DataFrame(list(best.values()))
+    new["machine"] = f"{_cpu_model()}, {os.cpu_count()} cores"
+    ref = new[new["engine"] == a.then_label]["ms_per_step"].min()
+    new["speedup_over_then"] = ref / new["ms_per_step"]
+    os.makedirs(os.path.dirname(os.path.abspath(a.out)), exist_ok=True)
+    if os.path.exists(a.out):
+        old = pd.read_csv(a.out)
+        keep = ~(old["run"].eq(new["run"].iloc[0]) & old["tile"].eq(a.tile)
+                 & old["engine"].isin(new["engine"]))
+        new = pd.concat([old[keep], new], ignore_index=True)
+    new.to_csv(a.out, index=False)
+    with pd.option_context("display.width", 200, "display.max_columns", 30):
+        print(new.to_string(index=False))
+
+
+if __name__ == "__main__":
+    main()
