@@ -213,14 +213,14 @@ presets:
   # window of `paper`) on the deep preset's box, for steady values at the paper's depth. The
   # grid keeps the points that flow from rest at this depth (benchmarks/onset_probe.py,
   # docs/results.md): Bo_g = 0 at 16-22; Bo_g = 10 at 20-24; Bo_g = 20 at 24-28; Bo_g = 30 at
-  # 26-28 (at 24 it does not flow); (20, 20) for Fig. 3b; the appendix on H ~ 54 d (1114 grains).
+  # 26-30 (at 24 it does not flow); (20, 20) for Fig. 3b; the appendix on H ~ 54 d (1114 grains).
   # With the precision stop a flowing run ends at ~295-340 sqrt(H/g): 20-30 min of one core
   # (AMD EPYC, 2026-12-17, the streaming-frame neighbour list; 94-143 sweeps per step over a run;
   # the runtime model, which charges every run to n_steps, says 38 core-hours); the development
   # from rest at 16-20 degrees costs ~3x more. The restitution runs end at 120 sqrt(H/g). Every
   # run resumes from its checkpoints; --config 'runs=[...]' makes a part of the grid.
   deep_steady:
-    description: "the paper's protocol at the paper's depth on L = 20 d: 13 + 4 runs of 5e5 steps"
+    description: "the paper's protocol at the paper's depth on L = 20 d: 14 + 4 runs of 5e5 steps"
     geometries:
       main: {n_free: 1320, length_d: 20.0, seed: 1}
       restitution: {n_free: 1114, length_d: 20.0, seed: 2}
@@ -238,7 +238,7 @@ presets:
       - {geometry: main, theta_deg: [16.0, 18.0, 20.0, 22.0], bog: [0], e: [0.0]}
       - {geometry: main, theta_deg: [20.0, 22.0, 24.0], bog: [10], e: [0.0]}
       - {geometry: main, theta_deg: [20.0, 24.0, 26.0, 28.0], bog: [20], e: [0.0]}
-      - {geometry: main, theta_deg: [26.0, 28.0], bog: [30], e: [0.0]}
+      - {geometry: main, theta_deg: [26.0, 28.0, 30.0], bog: [30], e: [0.0]}
       # the appendix: "the last moments of the flow", t/sqrt(H/g) in [100, 120], so the runs
       # end at 120 (the window's end sets regime.end_star): ~1e5 steps, not 5e5
       - {geometry: restitution, study: restitution, theta_deg: [24.5], bog: [30],

@@ -297,7 +297,7 @@ def test_deep_steady_runs_the_deep_points_with_the_papers_protocol(tmp_path):
     for preset in ("deep", "deep_steady"):
         p = _smk(wd, "-n", "--config", f"preset={preset}", env=_env(tmp_path))
         ids[preset] = set(re.findall(r"runs/([^/\s]+)/run\.h5", p.stdout))
-    assert len(ids["deep"]) == 5 and len(ids["deep_steady"]) == 17
+    assert len(ids["deep"]) == 5 and len(ids["deep_steady"]) == 18
     assert ids["deep"] <= ids["deep_steady"]
     presets = yaml.safe_load((wd / "config.yaml").read_text())["presets"]
     deep, steady, paper = presets["deep"], presets["deep_steady"], presets["paper"]
