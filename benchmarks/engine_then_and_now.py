@@ -19,6 +19,8 @@ This benchmark times both engines here, from the same state:
 
     python benchmarks/engine_then_and_now.py --run results/deep_steady/runs/theta22.0_bog0_e0.00/run.h5 \\
         --tile 4 --then /tmp/then/src --then-label d6b7418
+    python benchmarks/engine_then_and_now.py --state results/benchmarks/states/state_n5280_th20_bog0_<hash>.h5 \\
+        --steps 50 --then /tmp/then/src --then-label d6b7418
 
 Writes results/benchmarks/engine_then_and_now.csv (rows of other runs, tiles and labels kept):
 ms per step, sweeps per step, ns per contact-sweep, and which chuteflow each subprocess imported.
@@ -62,6 +64,33 @@ def write_state(path, run, tile, warmup):
              rho=scene.rho, theta_deg=theta, g=g, d=d, height=height, dt=dt, mu=contact.mu,
              bog=contact.bog, k_r=contact.k_r, e_n=contact.e_n, e_t=contact.e_t,
              **{k: st[k] for k in STATE_KEYS})
+
+
+def write_benchmark_state(path, state_file):
+    """The same .npz from a state of benchmarks/flow_states.py (the engine benchmark's developing
+    flows, a few √(H/g) after the tilt; no warm-up: the state is used as it is)."""
+    import h5py
+
+    from chuteflow.engine.packing import read_packing
+
+    with h5py.File(state_file, "r") as f:
+        st = {k: f[k][()] for k in STATE_KEYS}
+        key = json.loads(f.attrs["key_json"])
+    folder = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(state_file))),
+                          "packings")
+    found = [os.path.join(folder, p) for p in sorted(os.listdir(folder))
+             if p.endswith(f"_{key['geometry'][:10]}.h5")]
+    if len(found) != 1:
+        raise ValueError(f"{state_file}: no single packing of geometry {key['geometry'][:10]} "
+                         f"in {folder}")
+    packing = read_packing(found[0])
+    if packing.geometry.hash() != key["geometry"]:
+        raise ValueError(f"{found[0]} is not the packing of {state_file}")
+    geom = packing.geometry
+    np.savez(path, radius=packing.radius, n_free=packing.n_free, box_length=packing.box_length,
+             rho=geom.rho, theta_deg=key["theta_deg"], g=geom.g, d=geom.d_mean,
+             height=packing.height, dt=key["dt"], mu=0.2, bog=key["bog"], k_r=5.0e-4, e_n=0.0,
+             e_t=0.0, **st)
 
 
 def worker(state_path, steps, method):
@@ -111,6 +140,8 @@ def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--run", help="a finished run file (run.h5) whose last frame is the state")
+    p.add_argument("--state", help="instead of --run: a state of benchmarks/flow_states.py "
+                   "(results/benchmarks/states/*.h5), used as it is")
     p.add_argument("--tile", type=int, default=1)
     p.add_argument("--warmup", type=int, default=200)
     p.add_argument("--steps", type=int, default=100)
@@ -127,8 +158,8 @@ def main(argv=None):
     if a.worker:
         worker(a.worker, a.steps, a.method)
         return
-    if not a.run or not a.then:
-        p.error("--run and --then are required")
+    if bool(a.run) == bool(a.state) or not a.then:
+        p.error("--then and one of --run, --state are required")
     if not os.path.isfile(os.path.join(a.then, "chuteflow", "engine", "solver.py")):
         p.error(f"--then {a.then!r} is not a chuteflow src folder (no chuteflow/engine/solver.py)")
     if a.tile < 1 or a.steps < 1 or a.warmup < 0 or a.repeats < 1:
@@ -138,18 +169,24 @@ def main(argv=None):
     best = {}
     with tempfile.TemporaryDirectory() as tmp:
         state = os.path.join(tmp, "state.npz")
-        write_state(state, a.run, a.tile, a.warmup)
+        if a.state:
+            if a.tile != 1:
+                p.error("--tile applies to --run only")
+            write_benchmark_state(state, a.state)
+        else:
+            write_state(state, a.run, a.tile, a.warmup)
         z = np.load(state, allow_pickle=False)
         for _ in range(a.repeats):
             for label, method, src in engines:
                 r = _time_one(state, a.steps, method, src)
                 if not os.path.samefile(r["chuteflow"], os.path.join(src, "chuteflow")):
                     raise RuntimeError(f"{label}: imported {r['chuteflow']}, not {src}")
-                row = dict(run=os.path.basename(os.path.dirname(os.path.abspath(a.run))),
+                row = dict(run=(os.path.basename(a.state) if a.state else
+                                os.path.basename(os.path.dirname(os.path.abspath(a.run)))),
                            tile=a.tile, n_free=int(z["n_free"]), theta_deg=float(z["theta_deg"]),
                            bog=float(z["bog"]), engine=label,
                            solver="nlgs" if method == "default" else method,
-                           warmup_steps=a.warmup, steps_timed=a.steps, **r,
+                           warmup_steps=0 if a.state else a.warmup, steps_timed=a.steps, **r,
                            date=time.strftime("%Y-%m-%d %H:%M"), repeats=a.repeats)
                 print({k: (round(v, 4) if isinstance(v, float) else v) for k, v in row.items()},
                       flush=True)
