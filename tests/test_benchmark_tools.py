@@ -1,0 +1,47 @@
+"""The comparison tool of benchmarks/ on known inputs (what a run's analysis table would hold)."""
+import math
+import os
+import sys
+
+import pandas as pd
+import pytest
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                                "benchmarks"))
+import compare_runs  # noqa: E402
+
+
+def _scalars(tmp_path, name, **values):
+    folder = tmp_path / name
+    folder.mkdir()
+    pd.DataFrame([values]).to_csv(folder / "run_scalars.csv", index=False)
+    return str(folder)
+
+
+def test_differences_are_in_units_of_the_combined_error(tmp_path):
+    a = _scalars(tmp_path, "a", run_id="a", Z=3.0, Z_err=0.03, u_max_star=50.0,
+                 u_max_star_err=0.5)
+    b = _scalars(tmp_path, "b", run_id="b", Z=3.1, Z_err=0.04, u_max_star=45.0,
+                 u_max_star_err=1.2)
+    rows = [compare_runs.read_scalars(a), compare_runs.read_scalars(b)]
+    t = compare_runs.compare(rows, ["a", "b"], ["Z", "u_max_star", "not_a_column"]).set_index(
+        "quantity")
+    assert list(t.index) == ["Z", "u_max_star"]  # a quantity the tables lack is left out
+    assert t.loc["Z", "b_minus_a_sigma"] == pytest.approx(0.1 / 0.05)
+    assert t.loc["u_max_star", "b_minus_a_sigma"] == pytest.approx(-5.0 / 1.3)
+    assert t.loc["u_max_star", "b_over_a"] == pytest.approx(0.9)
+    assert t.loc["Z", "b_err"] == pytest.approx(0.04)
+
+
+def test_a_missing_error_gives_nan_not_a_verdict(tmp_path):
+    a = _scalars(tmp_path, "a", run_id="a", Z=3.0, Z_err=0.03)
+    b = _scalars(tmp_path, "b", run_id="b", Z=3.1)
+    t = compare_runs.compare([compare_runs.read_scalars(a), compare_runs.read_scalars(b)],
+                             ["a", "b"], ["Z"])
+    assert math.isnan(t.loc[0, "b_minus_a_sigma"])
+
+
+def test_an_unanalysed_run_is_refused_by_name(tmp_path):
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(FileNotFoundError, match="empty.*run_scalars.csv"):
+        compare_runs.read_scalars(str(tmp_path / "empty"))
