@@ -264,7 +264,7 @@ presets:
   # deep_steady's runs at the same (theta, Bo_g) (docs/results.md, "The bottom at the paper's
   # depth"). Too few runs for mu(I) or the tau_c fits, which say "not fitted".
   deep_bottom:
-    description: "deep_steady's box and runs on a bottom of glued grains of diameter d: 3 runs"
+    description: "deep_steady's box and runs on a bottom of glued grains of diameter d: 2 runs"
     geometries:
       main: {n_free: 1320, length_d: 20.0, seed: 1, bottom: monodisperse}
     run:
@@ -277,7 +277,6 @@ presets:
       regime: {window_star: 20.0, min_time_star: 200.0, target_rel_error: 0.02}
     campaign:
       - {geometry: main, theta_deg: [22.0], bog: [0], e: [0.0]}
-      - {geometry: main, theta_deg: [24.0], bog: [20], e: [0.0]}
       - {geometry: main, theta_deg: [26.0], bog: [30], e: [0.0]}
     steady_window_start_star: 255.0
     analysis:

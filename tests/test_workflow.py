@@ -330,14 +330,14 @@ def test_deep_bottom_differs_from_deep_steady_in_the_bottom_only(tmp_path):
     geo = dict(bottom["geometries"]["main"])
     assert geo.pop("bottom") == "monodisperse"
     assert geo == steady["geometries"]["main"] and "bottom" not in steady["geometries"]["main"]
-    assert _points(bottom) <= _points(steady) and len(_points(bottom)) == 3
+    assert _points(bottom) <= _points(steady) and len(_points(bottom)) == 2
     run = dict(bottom["run"])
     assert run.pop("n_steps") == 306000
     assert run == {k: v for k, v in steady["run"].items() if k != "n_steps"}
     assert bottom["analysis"] == dict(steady["analysis"], block_factor=2.0)
     assert bottom["steady_window_start_star"] == steady["steady_window_start_star"]
     p = _smk(wd, "-n", "--config", "preset=deep_bottom", env=_env(tmp_path))
-    assert _job_counts(p.stdout)["simulate"] == 3
+    assert _job_counts(p.stdout)["simulate"] == 2
 
 
 def _set_mu_string(smoke):
