@@ -45,10 +45,9 @@ def plot(inputs, theta_b=20.0, bogs_b=(20.0, 0.0), **_):
             a.plot([], [], "o", color="0.4", mfc="none" if j else "0.4",
                    label=f"{geo}" + (f", H ≈ {h:.0f} d" if np.isfinite(h) else ""))
     a.set(xlabel=r"$\theta$ (°)", ylabel=r"$\mathrm{Bo}_g$")
+    a.plot([], [], ls="none", label=f"({len(ph)} runs)")  # in the legend, clear of the points
     a.legend(loc="lower left", bbox_to_anchor=(0.1, 1.0), ncol=3, fontsize=6, frameon=False,
              borderaxespad=0.2, handletextpad=0.2, columnspacing=0.8)
-    a.text(0.02, 0.98, f"{len(ph)} runs", transform=a.transAxes, ha="left", va="top",
-           fontsize=7)
     style.panel_label(a, "a")
 
     prof = data.by_run_id(inputs["profiles"])
