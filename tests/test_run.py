@@ -79,6 +79,35 @@ def test_resume_after_interruption_is_bitwise_identical(reference_run, tiny_pack
             np.testing.assert_array_equal(got[k], v, err_msg=k)
 
 
+
+def test_the_progress_log_has_a_line_per_checkpoint_and_says_where_it_resumed(
+        reference_run, tiny_packing_file, tmp_path):
+    """log=: a line at the start, one per checkpoint with its step, t* and V (those of the run
+    file's frame at that step), and "resumed at step" after a kill; the file is the same."""
+    import io
+    import re
+    out = tmp_path / "run.h5"
+    cfg = run_from_dict(RUN)
+    first, second = io.StringIO(), io.StringIO()
+    assert Simulation(tiny_packing_file, cfg, out).run(stop_after_steps=250, log=first) is None
+    Simulation(tiny_packing_file, cfg, out).run(log=second)
+    a, b = first.getvalue().splitlines(), second.getvalue().splitlines()
+    # the first call ran 250 steps, so its last checkpoint is at 200
+    assert "started of 600" in a[0] and "resumed at step 200 of 600" in b[0]
+    steps = [int(m.group(1)) for line in a[1:] + b[1:]
+             for m in [re.search(r" step (\d+)/600: ", line)]]
+    assert steps == [200, 400, 600]
+    ref = _read_all(reference_run[0])
+    t_unit = math.sqrt(float(ref["attrs"]["height"]) / float(ref["attrs"]["g"]))
+    v_unit = math.sqrt(float(ref["attrs"]["g"]) * float(ref["attrs"]["d_mean"]))
+    for line, step in ((a[1], 200), (b[1], 400), (b[2], 600)):
+        k = list(ref["frames/step"]).index(step)
+        assert f"t* = {ref['frames/time'][k] / t_unit:.1f}," in line
+        assert f"V = {np.mean(ref['frames/vx'][k]) / v_unit:.4g} sqrt(g d)" in line
+        assert re.search(r"over the last 200 steps$", line)
+    got = _read_all(out)
+    np.testing.assert_array_equal(got["frames/x"], ref["frames/x"])
+
 def test_sigkill_then_resume_gives_the_same_file(reference_run, tiny_packing_file, tmp_path):
     ref = _read_all(reference_run[0])
     out = tmp_path / "run.h5"

@@ -320,14 +320,20 @@ class Simulation:
 
     # ---------------------------------------------------------------- main loop
     def run(self, progress: bool = False, resume: bool = True, stop_after_steps=None,
-            stop_requested=None, foreign_checkpoint: str = "refuse") -> RunSummary | None:
+            stop_requested=None, foreign_checkpoint: str = "refuse",
+            log=None) -> RunSummary | None:
         """See :meth:`_run`. The run owns ``<out>.lock`` (its pid and host) while it runs: a
         second run on the same output is refused while the owner lives (a ValueError naming
-        it), and takes the lock over when the owner is gone (a killed run)."""
+        it), and takes the lock over when the owner is gone (a killed run).
+
+        ``log``: a text stream (the workflow passes the rule's log) that gets one line where the
+        run starts or resumes and one at every checkpoint: the step, t* = t / √(H/g), the mean
+        velocity V / √(g d), the mean sweeps per step and the wall time per step since the
+        previous line, so that a long run shows its progress and its cost while it runs."""
         self._acquire_lock()
         try:
             return self._run(progress, resume, stop_after_steps, stop_requested,
-                             foreign_checkpoint)
+                             foreign_checkpoint, log)
         finally:
             self._release_lock()
 
@@ -363,7 +369,7 @@ class Simulation:
             pass
 
     def _run(self, progress, resume, stop_after_steps, stop_requested,
-             foreign_checkpoint) -> RunSummary | None:
+             foreign_checkpoint, log=None) -> RunSummary | None:
         """Integrate ``cfg.n_steps`` steps (or until the regime is certain).
 
         ``foreign_checkpoint``: what to do with a checkpoint in ``<out>.parts`` that this run
@@ -404,6 +410,11 @@ class Simulation:
             bar = tqdm(total=cfg.n_steps, initial=step, unit="step", mininterval=2.0,
                        desc=os.path.basename(self.out_path))
         steps_this_call = 0
+        if log is not None:
+            print(f"{time.strftime('%Y-%m-%d %H:%M:%S')} {os.path.basename(self.out_path)}: "
+                  + (f"resumed at step {step}" if step else "started")
+                  + f" of {cfg.n_steps} ({self.scene.n_free} free grains)", file=log, flush=True)
+        log_wall, log_step = time.time(), step
         while step < cfg.n_steps and early is None:
             n = min(cfg.record_every - step % cfg.record_every, cfg.n_steps - step)
             self._diag.append(self.engine.step(n))
@@ -420,6 +431,8 @@ class Simulation:
                          or end_reached(t_star, v_star, cfg.regime))
             last = step == cfg.n_steps or early is not None
             if step % cfg.checkpoint_every == 0 or last:
+                if log is not None:
+                    log_wall, log_step = self._log_progress(log, step, log_wall, log_step)
                 self._write_segment(nseg)
                 nseg += 1
                 self._new_buffers()
@@ -441,6 +454,20 @@ class Simulation:
                                  time.time() - t0)
         shutil.rmtree(self.parts, ignore_errors=True)
         return summary
+
+    def _log_progress(self, log, step, since_wall, since_step):
+        """One progress line (see :meth:`run`); returns the new (wall time, step) mark."""
+        now = time.time()
+        sweeps = np.concatenate(self._diag)[:, 0] if self._diag else np.zeros(0)
+        done = max(step - since_step, 1)
+        t_star = self._t_rec[-1] / self.t_unit if self._t_rec else 0.0
+        v_star = self._mean_v[-1] / self.v_unit if self._mean_v else 0.0
+        print(f"{time.strftime('%Y-%m-%d %H:%M:%S')} step {step}/{self.cfg.n_steps}: "
+              f"t* = {t_star:.1f}, V = {v_star:.4g} sqrt(g d), "
+              f"{float(sweeps.mean()) if len(sweeps) else 0.0:.0f} sweeps and "
+              f"{1e3 * (now - since_wall) / done:.3g} ms per step over the last {done} steps",
+              file=log, flush=True)
+        return now, step
 
     def _assemble(self, step, nseg, regime, reason, early, stop_reason, wall) -> RunSummary:
         frames = {k: [] for k in FRAME_FIELDS + ("time", "step")}
@@ -524,11 +551,13 @@ class Simulation:
 
 def simulate(packing_path, cfg: RunConfig, out_path, expect_geometry=None, progress=False,
              resume=True, start_from=None, stop_requested=None,
-             foreign_checkpoint="refuse") -> RunSummary | None:
+             foreign_checkpoint="refuse", log=None) -> RunSummary | None:
     """Run ``cfg`` on a packing and write ``out_path`` (see :class:`Simulation`); None when
-    ``stop_requested`` stopped it."""
+    ``stop_requested`` stopped it. ``log``: a text stream for progress lines
+    (:meth:`Simulation.run`)."""
     return Simulation(packing_path, cfg, out_path, expect_geometry,
                       start_from=start_from).run(progress=progress, resume=resume,
                                                  stop_requested=stop_requested,
-                                                 foreign_checkpoint=foreign_checkpoint)
+                                                 foreign_checkpoint=foreign_checkpoint,
+                                                 log=log)
 
