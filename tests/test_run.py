@@ -108,6 +108,21 @@ def test_the_progress_log_has_a_line_per_checkpoint_and_says_where_it_resumed(
     got = _read_all(out)
     np.testing.assert_array_equal(got["frames/x"], ref["frames/x"])
 
+
+def test_simulate_logs_to_stderr_unless_told(tiny_packing_file, tmp_path, capsys):
+    """The workflow's simulate rule gets the progress lines in its log by simulate()'s default
+    (its script redirects stderr there and passes nothing: a change of that script would make
+    Snakemake rerun every simulation); log=None is silent; a misspelt log is refused."""
+    cfg = run_from_dict(dict(RUN, n_steps=200))
+    simulate(tiny_packing_file, cfg, tmp_path / "a.h5")
+    err = capsys.readouterr().err
+    assert "a.h5: started of 200" in err and " step 200/200: " in err
+    simulate(tiny_packing_file, cfg, tmp_path / "b.h5", log=None)
+    assert capsys.readouterr().err == ""
+    with pytest.raises(ValueError, match="log must be"):
+        simulate(tiny_packing_file, cfg, tmp_path / "c.h5", log="stdout")
+    assert not (tmp_path / "c.h5").exists()
+
 def test_sigkill_then_resume_gives_the_same_file(reference_run, tiny_packing_file, tmp_path):
     ref = _read_all(reference_run[0])
     out = tmp_path / "run.h5"

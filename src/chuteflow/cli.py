@@ -134,7 +134,8 @@ def cmd_simulate(args) -> int:
     try:
         summary = simulate(args.packing, run_cfg, args.out, expect_geometry=expect,
                            progress=not args.quiet, resume=not args.no_resume,
-                           start_from=args.start_from, stop_requested=lambda: bool(interrupted))
+                           start_from=args.start_from, stop_requested=lambda: bool(interrupted),
+                           log=None)  # the progress bar (or --quiet) instead of log lines
     except ValueError as exc:  # a packing of another geometry, a start_from run of another one
         raise ConfigError(str(exc)) from exc
     finally:

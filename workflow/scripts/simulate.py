@@ -19,6 +19,5 @@ geom = geometry_from_dict(sm.params.geometry)
 start = list(sm.input.start)
 # a checkpoint left by an earlier configuration of this run id is discarded, with a line here
 summary = simulate(sm.input.packing, run_cfg, sm.output[0], expect_geometry=geom,
-                   start_from=start[0] if start else None, foreign_checkpoint="discard",
-                   log=sys.stderr)  # a line at the start and at every checkpoint
+                   start_from=start[0] if start else None, foreign_checkpoint="discard")
 print(summary.line())

@@ -551,10 +551,15 @@ class Simulation:
 
 def simulate(packing_path, cfg: RunConfig, out_path, expect_geometry=None, progress=False,
              resume=True, start_from=None, stop_requested=None,
-             foreign_checkpoint="refuse", log=None) -> RunSummary | None:
+             foreign_checkpoint="refuse", log="stderr") -> RunSummary | None:
     """Run ``cfg`` on a packing and write ``out_path`` (see :class:`Simulation`); None when
     ``stop_requested`` stopped it. ``log``: a text stream for progress lines
-    (:meth:`Simulation.run`)."""
+    (:meth:`Simulation.run`), "stderr" (the default: sys.stderr at the time of the call, which
+    the workflow's simulate rule redirects to its log) or None for none."""
+    if isinstance(log, str):
+        if log != "stderr":
+            raise ValueError(f"log must be a text stream, 'stderr' or None, got {log!r}")
+        log = sys.stderr
     return Simulation(packing_path, cfg, out_path, expect_geometry,
                       start_from=start_from).run(progress=progress, resume=resume,
                                                  stop_requested=stop_requested,
