@@ -401,3 +401,16 @@ def test_chuteflow_checks_what_the_schema_cannot(tmp_path):
     p = _smk(wd, "-n", "--config", "preset=smoke", env=_env(tmp_path), check=False)
     assert p.returncode != 0
     assert "checkpoint_every" in p.stdout + p.stderr
+
+
+def test_the_simulate_script_is_unchanged():
+    """Snakemake reruns every simulation whose run.h5 is older than the simulate rule's script
+    (its code trigger for script rules is the script's mtime), so editing
+    workflow/scripts/simulate.py would rerun every campaign a user has made (a paper-size run
+    costs hours). Its behaviour lives in chuteflow.engine.run; if the script really must change,
+    update this checksum and say in the release notes that all simulations will rerun."""
+    import hashlib
+    path = REPO / "workflow" / "scripts" / "simulate.py"
+    assert hashlib.sha256(path.read_bytes()).hexdigest() == (
+        "591877e46e03d4cd708167000207b07af86fad547e2df82a26c5d38dadfc584d")
+

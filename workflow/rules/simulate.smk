@@ -1,6 +1,9 @@
 # One simulation per run id: tilt the packing of the run's geometry and integrate (or, for a
 # block with start_from, continue from the last frame of its source run at the new θ and Bo_g).
 # Resumable: an interrupted job restarts from its last checkpoint (<run.h5>.parts/).
+# The script (workflow/scripts/simulate.py) is kept as it is: Snakemake reruns every simulation
+# whose run.h5 is older than its script, so a change there would rerun whole campaigns. What a
+# run does lives in chuteflow.engine.run (tests/test_workflow.py holds the script's checksum).
 
 
 rule simulate:
