@@ -36,6 +36,7 @@ from chuteflow.engine.solver import DIAGNOSTICS
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from engine_benchmark import _cpu_model  # noqa: E402
+from timing import timed_steps  # noqa: E402
 
 COL = {name: k for k, name in enumerate(DIAGNOSTICS)}
 SETTINGS = {
@@ -115,12 +116,7 @@ def main(argv=None):
     for _ in range(a.repeats):
         for name in a.settings:
             eng = engine(SolverConfig(**SETTINGS[name]))
-            eng.set_state(state)
-            eng.step(1)  # compile outside the timing
-            eng.set_state(state)
-            t0 = time.perf_counter()
-            diag = eng.step(a.steps)
-            wall = time.perf_counter() - t0
+            diag, wall = timed_steps(eng, state, a.steps)
             it = diag[:, COL["iterations"]]
             ncs = diag[:, COL["n_solver_contacts"]]
             row = {

@@ -38,6 +38,7 @@ from chuteflow.engine.solver import DIAGNOSTICS
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from flow_states import flowing_state, make_engine, packing_for  # noqa: E402
+from timing import timed_steps  # noqa: E402
 
 # (n_free, L/d, θ (deg), Bo_g, develop for (√(H/g)), steps timed)
 CASES = [(330, 20.0, 20.0, 0.0, 10.0, 500), (330, 20.0, 24.0, 30.0, 10.0, 500),
@@ -51,12 +52,7 @@ def bench(n_free, length_d, theta_deg, bog, develop_star, steps, solver, develop
     state = flowing_state(n_free, length_d, theta_deg, bog, develop_star, method=develop_method)
     geom = packing.geometry
     eng = make_engine(packing, theta_deg, bog, solver)
-    eng.set_state(state)
-    eng.step(1)  # compile outside the timing
-    eng.set_state(state)
-    t0 = time.perf_counter()
-    diag = eng.step(steps)
-    wall = time.perf_counter() - t0
+    diag, wall = timed_steps(eng, state, steps)
     scene = eng.scene
     it = diag[:, COL["iterations"]]
     ncs = diag[:, COL["n_solver_contacts"]]

@@ -39,6 +39,9 @@ import time
 import numpy as np
 import pandas as pd
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from timing import timed_steps  # noqa: E402  (no chuteflow import: any commit's engine)
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 NOW_SRC = os.path.join(os.path.dirname(HERE), "src")
 STATE_KEYS = ("x", "y", "angle", "vx", "vy", "omega", "c_key", "c_pn", "c_pt", "c_bonded")
@@ -111,12 +114,7 @@ def worker(state_path, steps, method):
     g = float(z["g"])
     eng = ContactDynamics(scene, (g * math.sin(th), -g * math.cos(th)), float(z["dt"]), contact,
                           solver, d_ref=float(z["d"]), g_abs=g)
-    eng.set_state(st)
-    eng.step(1)  # compile outside the timing
-    eng.set_state(st)
-    t0 = time.perf_counter()
-    diag = eng.step(steps)
-    wall = time.perf_counter() - t0
+    diag, wall = timed_steps(eng, st, steps)
     it = diag[:, DIAGNOSTICS.index("iterations")]
     nc = diag[:, DIAGNOSTICS.index("n_solver_contacts")]
     print(json.dumps({
