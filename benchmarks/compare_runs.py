@@ -56,7 +56,9 @@ def compare(rows: list[pd.Series], labels: list[str], quantities=QUANTITIES) -> 
         for label, r in zip(labels[1:], rows[1:]):
             v, e = float(r.get(q, math.nan)), float(r.get(f"{q}_err", math.nan))
             e0 = float(ref.get(f"{q}_err", math.nan))
-            rec[f"{label}_minus_{labels[0]}_sigma"] = (v - float(ref[q])) / math.hypot(e, e0)
+            err = math.hypot(e, e0)  # 0 for a quantity without noise (Z_c at Bo_g = 0)
+            rec[f"{label}_minus_{labels[0]}_sigma"] = ((v - float(ref[q])) / err if err > 0
+                                                       else math.nan)
             rec[f"{label}_over_{labels[0]}"] = v / float(ref[q]) if float(ref[q]) else math.nan
         out.append(rec)
     return pd.DataFrame(out)
