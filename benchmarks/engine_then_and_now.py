@@ -13,9 +13,13 @@ This benchmark times both engines here, from the same state:
   /tmp/then d6b7418``; the current checkout for "now"): it reads the state, compiles, and times
   ``--steps`` steps; the engines alternate, ``--repeats`` times, and the fastest of each is kept
   (the VM's speed drifts);
-* the earlier engine runs its only solver (NLGS, its defaults); today's runs each of
-  ``--settings`` (``nlgs``, ``nncg``, the default). Every other solver and contact setting is the
-  default of both, which are the same keys and values (θ_MJ = 1, tolerance 1.666e-4, 1000 sweeps).
+* the earlier engine runs its default solver (solver "default" in the table: NLGS at d6b7418,
+  the only one it has); today's runs each of ``--settings`` (``nlgs``, ``nncg``, the default).
+  Every other solver and contact setting is the default of both, which are the same keys and
+  values (θ_MJ = 1, tolerance 1.666e-4, 1000 sweeps);
+* each subprocess also prints a SHA-256 digest of the final state (positions, angles,
+  velocities): two engines that make the same trajectory bit for bit give the same digest
+  (``--then`` a checkout of HEAD checks that a change to the engine left its steps alone).
 
     python benchmarks/engine_then_and_now.py --run results/deep_steady/runs/theta22.0_bog0_e0.00/run.h5 \\
         --tile 4 --then /tmp/then/src --then-label d6b7418
@@ -28,6 +32,7 @@ ms per step, sweeps per step, ns per contact-sweep, and which chuteflow each sub
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import math
 import os
@@ -122,6 +127,11 @@ def worker(state_path, steps, method):
         "ns_per_contact_sweep": 1e9 * wall / max(float(np.sum(it * nc)), 1.0),
         "fraction_capped": float(np.mean(it >= solver.max_iterations)),
         "mean_vx_star_end": float(np.mean(scene.vx[:scene.n_free]) / math.sqrt(g * float(z["d"]))),
+        # the state after the steps, to the bit: two engines that make the same trajectory
+        # give the same digest
+        "state_sha256": hashlib.sha256(b"".join(
+            np.ascontiguousarray(getattr(scene, k), dtype=np.float64).tobytes()
+            for k in ("x", "y", "angle", "vx", "vy", "omega"))).hexdigest(),
         "chuteflow": os.path.dirname(os.path.abspath(chuteflow.__file__)),
     }))
 
@@ -183,7 +193,7 @@ def main(argv=None):
                                 os.path.basename(os.path.dirname(os.path.abspath(a.run)))),
                            tile=a.tile, n_free=int(z["n_free"]), theta_deg=float(z["theta_deg"]),
                            bog=float(z["bog"]), engine=label,
-                           solver="nlgs" if method == "default" else method,
+                           solver=method,  # "default": the engine's own default solver
                            warmup_steps=0 if a.state else a.warmup, steps_timed=a.steps, **r,
                            date=time.strftime("%Y-%m-%d %H:%M"), repeats=a.repeats)
                 print({k: (round(v, 4) if isinstance(v, float) else v) for k, v in row.items()},

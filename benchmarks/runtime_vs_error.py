@@ -62,6 +62,14 @@ SETTINGS = {
     "nncg_tol5e-04": dict(method="nncg", tol=5e-4),
     "nncg_tol1e-03": dict(method="nncg", tol=1e-3),
     "nncg_tol1e-05": dict(method="nncg", tol=1e-5, max_iterations=20000),
+    # the overlap guard (max-norm on every contact's constraint violation, in d), one knob at a
+    # time against the reference, which tightens both the tolerance and the guard: the guard's
+    # default, 1e-4 d, is a fifth of the rupture length ℓ_r = 5e-4 d of an adhesive contact
+    "nncg_tol1.666e-04_ov1e-05": dict(method="nncg", tol=1.666e-4, overlap_tol_d=1e-5,
+                                      max_iterations=20000),
+    "nncg_tol1.666e-04_ov1e-06": dict(method="nncg", tol=1.666e-4, overlap_tol_d=1e-6,
+                                      max_iterations=20000),
+    "nncg_tol1e-06_ov1e-04": dict(method="nncg", tol=1e-6, max_iterations=20000),
     # the time step (the same simulated time and frame times: steps and record_every scaled)
     "nncg_dt1e-04": dict(method="nncg", dt=1e-4),
     "nncg_dt4e-04": dict(method="nncg", dt=4e-4),
@@ -139,10 +147,19 @@ def errors(runs: pd.DataFrame) -> pd.DataFrame:
             ea, eb = s.loc[seeds, q + "_err"].to_numpy(float), ref.loc[seeds, q + "_err"]
             sigma = math.sqrt(np.nansum(ea**2 + np.asarray(eb, float)**2)) / len(seeds)
             diff = float(np.mean(a) - np.mean(b))
+            # the same difference in units of the seed-to-seed scatter of the paired
+            # differences (standard error of their mean; needs ≥ 2 seeds), which does not
+            # assume that the bootstrap errors of short windows are right
+            paired = a - b
+            sigma_seeds = (float(np.std(paired, ddof=1)) / math.sqrt(len(seeds))
+                           if len(seeds) >= 2 else np.nan)
             rows.append(dict(scene=scene, setting=setting, quantity=q, n_seeds=len(seeds),
                              value=float(np.mean(a)), reference=float(np.mean(b)),
                              difference=diff, sigma=sigma,
                              error_in_sigma=diff / sigma if sigma > 0 else np.nan,
+                             sigma_seeds=sigma_seeds,
+                             error_in_sigma_seeds=(diff / sigma_seeds if sigma_seeds > 0
+                                                   else np.nan),
                              relative_error=diff / float(np.mean(b)) if np.mean(b) else np.nan,
                              wall_s_per_simulated_s=float(s.loc[seeds,
                                                                 "wall_s_per_simulated_s"].mean()),

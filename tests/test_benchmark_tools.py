@@ -45,3 +45,29 @@ def test_an_unanalysed_run_is_refused_by_name(tmp_path):
     (tmp_path / "empty").mkdir()
     with pytest.raises(FileNotFoundError, match="empty.*run_scalars.csv"):
         compare_runs.read_scalars(str(tmp_path / "empty"))
+
+
+def test_runtime_vs_error_gives_the_difference_in_both_sigmas():
+    """Known input, 3 seeds: a setting higher than the reference by 1.0, 2.0, 3.0 on u_max has
+    mean difference 2.0; in bootstrap σ (errors 0.3 and 0.4 on every run: σ = √(3·0.25)/3) and
+    in the seed scatter of the paired differences (std 1.0, so 1/√3)."""
+    import runtime_vs_error as rve
+    rows = []
+    for seed, delta in zip((1, 2, 3), (1.0, 2.0, 3.0)):
+        for setting, shift, err in ((rve.REFERENCE, 0.0, 0.4), ("nncg_tol1e-03", delta, 0.3)):
+            row = dict(scene="cohesive", seed=seed, setting=setting,
+                       wall_s_per_simulated_s=10.0, mean_sweeps=50.0, capped_steps=0)
+            for q in rve.QUANTITIES:
+                row[q], row[q + "_err"] = 1.0, err
+            row["u_max_star"] = 40.0 + seed + shift
+            rows.append(row)
+    e = rve.errors(pd.DataFrame(rows)).set_index(["setting", "quantity"])
+    r = e.loc[("nncg_tol1e-03", "u_max_star")]
+    assert r.difference == pytest.approx(2.0)
+    assert r.sigma == pytest.approx(math.sqrt(3 * 0.25) / 3)
+    assert r.error_in_sigma == pytest.approx(2.0 / (math.sqrt(0.75) / 3))
+    assert r.sigma_seeds == pytest.approx(1.0 / math.sqrt(3))
+    assert r.error_in_sigma_seeds == pytest.approx(2.0 * math.sqrt(3))
+    # a quantity equal on every run: no difference and no scatter, so no ratio
+    z = e.loc[("nncg_tol1e-03", "Z")]
+    assert z.difference == 0.0 and math.isnan(z.error_in_sigma_seeds)

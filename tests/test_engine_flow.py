@@ -6,8 +6,9 @@ import pytest
 
 from chuteflow.config import SOLVER_METHODS, ContactLawConfig, SolverConfig
 from chuteflow.engine import ContactDynamics
-from chuteflow.engine.partition import (brute_force_pairs, build_neighbor_list, list_margin,
-                                       profile_at, streaming_profile)
+from chuteflow.engine.partition import (brute_force_pairs, build_neighbor_list,
+                                       largest_relative_speed, list_margin, profile_at,
+                                       streaming_profile)
 from chuteflow.engine.space import minimum_image, minimum_image_array
 
 
@@ -302,6 +303,23 @@ def test_streaming_profile_of_a_linear_shear_and_its_interpolation():
     assert profile_at(u, y_b, b, y_b - 0.002) == 0.0
     assert profile_at(u, y_b, b, y_b + 2.5 * b) == pytest.approx(G * 2.5 * b)
     assert profile_at(u, y_b, b, y_b + 99 * b) == u[-1]
+
+
+def test_largest_relative_speed_is_measured_from_the_profile_for_free_grains_only():
+    """Known answer: on the linear profile U = G (y − y_b), free grains streaming with it plus
+    (δu, δv) have relative speed |(δu, δv)|; a glued grain (index ≥ n_free) counts its own speed
+    in the lab, however fast the profile is at its height."""
+    y_b, b, G = 0.0, 0.004, 30.0
+    u = G * b * np.arange(6.0)                   # nodes of U = G (y − y_b)
+    y = np.array([0.5, 1.5, 2.5, 3.2, 2.0]) * b
+    vx = G * (y - y_b) + np.array([0.1, -0.3, 0.0, 0.2, 0.0])
+    vy = np.array([0.0, 0.4, 0.05, 0.0, 0.0])
+    assert largest_relative_speed(vx, vy, y, 4, u, y_b, b) == pytest.approx(0.5, rel=1e-12)
+    vx[4] = 0.6                                  # the glued grain moving at 0.6 m/s
+    assert largest_relative_speed(vx, vy, y, 4, u, y_b, b) == pytest.approx(0.6, rel=1e-12)
+    # without a profile (one node at 0) it is the largest speed in the lab
+    assert largest_relative_speed(vx, vy, y, 4, np.zeros(1), y_b, b) == pytest.approx(
+        np.hypot(vx, vy).max(), rel=1e-12)
 
 
 def test_list_margin_without_a_profile_is_the_absolute_displacement_test():

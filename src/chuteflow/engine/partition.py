@@ -215,6 +215,20 @@ def profile_at(u, y_base, bin_width, yy):
 
 
 @njit(cache=True)
+def largest_relative_speed(vx, vy, y, n_free, u, y_base, bin_width):
+    """Ṽ (m/s) of the module docstring: the largest speed of a grain relative to the streaming
+    profile with nodes u (free grains; the glued ones, at rest, relative to the lab), from the
+    velocities vx, vy (m/s) and heights y (m) of all grains (free first)."""
+    dev_v = 0.0
+    for a in range(vx.shape[0]):
+        ux = vx[a]
+        if a < n_free:
+            ux -= profile_at(u, y_base, bin_width, y[a])
+        dev_v = max(dev_v, math.sqrt(ux * ux + vy[a] * vy[a]))
+    return dev_v
+
+
+@njit(cache=True)
 def list_margin(extra, r_max, lip, tau, dev_disp, dev_speed, alert, theta, dt):
     """M (m) of the module docstring: the list built with reach ``extra`` (m) still holds every
     pair the solver needs while M > 0. r_max (m) the largest radius, lip Λ (1/s), tau τ (s) the

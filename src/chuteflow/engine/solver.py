@@ -107,7 +107,8 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .partition import build_neighbor_list, list_margin, profile_at, streaming_profile
+from .partition import (build_neighbor_list, largest_relative_speed, list_margin, profile_at,
+                        streaming_profile)
 from .space import minimum_image, wrap
 
 # columns of the per-step diagnostics array
@@ -653,15 +654,11 @@ def advance(
         if not need and n > 1:
             tau = prof_par[3] * dt
             dev_d = 0.0
-            dev_v = 0.0
-            for a in range(n):
-                ux = vx[a]
-                if a < n_free:
-                    ddx = minimum_image(x[a] - ref_x[a] - ref_u[a] * tau, box_length)
-                    ddy = y[a] - ref_y[a]
-                    dev_d = max(dev_d, math.sqrt(ddx * ddx + ddy * ddy))
-                    ux -= profile_at(prof_u, prof_par[0], prof_par[1], y[a])
-                dev_v = max(dev_v, math.sqrt(ux * ux + vy[a] * vy[a]))
+            for a in range(n_free):
+                ddx = minimum_image(x[a] - ref_x[a] - ref_u[a] * tau, box_length)
+                ddy = y[a] - ref_y[a]
+                dev_d = max(dev_d, math.sqrt(ddx * ddx + ddy * ddy))
+            dev_v = largest_relative_speed(vx, vy, y, n_free, prof_u, prof_par[0], prof_par[1])
             need = list_margin(nb_extra, r_max, prof_par[2], tau, dev_d, dev_v, alert, theta,
                                dt) <= 0.0
         if need:
@@ -669,12 +666,7 @@ def advance(
             if (2.0 - theta) * dt * lip >= 0.5:  # a profile too steep to help: the lab frame
                 prof_u = np.zeros(1)
                 lip = 0.0
-            dev_v = 0.0
-            for a in range(n):
-                ux = vx[a]
-                if a < n_free:
-                    ux -= profile_at(prof_u, y_base, bin_width, y[a])
-                dev_v = max(dev_v, math.sqrt(ux * ux + vy[a] * vy[a]))
+            dev_v = largest_relative_speed(vx, vy, y, n_free, prof_u, y_base, bin_width)
             c_l = (2.0 - theta) * dt * lip
             nb_extra = ((2.0 * r_max + alert + skin + 2.0 * (2.0 - theta) * dt * dev_v)
                         / (1.0 - c_l) - 2.0 * r_max)
@@ -903,7 +895,6 @@ def advance(
         c_nx = cnx
         c_ny = cny
         c_gap = cgap
-        if prof_par.shape[0] == 4:
-            prof_par[3] += 1.0
+        prof_par[3] += 1.0  # steps since the build
     return (c_key, c_pn, c_pt, c_bond, c_nx, c_ny, c_gap, nb_i, nb_j, ref_x, ref_y, nb_extra,
             ref_u, prof_u, prof_par, n_rebuilds)
