@@ -155,6 +155,26 @@ def test_thread_count_does_not_change_the_run_identity(tiny_packing_file, tmp_pa
     assert a.hash == b.hash != c.hash
 
 
+def test_more_than_one_thread_sets_the_passive_openmp_wait_unless_the_user_chose(monkeypatch):
+    """set_threads: OMP_WAIT_POLICY=PASSIVE for threads > 1 when unset; a user's value is kept;
+    one thread leaves the environment alone."""
+    import numba
+
+    from chuteflow.engine.scene import set_threads
+    monkeypatch.delenv("OMP_WAIT_POLICY", raising=False)
+    try:
+        set_threads(1)
+        assert "OMP_WAIT_POLICY" not in os.environ
+        set_threads(2)
+        assert os.environ["OMP_WAIT_POLICY"] == "PASSIVE"
+        assert numba.get_num_threads() == min(2, numba.config.NUMBA_NUM_THREADS)
+        monkeypatch.setenv("OMP_WAIT_POLICY", "ACTIVE")
+        set_threads(2)
+        assert os.environ["OMP_WAIT_POLICY"] == "ACTIVE"
+    finally:
+        set_threads(1)
+
+
 def test_early_stop_of_a_scene_that_does_not_flow(tiny_packing_file, tmp_path):
     cfg = run_from_dict(dict(theta_deg=5.0, n_steps=200000, record_every=100,
                              checkpoint_every=10000,

@@ -32,7 +32,7 @@ from .. import __version__
 from ..config import GeometryConfig, RunConfig, config_hash
 from .packing import Packing, read_packing
 from .regime import certain_regime, classify, end_reached, precision_reached
-from .scene import ContactDynamics
+from .scene import ContactDynamics, set_threads
 from .solver import DIAGNOSTIC_UNITS, DIAGNOSTICS
 
 RUN_FORMAT = "chuteflow-run"
@@ -383,11 +383,7 @@ class Simulation:
         None at once, leaving its last checkpoint in place (a Ctrl-C in the CLI).
         """
         cfg = self.cfg
-        try:
-            import numba
-            numba.set_num_threads(min(cfg.solver.threads, numba.config.NUMBA_NUM_THREADS))
-        except (ImportError, ValueError):
-            pass
+        set_threads(cfg.solver.threads)
         t0 = time.time()
         self._t_rec, self._mean_v, self._n_contacts = [], [], []
         self._new_buffers()

@@ -6,6 +6,7 @@ moments of inertia kg·m (I = m r²/2), forces N/m.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
 
 import numba
@@ -13,6 +14,21 @@ import numpy as np
 
 from ..config import SOLVER_METHODS, SWEEP_ORDERS, ContactLawConfig, SolverConfig
 from .solver import DIAGNOSTICS, N_DIAG, advance
+
+
+def set_threads(threads: int) -> None:
+    """Run the solver's parallel strips on ``threads`` numba threads (at most NUMBA_NUM_THREADS).
+
+    With more than one thread, OpenMP's wait policy is set to PASSIVE unless the environment
+    already sets ``OMP_WAIT_POLICY``: between the ~170 parallel sweeps of a step the idle thread
+    then sleeps instead of spinning. Measured on a 2-core VM (docs/results.md, "Two threads,
+    measured again in a developed flow"): with the spinning default two threads gave no gain in
+    a developed flow at 5280 grains, with PASSIVE 1.05–1.4×. The policy is read when numba
+    starts its threads, i.e. at the first call of this function in a process; the result never
+    depends on it."""
+    if threads > 1:
+        os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+    numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
 
 
 @dataclass
@@ -143,7 +159,7 @@ class ContactDynamics:
         s, c, v = self.scene, self.contact, self.solver
         diag = np.zeros((n_steps, N_DIAG))
         if v.threads > 1:
-            numba.set_num_threads(min(v.threads, numba.config.NUMBA_NUM_THREADS))
+            set_threads(v.threads)
         out = advance(
             s.x, s.y, s.angle, s.vx, s.vy, s.omega,
             s.radius, self._mass, self._inv_mass, self._inv_inertia, s.n_free, s.box_length,
