@@ -128,6 +128,50 @@ def test_plug_rule_stays_below():
     assert plug_scalars(V2, 12.0, 1.0, (0.01,))["H_c_0.01"] == 0.0
 
 
+def test_the_plug_definitions_the_paper_leaves_open():
+    """difference_at="lower_centre" places (ΔV/V)_l at (l + ½) dl: Y_c moves down by dl/2 where
+    there is a plug (H_c up by dl/2), nothing where there is none; H_plug replaces H in
+    H_c = H − Y_c only (u_max and the surface layer stay those of H), and H_c is never < 0."""
+    from chuteflow.analysis.plug import plug_scalars
+    V = np.array([1.0, 1.3, 1.5, 1.5001, 1.7, 1.8, 1.85, 1.85, 1.85, 1.85, 1.85, 1.85, 0.5])
+    b = plug_scalars(V, 12.0, 1.0, (0.01,))
+    c = plug_scalars(V, 12.0, 1.0, (0.01,), difference_at="lower_centre")
+    assert c["Y_c_0.01"] == pytest.approx(b["Y_c_0.01"] - 0.5, abs=1e-12)
+    assert c["H_c_0.01"] == pytest.approx(b["H_c_0.01"] + 0.5, abs=1e-12)
+    assert c["u_max"] == b["u_max"]
+    p = plug_scalars(V, 12.0, 1.0, (0.01,), H_plug=11.2)
+    assert p["H_c_0.01"] == pytest.approx(11.2 - b["Y_c_0.01"], abs=1e-12)
+    assert p["Y_c_0.01"] == b["Y_c_0.01"] and p["u_max"] == b["u_max"]
+    assert plug_scalars(V, 12.0, 1.0, (0.01,), H_plug=5.0)["H_c_0.01"] == 0.0  # below Y_c
+    V2 = np.linspace(1, 2, 13)  # no plug: H_c = 0 whatever the definitions
+    for kw in (dict(difference_at="lower_centre"), dict(H_plug=11.0)):
+        assert plug_scalars(V2, 12.0, 1.0, (0.01,), **kw)["H_c_0.01"] == 0.0
+    with pytest.raises(ValueError, match="difference_at"):
+        plug_scalars(V, 12.0, 1.0, (0.01,), difference_at="top")
+
+
+def test_run_analysis_takes_the_plug_and_coordination_conventions_by_name():
+    fr, u, H, K1, K2 = _plug_case(Hc_over_H=0.3, F=30)
+    base = RunAnalysis(surface=False, contacts=False, n_boot=20).compute(fr).scalars
+    low = RunAnalysis(surface=False, contacts=False, n_boot=20,
+                      plug={"difference_at": "lower_centre"}).compute(fr)
+    assert low.scalars["Hc_star_0.01"] == pytest.approx(base["Hc_star_0.01"] + 0.5, abs=1e-9)
+    assert low.meta["conventions"]["plug_difference_at"] == "lower_centre"
+    fr.attrs["height"] = (H / D - 1.5) * D  # a packing 1.5 d below the flow height
+    pk = RunAnalysis(surface=False, contacts=False, n_boot=20,
+                     plug={"height": "packing"}).compute(fr).scalars
+    shift = base["H_star"] - (H / D - 1.5)
+    assert pk["Hc_star_0.01"] == pytest.approx(base["Hc_star_0.01"] - shift, abs=1e-9)
+    assert pk["u_max_star"] == base["u_max_star"]
+    del fr.attrs["height"]
+    with pytest.raises(ValueError, match="height"):
+        RunAnalysis(surface=False, contacts=False, plug={"height": "packing"}).compute(fr)
+    for bad in (dict(plug={"height": "surface"}), dict(plug={"cutoff": 1}),
+                dict(plug={"difference_at": "top"}), dict(coordination={"glued": "twice"})):
+        with pytest.raises(ValueError):
+            RunAnalysis(**bad)
+
+
 def test_run_analysis_plug_with_noise_and_errors():
     fr, u, H, K1, K2 = _plug_case(Hc_over_H=0.3, noise_rel=0.003, F=60, seed=4)
     ra = RunAnalysis(surface=False, n_boot=200, seed=1).compute(fr)

@@ -334,3 +334,22 @@ def test_trend_table_verdicts_on_synthetic_runs():
 def test_rumpf_k_without_mu_s_says_so():
     with pytest.raises(ValueError, match="needs mu_s"):
         fits.rumpf_k([3.0, 3.2], 0.8, float("nan"))
+
+
+def test_rumpf_k_through_the_origin_is_the_bo_g_squared_weighted_mean():
+    """rumpf_fit="origin": τ_c* = k Bo_g by least squares through the origin, i.e. the mean of
+    the per-run k_i = μ_s φ Z/π weighted by Bo_g²; "mean" (the default) their plain mean."""
+    runs = synthetic_runs()
+    coh = runs[runs.Bo_g > 0]
+    for z in ("Z", "Zc"):
+        k_i = MU0 * coh.phi_bulk * coh[z] / np.pi
+        w = coh.Bo_g ** 2
+        origin = fits.global_fits(runs, rumpf_fit="origin").estimates[f"k_rumpf_{z}"]
+        assert origin.value == pytest.approx(float((k_i * w).sum() / w.sum()), rel=1e-10)
+        assert origin.n == len(coh)
+        mean = fits.global_fits(runs).estimates[f"k_rumpf_{z}"]
+        assert mean.value == pytest.approx(float(k_i.mean()), rel=1e-10)
+        if z == "Z":  # Z varies with Bo_g here (Z_c only with θ): the Bo_g weights matter
+            assert origin.value != pytest.approx(mean.value, rel=1e-6)
+    with pytest.raises(ValueError, match="rumpf_fit"):
+        fits.global_fits(runs, rumpf_fit="median")

@@ -364,8 +364,18 @@ def _set_start_from_chain(smoke):
     smoke["campaign"][1]["start_from"] = "theta26.0_bog10_e0.00_fromflow"
 
 
+def _set_plug_height(smoke):
+    smoke["analysis"]["plug"] = {"height": "surface"}
+
+
+def _set_rumpf_fit(smoke):
+    smoke["fits"]["rumpf_fit"] = "median"
+
+
 @pytest.mark.parametrize("change, expect", [
     (_set_n_steps, "presets.smoke.run.n_steps"),
+    (_set_plug_height, "presets.smoke.analysis.plug.height"),
+    (_set_rumpf_fit, "presets.smoke.fits.rumpf_fit"),
     (_set_mu_string, "presets.smoke.run.contact.mu"),
     (_set_block_run_typo, "presets.smoke.campaign.0.run"),
     (_set_block_window_backwards, "presets.smoke.campaign.0.window_star"),

@@ -286,17 +286,24 @@ def used_runs(runs):
     return r[r["analysed"].astype(bool)] if "analysed" in r else r
 
 
+RUMPF_FITS = ("mean", "origin")
+
+
 def global_fits(runs, cutoffs=DEFAULT_CUTOFFS, phi=None, mu_s=None,
-                gdot_max=1.6) -> CampaignFits:
+                gdot_max=1.6, rumpf_fit="mean") -> CampaignFits:
     """All global fits from the per-run table (tables/runs.csv columns), each attempted on its
     own: one that the runs cannot support (NOT_FITTED) is NaN with the reason, the others go on.
 
     Runs used: steady and analysed. mu0, dmu_over_I0: calibrate_mu_of_I. k_umax, k_Hc_<c>:
     tau_c_star = k Bo_g through the origin over the cohesive runs (Bo_g > 0), runs without a
     tau_c_star skipped. k_rumpf_Z, k_rumpf_Zc: rumpf_k over the same runs, μ_s = the calibrated
-    μ0 unless ``mu_s``; φ = each run's phi_bulk unless ``phi`` (the paper's constant 0.82, say).
+    μ0 unless ``mu_s``; φ = each run's phi_bulk unless ``phi`` (the paper's constant 0.82, say);
+    ``rumpf_fit``: "mean" (the mean over runs of μ_s φ Z/π, the default) or "origin" (τ_c* =
+    k Bo_g through the origin, as the other τ_c routes: the paper does not say which, issue 10).
     lambda_slip: fit_slip_length over all used runs, γ̇_b/√(g/d) < gdot_max.
     """
+    if rumpf_fit not in RUMPF_FITS:
+        raise ValueError(f"rumpf_fit must be one of {RUMPF_FITS}, got {rumpf_fit!r}")
     used = used_runs(runs)
     est, notes = {}, {}
 
@@ -334,7 +341,11 @@ def global_fits(runs, cutoffs=DEFAULT_CUTOFFS, phi=None, mu_s=None,
                 lambda name=name: fit_through_origin(bog, per_run[f"tau_c_star_{name}"]
                                                      .to_numpy(float)))
     for z in ("Z", "Zc"):
-        attempt(f"k_rumpf_{z}", lambda z=z: rumpf_k(coh[z].to_numpy(float), ph, ms))
+        if rumpf_fit == "mean":
+            attempt(f"k_rumpf_{z}", lambda z=z: rumpf_k(coh[z].to_numpy(float), ph, ms))
+        else:
+            attempt(f"k_rumpf_{z}", lambda z=z: fit_through_origin(
+                bog, np.asarray(per_run[f"k_rumpf_{z}"], float) * bog))
     attempt("lambda_slip", lambda: fit_slip_length(used["gdot_b_star"], used["u_slip_star"],
                                                    gdot_max))
     return CampaignFits(est, notes, per_run, tuple(float(c) for c in cutoffs))

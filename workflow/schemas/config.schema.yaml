@@ -203,11 +203,37 @@ $defs:
           n_boot: {type: integer, minimum: 2}
           seed: {type: integer, minimum: 0}
           block_factor: {$ref: "#/$defs/positive"}
+          coordination:
+            description: >-
+              Z and Z_c (chuteflow.analysis.contacts): glued, how a contact with the glued
+              bottom counts (per_grain: once, the default; full: twice; exclude); adhesive,
+              which contacts Z_c counts (tensile: pulling, fn < 0, the default; bonded)
+            type: object
+            additionalProperties: false
+            properties:
+              glued: {enum: [per_grain, full, exclude]}
+              adhesive: {enum: [tensile, bonded]}
+          plug:
+            description: >-
+              Y_c and H_c (chuteflow.analysis.plug): difference_at, where a layer difference
+              dV/V is placed (boundary of the two layers, the default, or lower_centre); height,
+              the H of H_c = H - Y_c (flow: the phi profile's flow height, the default; packing)
+            type: object
+            additionalProperties: false
+            properties:
+              difference_at: {enum: [boundary, lower_centre]}
+              height: {enum: [flow, packing]}
       fits:
         type: object
         additionalProperties: false
         properties:
           gdot_max: {$ref: "#/$defs/positive"}
+          rumpf_fit:
+            description: >-
+              the Rumpf-Richefeu k (eq. 19): mean (the mean over the cohesive runs of
+              mu_s phi Z / pi, the default) or origin (tau_c* = k Bo_g through the origin, as
+              the other tau_c routes)
+            enum: [mean, origin]
           I_targets:
             type: array
             items: {$ref: "#/$defs/positive"}

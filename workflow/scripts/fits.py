@@ -23,7 +23,8 @@ print(f"{len(runs)} campaign runs")
 
 result = fits.global_fits(runs, cutoffs=[float(c) for c in sm.params.cutoffs],
                           phi=cfg.get("phi"), mu_s=cfg.get("mu_s"),
-                          gdot_max=float(cfg.get("gdot_max", 1.6)))
+                          gdot_max=float(cfg.get("gdot_max", 1.6)),
+                          rumpf_fit=cfg.get("rumpf_fit", "mean"))
 table = result.table()
 print(table.to_string(index=False))
 table.to_csv(sm.output.fits, index=False)

@@ -3,6 +3,13 @@
 Per frame t, with N_p = n_free (free grains only) and the recorded contacts of that frame (the
 run file records only contacts carrying a force or a bond):
 
+The paper (Sec. V D): "Z = 2N_contact/N_p, where N_contact refers to the time-averaged contact
+number for each flow and N_p to the total number of grains"; it says neither how a contact with
+the glued bottom counts nor whether a bonded contact without force does (issue 10). The
+workflow's ``analysis.coordination`` chooses (``glued``, ``adhesive`` below); the effect,
+measured on the quick and deep_steady runs: ±1.4 % on Z for the bottom, and Z_c 1.09 (pulling)
+against 2.79 (bonded) (benchmarks/definitions.py, docs/results.md).
+
 * N_ff(t): contacts between two free grains; N_fg(t): contacts of a free grain with a glued grain.
 * ``glued="per_grain"`` (default): Z(t) = (2 N_ff + N_fg) / N_p, the mean number of contacts per
   free grain (a free–glued contact belongs to one free grain only). This is 2 N_c / N_p with

@@ -8,7 +8,9 @@ dl with centres y_l = (l + 1/2) dl.
 * u_max = V_{l_s − 1}, the mean velocity of the second-to-last layer below the surface.
 * (ΔV/V)_l = (V_{l+1} − V_l)/V_l (eq. 14), l = 0 … l_s − 2 (so the sparse surface layer never
   enters). It is a difference between layers l and l+1 and is placed at their common boundary
-  y = (l + 1)·dl.
+  y = (l + 1)·dl (``difference_at="boundary"``, the default), or at the centre of the lower
+  layer, y = (l + ½)·dl (``"lower_centre"``): the paper does not say (issue 10, "H_c"); the
+  second moves Y_c down by dl/2 wherever there is a plug.
 * **Y_c rule**: a difference is "plug-like" when |ΔV/V| < cutoff. Y_c is where ΔV/V *reaches*
   the cutoff for the last time going upward, i.e. the start of the uppermost run of plug-like
   differences that extends up to l_s − 2 ("falls below and stays below"). Y_c is linearly
@@ -16,7 +18,10 @@ dl with centres y_l = (l + 1/2) dl.
   (l*) so that it varies continuously: Y_c = y_{l*−1} + (|ΔV/V|_{l*−1} − c) /
   (|ΔV/V|_{l*−1} − |ΔV/V|_{l*}) · dl. If every difference is plug-like Y_c = dl (the position
   of the first difference); if the topmost difference is not plug-like there is no plug:
-  Y_c = H and H_c = 0. H_c = H − Y_c.
+  Y_c = H and H_c = 0. H_c = H − Y_c, with H the flow height of the φ profile (the default),
+  or, with ``H_plug``, another height (the packing's, say: the flow is dilated, so H_c shrinks);
+  H_c is then H_plug − Y_c, and 0 where that is negative or there is no plug. H itself still
+  decides the surface layer and u_max.
 * u_slip = V_0 (bottom layer, y/d ≤ 1); γ̇_b = (V_1 − V_0)/dl; λ_slip = u_slip / γ̇_b.
 """
 from __future__ import annotations
@@ -32,6 +37,16 @@ __all__ = ["relative_velocity_step", "plug_position", "plug_scalars", "PlugAnaly
 #: place they are written; the analysis, the fits, the figures and the workflow default to them
 DEFAULT_CUTOFFS = (0.01, 0.007, 0.005)
 
+#: where a layer difference (ΔV/V)_l is placed, in units of dl above the bottom of layer l
+DIFFERENCE_POSITIONS = {"boundary": 1.0, "lower_centre": 0.5}
+
+
+def _difference_offset(difference_at: str) -> float:
+    if difference_at not in DIFFERENCE_POSITIONS:
+        raise ValueError(f"difference_at must be one of {sorted(DIFFERENCE_POSITIONS)}, "
+                         f"got {difference_at!r}")
+    return DIFFERENCE_POSITIONS[difference_at]
+
 
 def surface_layer(H, dl) -> int:
     return int(math.ceil(H / dl - 1e-9)) - 1
@@ -44,8 +59,10 @@ def relative_velocity_step(V):
         return np.where(V[:-1] != 0, (V[1:] - V[:-1]) / V[:-1], np.nan)
 
 
-def plug_position(dvv, dl, cutoff, H) -> float:
-    """Y_c (same unit as dl) from the usable differences dvv[0 … l_s − 2] (module rule)."""
+def plug_position(dvv, dl, cutoff, H, difference_at="boundary") -> float:
+    """Y_c (same unit as dl) from the usable differences dvv[0 … l_s − 2] (module rule); H when
+    there is no plug. ``difference_at``: where a difference is placed (module docstring)."""
+    off = _difference_offset(difference_at)
     a = np.abs(np.asarray(dvv, float))
     if a.size == 0:
         return float("nan")
@@ -54,18 +71,24 @@ def plug_position(dvv, dl, cutoff, H) -> float:
         return float(H)
     notplug = np.flatnonzero(~plug)
     if notplug.size == 0:
-        return float(dl)
+        return float(off * dl)
     ls = notplug[-1] + 1  # first of the final run of plug-like differences
-    y_prev, y_here = ls * dl, (ls + 1) * dl
+    y_prev, y_here = (ls - 1 + off) * dl, (ls + off) * dl
     hi, lo = a[ls - 1], a[ls]
     if not np.isfinite(hi) or hi == lo:
         return float(y_here)
     return float(y_prev + (hi - cutoff) / (hi - lo) * (y_here - y_prev))
 
 
-def plug_scalars(V, H, dl, cutoffs=DEFAULT_CUTOFFS) -> dict:
-    """Scalars (SI) from a layer velocity profile V (n_layers,) and flow height H."""
+def plug_scalars(V, H, dl, cutoffs=DEFAULT_CUTOFFS, difference_at="boundary",
+                 H_plug=None) -> dict:
+    """Scalars (SI) from a layer velocity profile V (n_layers,) and flow height H (m).
+
+    ``difference_at`` and ``H_plug`` (m; None: H): the definitions of Y_c and H_c the paper
+    leaves open (module docstring)."""
+    _difference_offset(difference_at)
     V = np.asarray(V, float)
+    top = float(H) if H_plug is None else float(H_plug)
     out = {}
     if not np.isfinite(H):
         ls = -1
@@ -75,11 +98,16 @@ def plug_scalars(V, H, dl, cutoffs=DEFAULT_CUTOFFS) -> dict:
     dvv = relative_velocity_step(V)[:max(ls - 1, 0)]
     for c in cutoffs:
         if ls >= 3:
-            yc = plug_position(dvv, dl, c, H)
+            yc = plug_position(dvv, dl, c, H, difference_at)
         else:
             yc = float("nan")
         out[f"Y_c_{c:g}"] = yc
-        out[f"H_c_{c:g}"] = float(H - yc)
+        if not np.isfinite(yc):
+            out[f"H_c_{c:g}"] = float("nan")
+        elif yc == H:  # no plug
+            out[f"H_c_{c:g}"] = 0.0
+        else:
+            out[f"H_c_{c:g}"] = max(top - yc, 0.0)
     out["u_slip"] = float(V[0]) if V.size else float("nan")
     out["gdot_b"] = float((V[1] - V[0]) / dl) if V.size >= 2 else float("nan")
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -96,15 +124,17 @@ class PlugAnalysis:
     ``Y_c_star`` and ``H_c_star`` (dicts cutoff → value), ``u_max_star``.
     """
 
-    def __init__(self, cutoffs=DEFAULT_CUTOFFS):
+    def __init__(self, cutoffs=DEFAULT_CUTOFFS, difference_at="boundary"):
         self.cutoffs = tuple(cutoffs)
+        self.difference_at = difference_at
+        self._offset = _difference_offset(difference_at)
         self._s = None
 
     def compute(self, V, H, dl, d=None, velocity_unit=1.0):
         d = dl if d is None else d
         self._dvv = relative_velocity_step(V)
-        self._y = (np.arange(self._dvv.size) + 1.0) * dl / d
-        self._s = plug_scalars(V, H, dl, self.cutoffs)
+        self._y = (np.arange(self._dvv.size) + self._offset) * dl / d
+        self._s = plug_scalars(V, H, dl, self.cutoffs, self.difference_at)
         self._d, self._vu = d, velocity_unit
         return self
 

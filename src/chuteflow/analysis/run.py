@@ -53,7 +53,12 @@ class RunAnalysis:
     n_boot, seed, block_factor : bootstrap settings (numpy Generator seeded with ``seed``).
     block_length : force a block length (frames) instead of choosing it.
     surface, contacts : switch off the surface / contact measurements.
-    coordination : keyword arguments for :class:`.contacts.Coordination`.
+    coordination : keyword arguments for :class:`.contacts.Coordination` (``glued``: how a
+        contact with the glued bottom counts in Z; ``adhesive``: which contacts Z_c counts).
+    plug : the definitions of Y_c and H_c the paper leaves open (:mod:`.plug`):
+        ``difference_at`` ("boundary", default, or "lower_centre": where a layer difference
+        ΔV/V is placed) and ``height`` ("flow", default: H_c = H − Y_c with H the flow height of
+        the φ profile; "packing": with the packing's height, the run file's ``height``).
 
     After :meth:`compute`: ``scalars`` (dict), ``profiles`` (dict of (n_layers,) arrays, paper
     units), ``meta`` (window, block length, τ_int, conventions), ``surface`` (the
@@ -77,13 +82,23 @@ class RunAnalysis:
 
     def __init__(self, cutoffs=DEFAULT_CUTOFFS, min_frames=20, min_blocks=3, n_boot=400,
                  seed=12345, block_factor=5.0, block_length=None, surface=True, contacts=True,
-                 coordination=None, dl=None, origin=None):
+                 coordination=None, plug=None, dl=None, origin=None):
         self.cutoffs = tuple(cutoffs)
         self.min_frames, self.min_blocks = int(min_frames), int(min_blocks)
         self.n_boot, self.seed, self.block_factor = int(n_boot), int(seed), float(block_factor)
         self.block_length = block_length
         self.do_surface, self.do_contacts = surface, contacts
         self.coordination_kw = dict(coordination or {})
+        Coordination(**self.coordination_kw)  # a bad convention is refused here, by name
+        plug = dict(plug or {})
+        unknown = set(plug) - {"difference_at", "height"}
+        if unknown:
+            raise ValueError(f"plug: unknown keys {sorted(unknown)} (difference_at, height)")
+        self.difference_at = plug.get("difference_at", "boundary")
+        plug_scalars([1.0, 1.0, 1.0], 3.0, 1.0, (0.01,), self.difference_at)  # checks it
+        self.plug_height = plug.get("height", "flow")
+        if self.plug_height not in ("flow", "packing"):
+            raise ValueError(f"plug height must be 'flow' or 'packing', got {self.plug_height!r}")
         self.dl, self.origin = dl, origin
 
     # --------------------------------------------------------------------------------------
@@ -94,7 +109,12 @@ class RunAnalysis:
             V = np.where(cnt > 0, svx / cnt, np.nan)
         phi = area / (frames.L * dl)
         H, phib = flow_height(phi, dl)
-        s = plug_scalars(V, H, dl, self.cutoffs)
+        H_plug = None
+        if self.plug_height == "packing":
+            if "height" not in frames.attrs:
+                raise ValueError("plug height 'packing' needs the run file's attribute 'height'")
+            H_plug = float(frames.attrs["height"])
+        s = plug_scalars(V, H, dl, self.cutoffs, self.difference_at, H_plug)
         out = {"H_star": H / u.length, "phi_bulk": phib, "u_max_star": s["u_max"] / u.velocity,
                "u_slip_star": s["u_slip"] / u.velocity, "gdot_b_star": s["gdot_b"] / u.shear_rate,
                "lambda_slip_star": s["lambda_slip"] / u.length}
@@ -204,6 +224,9 @@ class RunAnalysis:
             n_blocks=int(F // b), n_boot=self.n_boot, seed=self.seed,
             block_factor=self.block_factor, layer_origin_m=acc.origin, layer_thickness_m=dl,
             cutoffs=list(self.cutoffs),
+            conventions=dict(plug_difference_at=self.difference_at, plug_height=self.plug_height,
+                             z_glued=self.coordination_kw.get("glued", "per_grain"),
+                             zc_adhesive=self.coordination_kw.get("adhesive", "tensile")),
             units=dict(length_m=u.length, velocity_m_s=u.velocity, shear_rate_1_s=u.shear_rate,
                        stress_N_m2=u.stress, mass_kg_m=u.mass, time_s=Ht_unit),
         )
