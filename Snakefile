@@ -6,6 +6,7 @@
 #   snakemake --cores 2                         # default preset (quick), every figure and table
 #   snakemake --cores 2 --config preset=smoke   # seconds
 #   snakemake --cores 2 fig03                   # one figure; also `figures`, `tables`
+#   snakemake --cores 2 bench                   # run time against error of the solver settings
 from snakemake.utils import min_version
 
 min_version("8.0")
@@ -20,6 +21,7 @@ include: "workflow/rules/simulate.smk"
 include: "workflow/rules/analyse.smk"
 include: "workflow/rules/fits.smk"
 include: "workflow/rules/figures.smk"
+include: "workflow/rules/bench.smk"
 
 
 rule all:

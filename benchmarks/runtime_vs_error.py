@@ -22,6 +22,8 @@ core may be busy, as noted in the CSV's machine column).
 
     python benchmarks/runtime_vs_error.py                       # every setting, 3 seeds
     python benchmarks/runtime_vs_error.py --scenes noncohesive --seeds 1
+    snakemake --cores 2 bench                                   # the same, a scene per core
+
 
 Writes results/bench/runtime_vs_error_runs.csv (one row per run), results/bench/
 runtime_vs_error.csv (one row per setting, scene and quantity) and the figure
@@ -227,9 +229,27 @@ def main(argv=None):
     ap.add_argument("--skip-star", type=float, default=2.0,
                     help="start of the analysed window, √(H/g) after the start")
     ap.add_argument("--out", default=os.path.join("results", "bench"))
+    ap.add_argument("--runs-dir", default=None,
+                    help="where the runs and packings are cached (default: <out>/runs)")
+    ap.add_argument("--packings-only", action="store_true",
+                    help="only deposit the seeds' packings into --runs-dir")
+    ap.add_argument("--combine", nargs="+", metavar="RUNS_CSV",
+                    help="no runs: the errors and the figure from these runtime_vs_error_runs.csv "
+                         "files (one per scene, say), written to --out")
     args = ap.parse_args(argv)
-    root = os.path.join(args.out, "runs")
+    root = args.runs_dir or os.path.join(args.out, "runs")
+    os.makedirs(args.out, exist_ok=True)
+    if args.combine:
+        runs = pd.concat([pd.read_csv(p) for p in args.combine], ignore_index=True)
+        if runs.duplicated(["scene", "seed", "setting"]).any():
+            ap.error("--combine: a (scene, seed, setting) appears in more than one file")
+        _write(runs, args.out)
+        return
     os.makedirs(root, exist_ok=True)
+    if args.packings_only:
+        for seed in args.seeds:
+            print(seed_packing(seed, root)[0], flush=True)
+        return
     rows = []
     for scene in args.scenes:
         for seed in args.seeds:
@@ -241,9 +261,15 @@ def main(argv=None):
                 print(runs.iloc[-1][["scene", "seed", "setting", "wall_s_per_simulated_s",
                                      "mean_sweeps", "u_max_star", "Z", "Zc"]].to_dict(),
                       flush=True)
-    err = errors(pd.DataFrame(rows))
-    err.to_csv(os.path.join(args.out, "runtime_vs_error.csv"), index=False)
-    figure(err, os.path.join(args.out, "runtime_vs_error.png"))
+    _write(pd.DataFrame(rows), args.out)
+
+
+def _write(runs: pd.DataFrame, out: str):
+    """runtime_vs_error_runs.csv, runtime_vs_error.csv and the figure in ``out``."""
+    runs.to_csv(os.path.join(out, "runtime_vs_error_runs.csv"), index=False)
+    err = errors(runs)
+    err.to_csv(os.path.join(out, "runtime_vs_error.csv"), index=False)
+    figure(err, os.path.join(out, "runtime_vs_error.png"))
     with pd.option_context("display.width", 220, "display.max_rows", 500):
         print(err.round(4).to_string(index=False))
 

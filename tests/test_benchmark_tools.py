@@ -47,10 +47,7 @@ def test_an_unanalysed_run_is_refused_by_name(tmp_path):
         compare_runs.read_scalars(str(tmp_path / "empty"))
 
 
-def test_runtime_vs_error_gives_the_difference_in_both_sigmas():
-    """Known input, 3 seeds: a setting higher than the reference by 1.0, 2.0, 3.0 on u_max has
-    mean difference 2.0; in bootstrap σ (errors 0.3 and 0.4 on every run: σ = √(3·0.25)/3) and
-    in the seed scatter of the paired differences (std 1.0, so 1/√3)."""
+def _rve_rows(scene="cohesive"):
     import runtime_vs_error as rve
     rows = []
     for seed, delta in zip((1, 2, 3), (1.0, 2.0, 3.0)):
@@ -60,8 +57,17 @@ def test_runtime_vs_error_gives_the_difference_in_both_sigmas():
             for q in rve.QUANTITIES:
                 row[q], row[q + "_err"] = 1.0, err
             row["u_max_star"] = 40.0 + seed + shift
+            row["scene"] = scene
             rows.append(row)
-    e = rve.errors(pd.DataFrame(rows)).set_index(["setting", "quantity"])
+    return rows
+
+
+def test_runtime_vs_error_gives_the_difference_in_both_sigmas():
+    """Known input, 3 seeds: a setting higher than the reference by 1.0, 2.0, 3.0 on u_max has
+    mean difference 2.0; in bootstrap σ (errors 0.3 and 0.4 on every run: σ = √(3·0.25)/3) and
+    in the seed scatter of the paired differences (std 1.0, so 1/√3)."""
+    import runtime_vs_error as rve
+    e = rve.errors(pd.DataFrame(_rve_rows())).set_index(["setting", "quantity"])
     r = e.loc[("nncg_tol1e-03", "u_max_star")]
     assert r.difference == pytest.approx(2.0)
     assert r.sigma == pytest.approx(math.sqrt(3 * 0.25) / 3)
@@ -71,3 +77,21 @@ def test_runtime_vs_error_gives_the_difference_in_both_sigmas():
     # a quantity equal on every run: no difference and no scatter, so no ratio
     z = e.loc[("nncg_tol1e-03", "Z")]
     assert z.difference == 0.0 and math.isnan(z.error_in_sigma_seeds)
+
+
+def test_runtime_vs_error_combines_the_scenes_runs_and_refuses_a_run_twice(tmp_path):
+    """--combine (the bench target's last job): the errors of the runs of both files, as if
+    they had been made in one call; the same (scene, seed, setting) in two files is refused."""
+    import runtime_vs_error as rve
+    a, b = tmp_path / "a.csv", tmp_path / "b.csv"
+    pd.DataFrame(_rve_rows("cohesive")).to_csv(a, index=False)
+    pd.DataFrame(_rve_rows("noncohesive")).to_csv(b, index=False)
+    rve.main(["--combine", str(a), str(b), "--out", str(tmp_path / "out")])
+    err = pd.read_csv(tmp_path / "out" / "runtime_vs_error.csv")
+    assert set(err.scene) == {"cohesive", "noncohesive"}
+    u = err[(err.quantity == "u_max_star") & (err.setting == "nncg_tol1e-03")]
+    assert list(u.difference) == pytest.approx([2.0, 2.0])
+    assert (tmp_path / "out" / "runtime_vs_error.png").stat().st_size > 0
+    assert len(pd.read_csv(tmp_path / "out" / "runtime_vs_error_runs.csv")) == 12
+    with pytest.raises(SystemExit):
+        rve.main(["--combine", str(a), str(a), "--out", str(tmp_path / "again")])

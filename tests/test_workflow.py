@@ -424,3 +424,14 @@ def test_the_simulate_script_is_unchanged():
     assert hashlib.sha256(path.read_bytes()).hexdigest() == (
         "591877e46e03d4cd708167000207b07af86fad547e2df82a26c5d38dadfc584d")
 
+
+
+def test_bench_is_a_target_of_its_own_and_not_part_of_all(tmp_path):
+    """`snakemake bench` (run time against error, issue "Fast and accurate"): the seeds'
+    packings once, one job per scene (two cores, two scenes), one job that combines them; the
+    default target makes none of them."""
+    wd = _copy_workflow(tmp_path / "wf")
+    bench = _job_counts(_smk(wd, "-n", "bench", env=_env(tmp_path)).stdout)
+    assert bench == {"bench_packings": 1, "bench_scene": 2, "bench": 1, "total": 4}
+    default = _job_counts(_smk(wd, "-n", "--config", "preset=smoke", env=_env(tmp_path)).stdout)
+    assert not {"bench_packings", "bench_scene", "bench"} & set(default)
