@@ -251,7 +251,12 @@ presets:
       min_blocks: 3
       n_boot: 400
       seed: 12345
-      block_factor: 5.0
+      # bootstrap blocks of 2 (not 5) integrated autocorrelation times: the precision stop ends a
+      # run once V has >= 20 tau_int of its own in the window, but the slowest series the
+      # analysis bootstraps (a layer's velocity, H(t), Z, the roughness) has a tau_int up to ~2x
+      # that of V, so 5-tau_int blocks would leave fewer than min_blocks = 3 (measured: the paper
+      # run at (26, 30) stopped at 318.7 sqrt(H/g) with 115 frames and tau_int = 9.3 frames)
+      block_factor: 2.0
     fits: {gdot_max: 1.6, I_targets: [0.05, 0.1, 0.15], phi: null, mu_s: null}
     resources: {runtime: 2880, mem_mb: 8000}
 
@@ -340,6 +345,11 @@ presets:
       min_blocks: 3
       n_boot: 400
       seed: 12345
-      block_factor: 5.0
+      # bootstrap blocks of 2 (not 5) integrated autocorrelation times: the precision stop ends a
+      # run once V has >= 20 tau_int of its own in the window, but the slowest series the
+      # analysis bootstraps (a layer's velocity, H(t), Z, the roughness) has a tau_int up to ~2x
+      # that of V, so 5-tau_int blocks would leave fewer than min_blocks = 3 (measured: the paper
+      # run at (26, 30) stopped at 318.7 sqrt(H/g) with 115 frames and tau_int = 9.3 frames)
+      block_factor: 2.0
     fits: {gdot_max: 1.6, I_targets: [0.05, 0.1, 0.15], phi: null, mu_s: null}
     resources: {runtime: 2880, mem_mb: 8000}
