@@ -372,10 +372,16 @@ def _set_rumpf_fit(smoke):
     smoke["fits"]["rumpf_fit"] = "median"
 
 
+def _set_blocks_too_long_for_the_precision_stop(smoke):
+    smoke["run"].setdefault("regime", {})["target_rel_error"] = 0.02
+    smoke["analysis"]["block_factor"] = 5.0   # 3 blocks x 5 tau_int x 2 = 30 > 20
+
+
 @pytest.mark.parametrize("change, expect", [
     (_set_n_steps, "presets.smoke.run.n_steps"),
     (_set_plug_height, "presets.smoke.analysis.plug.height"),
     (_set_rumpf_fit, "presets.smoke.fits.rumpf_fit"),
+    (_set_blocks_too_long_for_the_precision_stop, "presets.smoke.analysis.block_factor"),
     (_set_mu_string, "presets.smoke.run.contact.mu"),
     (_set_block_run_typo, "presets.smoke.campaign.0.run"),
     (_set_block_window_backwards, "presets.smoke.campaign.0.window_star"),

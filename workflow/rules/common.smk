@@ -60,6 +60,22 @@ def analysis_settings(rid):
 FITS = P["fits"]
 CUTOFFS = [float(c) for c in ANALYSIS.get("cutoffs", DEFAULT_CUTOFFS)]
 
+# A run ended by the precision stop (engine.regime) has >= 20 integrated autocorrelation times
+# of V in its window; the analysis bootstraps series up to ~2x slower than V in blocks of
+# block_factor tau_int and needs min_blocks of them, so with the stop on, min_blocks x
+# block_factor must leave that room, or its runs would stop too early to be analysed.
+_PRECISION_TAU = 20.0
+if float(P["run"].get("regime", {}).get("target_rel_error", 0.0)) > 0:
+    _need = (int(ANALYSIS.get("min_blocks", 3)) * float(ANALYSIS.get("block_factor", 5.0))
+             * 2.0)
+    if _need > _PRECISION_TAU:
+        raise WorkflowError(
+            f"invalid config value at 'presets.{PRESET}.analysis.block_factor': with the "
+            f"precision stop (run.regime.target_rel_error > 0) a run may end with "
+            f"{_PRECISION_TAU:g} tau_int of V; min_blocks x block_factor x 2 (the analysis' "
+            f"slowest series) = {_need:g} must not exceed that (block_factor <= "
+            f"{_PRECISION_TAU / 2.0 / int(ANALYSIS.get('min_blocks', 3)):.3g})")
+
 
 def _figure_style():
     """The figures section over its defaults (chuteflow.figures.style.DEFAULTS), and the style
