@@ -18,7 +18,7 @@ For each quantity q the error of a setting is the difference of its seed mean fr
 reference's seed mean, in units of σ = √(Σ_seeds (err_s² + err_ref²)) / n_seeds (the block-
 bootstrap errors of the runs, which are independent trajectories after the first few √(H/g)),
 and also relative to the reference. Cost: wall seconds per simulated second (one core; the other
-core may be busy, as noted in the CSV's machine column).
+core may be busy, as noted in the CSV's machine column), the fastest of the seeds.
 
     python benchmarks/runtime_vs_error.py                       # every setting, 3 seeds
     python benchmarks/runtime_vs_error.py --scenes noncohesive --seeds 1
@@ -26,8 +26,9 @@ core may be busy, as noted in the CSV's machine column).
 
 
 Writes results/bench/runtime_vs_error_runs.csv (one row per run), results/bench/
-runtime_vs_error.csv (one row per setting, scene and quantity) and the figure
-results/bench/runtime_vs_error.png. Runs are cached under results/bench/runs/.
+runtime_vs_error.csv (one row per setting, scene and quantity), runtime_vs_error_summary.csv
+(one row per setting and scene: the largest |z|, χ², and whether the setting is consistent with
+the reference; :func:`summary`) and the figure results/bench/runtime_vs_error.png. Runs are cached under results/bench/runs/.
 """
 from __future__ import annotations
 
@@ -163,10 +164,50 @@ def errors(runs: pd.DataFrame) -> pd.DataFrame:
                              error_in_sigma_seeds=(diff / sigma_seeds if sigma_seeds > 0
                                                    else np.nan),
                              relative_error=diff / float(np.mean(b)) if np.mean(b) else np.nan,
+                             # the fastest seed, as every benchmark here keeps the fastest
+                             # timing: a run slowed by other work on the machine says nothing
+                             # about the setting (the seeds' mean_sweeps do not depend on it)
                              wall_s_per_simulated_s=float(s.loc[seeds,
-                                                                "wall_s_per_simulated_s"].mean()),
+                                                                "wall_s_per_simulated_s"].min()),
                              mean_sweeps=float(s.loc[seeds, "mean_sweeps"].mean()),
                              capped_steps=int(s.loc[seeds, "capped_steps"].sum())))
+    return pd.DataFrame(rows)
+
+
+def summary(err: pd.DataFrame, level: float = 0.95) -> pd.DataFrame:
+    """Per (scene, setting): is the setting consistent with the reference over all quantities?
+
+    With n quantities whose errors z = difference/σ (bootstrap σ) are N(0, 1) for a setting
+    that changes nothing, "|z| < 1 on every quantity" happens with probability ~0.68^n (1.4 %
+    for n = 11, if independent): the issue's literal 1σ rule fails a perfect setting almost
+    always. So beside it (``within_1sigma_or_1pct``: |z| ≤ 1 or |relative error| ≤ 1 % on every
+    quantity) this gives two tests at ``level``: the largest |z| against the Šidák threshold
+    z* = Φ⁻¹(1 − (1 − level^(1/n))/2) (2.83 for n = 11 at 95 %), and χ² = Σ z² against the χ²
+    distribution with n degrees of freedom (scipy.stats.chi2.sf). Quantities are correlated
+    (the three H_c, u_max and u_slip), so both are approximate.
+    """
+    from scipy import stats
+    rows = []
+    for (scene, setting), e in err[err.setting != REFERENCE].groupby(["scene", "setting"]):
+        z = e.error_in_sigma.to_numpy(float)
+        rel = e.relative_error.to_numpy(float)
+        ok = np.isfinite(z)
+        n = int(ok.sum())
+        if n == 0:
+            continue
+        zmax = float(np.max(np.abs(z[ok])))
+        threshold = float(stats.norm.isf((1.0 - level ** (1.0 / n)) / 2.0))
+        chi2 = float(np.sum(z[ok] ** 2))
+        worst = e.quantity.to_numpy()[ok][int(np.argmax(np.abs(z[ok])))]
+        literal = bool(np.all((np.abs(z[ok]) <= 1.0) | (np.abs(rel[ok]) <= 0.01)))
+        rows.append(dict(scene=scene, setting=setting, n_quantities=n, max_abs_z=zmax,
+                         worst_quantity=worst, sidak_threshold=threshold,
+                         consistent_max_z=zmax < threshold, chi2=chi2,
+                         p_chi2=float(stats.chi2.sf(chi2, n)),
+                         consistent_chi2=bool(stats.chi2.sf(chi2, n) > 1.0 - level),
+                         within_1sigma_or_1pct=literal,
+                         wall_s_per_simulated_s=float(e.wall_s_per_simulated_s.iloc[0]),
+                         mean_sweeps=float(e.mean_sweeps.iloc[0])))
     return pd.DataFrame(rows)
 
 
@@ -269,9 +310,12 @@ def _write(runs: pd.DataFrame, out: str):
     runs.to_csv(os.path.join(out, "runtime_vs_error_runs.csv"), index=False)
     err = errors(runs)
     err.to_csv(os.path.join(out, "runtime_vs_error.csv"), index=False)
+    summ = summary(err)
+    summ.to_csv(os.path.join(out, "runtime_vs_error_summary.csv"), index=False)
     figure(err, os.path.join(out, "runtime_vs_error.png"))
     with pd.option_context("display.width", 220, "display.max_rows", 500):
         print(err.round(4).to_string(index=False))
+        print(summ.round(3).to_string(index=False))
 
 
 if __name__ == "__main__":

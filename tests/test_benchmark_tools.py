@@ -95,3 +95,31 @@ def test_runtime_vs_error_combines_the_scenes_runs_and_refuses_a_run_twice(tmp_p
     assert len(pd.read_csv(tmp_path / "out" / "runtime_vs_error_runs.csv")) == 12
     with pytest.raises(SystemExit):
         rve.main(["--combine", str(a), str(a), "--out", str(tmp_path / "again")])
+
+
+def test_runtime_vs_error_summary_tests_all_quantities_at_once():
+    """Known z's: a setting with |z| = 0.5 on every quantity but one at 2.0 is consistent with
+    the reference by both tests (2.0 < the Šidák threshold; χ² small) although it fails the
+    literal 1σ-or-1 % rule; one with a single z = 4 is not. The threshold for n = 11 at 95 % is
+    Φ⁻¹(1 − (1 − 0.95^(1/11))/2) ≈ 2.83."""
+    from scipy import stats
+
+    import runtime_vs_error as rve
+    qs = rve.QUANTITIES
+    rows = []
+    for setting, zs in (("mild", [2.0] + [0.5] * (len(qs) - 1)),
+                        ("biased", [4.0] + [0.0] * (len(qs) - 1))):
+        for q, z in zip(qs, zs):
+            rows.append(dict(scene="cohesive", setting=setting, quantity=q, error_in_sigma=z,
+                             relative_error=0.05 * z, wall_s_per_simulated_s=3.0,
+                             mean_sweeps=80.0))
+    s = rve.summary(pd.DataFrame(rows)).set_index("setting")
+    n = len(qs)
+    thr = stats.norm.isf((1 - 0.95 ** (1 / n)) / 2)
+    assert s.loc["mild", "sidak_threshold"] == pytest.approx(thr) and 2.8 < thr < 2.9
+    assert s.loc["mild", "consistent_max_z"] and s.loc["mild", "consistent_chi2"]
+    assert not s.loc["mild", "within_1sigma_or_1pct"]  # z = 2 with a 10 % relative error
+    assert s.loc["mild", "chi2"] == pytest.approx(4.0 + 0.25 * (n - 1))
+    assert s.loc["biased", "worst_quantity"] == qs[0] and s.loc["biased", "max_abs_z"] == 4.0
+    assert not s.loc["biased", "consistent_max_z"]
+    assert s.loc["biased", "p_chi2"] == pytest.approx(stats.chi2.sf(16.0, n))
