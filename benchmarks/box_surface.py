@@ -40,7 +40,7 @@ import pandas as pd
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
-from developed_flow import developed_state  # noqa: E402
+from developed_flow import add_state_arguments, developed_state, packing_of  # noqa: E402
 
 from chuteflow.analysis import Frames, RunAnalysis  # noqa: E402
 from chuteflow.config import SolverConfig  # noqa: E402
@@ -93,10 +93,7 @@ def surface_on_box(run_path, packing_path, tile, steps, record_every, skip_star,
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--run", required=True, help="a finished deep_steady run file (run.h5)")
-    p.add_argument("--packing", default=None,
-                   help="its packing (default: <preset>/packings/main.h5 beside the run)")
-    p.add_argument("--tile", type=int, default=4)
+    add_state_arguments(p, tile=4, what="a finished deep_steady run file (run.h5)")
     p.add_argument("--steps", type=int, default=45000)
     p.add_argument("--record-every", type=int, default=450)
     p.add_argument("--skip-star", type=float, default=15.0)
@@ -107,8 +104,7 @@ def main(argv=None):
     a = p.parse_args(argv)
     if a.tile < 2 or a.steps < a.record_every or a.record_every < 1 or a.skip_star < 0:
         p.error("--tile >= 2, --steps >= --record-every >= 1, --skip-star >= 0")
-    packing = a.packing or os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(
-        os.path.abspath(a.run)))), "packings", "main.h5")
+    packing = packing_of(a.run, a.packing)
     rows = []
     for tile in ([1] if not a.no_control else []) + [a.tile]:
         rows.append(surface_on_box(a.run, packing, tile, a.steps, a.record_every, a.skip_star,

@@ -85,13 +85,24 @@ def developed_state(run_path: str, packing_path: str, tile: int = 1):
             packing.height, run.dt)
 
 
+def add_state_arguments(p, tile=1, what="a finished run file (run.h5)"):
+    """--run, --packing, --tile: the arguments of a state made by :func:`developed_state`."""
+    p.add_argument("--run", required=True, help=what)
+    p.add_argument("--packing", default=None,
+                   help="its packing (default: <preset>/packings/main.h5 beside the run)")
+    p.add_argument("--tile", type=int, default=tile)
+
+
+def packing_of(run_path, packing=None):
+    """``packing``, or the preset's packings/main.h5 beside the run (results/<preset>/runs/<id>/)."""
+    return packing or os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(
+        os.path.abspath(run_path)))), "packings", "main.h5")
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--run", required=True, help="a finished run file (run.h5)")
-    p.add_argument("--packing", default=None,
-                   help="its packing (default: <preset>/packings/main.h5 beside the run)")
-    p.add_argument("--tile", type=int, default=1)
+    add_state_arguments(p)
     p.add_argument("--warmup", type=int, default=200)
     p.add_argument("--steps", type=int, default=100)
     p.add_argument("--repeats", type=int, default=1)
@@ -100,8 +111,7 @@ def main(argv=None):
     a = p.parse_args(argv)
     if a.tile < 1 or a.steps < 1 or a.warmup < 0:
         p.error("--tile and --steps must be >= 1, --warmup >= 0")
-    packing_path = a.packing or os.path.join(os.path.dirname(os.path.dirname(
-        os.path.dirname(os.path.abspath(a.run)))), "packings", "main.h5")
+    packing_path = packing_of(a.run, a.packing)
     scene, theta, contact, g, d, height, dt = developed_state(a.run, packing_path, a.tile)
     th = math.radians(theta)
     gravity = (g * math.sin(th), -g * math.cos(th))

@@ -55,13 +55,12 @@ STATE_KEYS = ("x", "y", "angle", "vx", "vy", "omega", "c_key", "c_pn", "c_pt", "
 def write_state(path, run, tile, warmup):
     """Develop the state with today's engine and write it (SI units) to ``path`` (.npz)."""
     sys.path.insert(0, HERE)
-    from developed_flow import developed_state  # noqa: E402  (today's chuteflow)
+    from developed_flow import developed_state, packing_of  # noqa: E402  (today's chuteflow)
 
     from chuteflow.config import SolverConfig
     from chuteflow.engine import ContactDynamics
 
-    packing = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(
-        os.path.abspath(run)))), "packings", "main.h5")
+    packing = packing_of(run)
     scene, theta, contact, g, d, height, dt = developed_state(run, packing, tile)
     th = math.radians(theta)
     eng = ContactDynamics(scene, (g * math.sin(th), -g * math.cos(th)), dt, contact,
