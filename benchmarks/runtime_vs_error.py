@@ -174,6 +174,14 @@ def errors(runs: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def identical_to_reference(err: pd.DataFrame) -> set:
+    """(scene, setting) pairs whose every quantity equals the reference's exactly: the same runs
+    (a knob that never binds, e.g. the overlap guard at tolerance 1e-6), not a test of it."""
+    e = err[err.setting != REFERENCE]
+    zero = e.assign(z=(e.difference == 0) | e.difference.isna()).groupby(["scene", "setting"]).z
+    return {k for k, v in zero.all().items() if v}
+
+
 def summary(err: pd.DataFrame, level: float = 0.95) -> pd.DataFrame:
     """Per (scene, setting): is the setting consistent with the reference over all quantities?
 
@@ -184,11 +192,15 @@ def summary(err: pd.DataFrame, level: float = 0.95) -> pd.DataFrame:
     quantity) this gives two tests at ``level``: the largest |z| against the Šidák threshold
     z* = Φ⁻¹(1 − (1 − level^(1/n))/2) (2.83 for n = 11 at 95 %), and χ² = Σ z² against the χ²
     distribution with n degrees of freedom (scipy.stats.chi2.sf). Quantities are correlated
-    (the three H_c, u_max and u_slip), so both are approximate.
+    (the three H_c, u_max and u_slip), so both are approximate. A setting identical to the
+    reference (:func:`identical_to_reference`) is left out.
     """
     from scipy import stats
     rows = []
+    same = identical_to_reference(err)
     for (scene, setting), e in err[err.setting != REFERENCE].groupby(["scene", "setting"]):
+        if (scene, setting) in same:
+            continue
         z = e.error_in_sigma.to_numpy(float)
         rel = e.relative_error.to_numpy(float)
         ok = np.isfinite(z)
@@ -218,10 +230,13 @@ def figure(err: pd.DataFrame, path: str):
     import matplotlib.ticker
     scenes = sorted(err.scene.unique())
     fig, axes = plt.subplots(1, len(scenes), figsize=(5.5 * len(scenes), 4.2), squeeze=False)
+    same = identical_to_reference(err)
     for ax, scene in zip(axes[0], scenes):
         e = err[(err.scene == scene) & (err.setting != REFERENCE)]
+        e = e[[(scene, st) not in same for st in e.setting]]
         worst = e.assign(abs_z=e.error_in_sigma.abs()).groupby("setting").agg(
             z=("abs_z", "max"), cost=("wall_s_per_simulated_s", "first"))
+        n_q = int(e.groupby("setting").error_in_sigma.count().max()) if len(e) else 0
         ref_cost = err[(err.scene == scene) & (err.setting == REFERENCE)][
             "wall_s_per_simulated_s"]
         # one series per knob: each solver's tolerance, and the time step (Δt 2e-4 s otherwise)
@@ -249,6 +264,10 @@ def figure(err: pd.DataFrame, path: str):
             ax.axvline(float(ref_cost.iloc[0]), color="grey", lw=0.8, ls=":",
                        label="reference (tol 1e-6)")
         ax.axhline(1.0, color="r", lw=0.8, label="1σ")
+        if n_q:
+            from scipy import stats
+            ax.axhline(float(stats.norm.isf((1.0 - 0.95 ** (1.0 / n_q)) / 2.0)), color="r",
+                       lw=0.8, ls="--", label=f"95 % bound of the largest of {n_q} |z|")
         ax.set_xscale("log")
         ax.xaxis.set_major_locator(matplotlib.ticker.LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
         ax.xaxis.set_major_formatter(matplotlib.ticker.FormatStrFormatter("%g"))
@@ -256,7 +275,7 @@ def figure(err: pd.DataFrame, path: str):
         ax.set_xlabel("wall time per simulated second (s, one core)")
         ax.set_ylabel("largest |error| over the quantities\n(σ of the bootstrap errors)")
         ax.set_title(scene)
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=6, loc="best", framealpha=0.8)
     fig.tight_layout()
     fig.savefig(path, dpi=150)
 

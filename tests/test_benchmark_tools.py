@@ -108,12 +108,14 @@ def test_runtime_vs_error_summary_tests_all_quantities_at_once():
     qs = rve.QUANTITIES
     rows = []
     for setting, zs in (("mild", [2.0] + [0.5] * (len(qs) - 1)),
-                        ("biased", [4.0] + [0.0] * (len(qs) - 1))):
+                        ("biased", [4.0] + [0.0] * (len(qs) - 1)),
+                        ("same runs", [0.0] * len(qs))):
         for q, z in zip(qs, zs):
             rows.append(dict(scene="cohesive", setting=setting, quantity=q, error_in_sigma=z,
-                             relative_error=0.05 * z, wall_s_per_simulated_s=3.0,
-                             mean_sweeps=80.0))
+                             difference=0.1 * z, relative_error=0.05 * z,
+                             wall_s_per_simulated_s=3.0, mean_sweeps=80.0))
     s = rve.summary(pd.DataFrame(rows)).set_index("setting")
+    assert "same runs" not in s.index  # identical to the reference: not a test of anything
     n = len(qs)
     thr = stats.norm.isf((1 - 0.95 ** (1 / n)) / 2)
     assert s.loc["mild", "sidak_threshold"] == pytest.approx(thr) and 2.8 < thr < 2.9
