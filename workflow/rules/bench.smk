@@ -1,7 +1,8 @@
 # Run time against error (issue "Fast and accurate", section 1): `snakemake --cores 2 bench`.
 # Not part of `all` and not a test: it measures the solver settings on the quick layer (330
 # grains, 3 packings x 2 scenes, benchmarks/runtime_vs_error.py, whose docstring gives the
-# design) and takes ~1-2 hours of one core per scene. The runs are cached under
+# design): ~25 min of one core per scene on the AMD EPYC of 2026-12-17 (the whole target 14.5 min
+# on 2 cores with part of the cohesive runs cached). The runs are cached under
 # results/bench/runs/ (one file per scene, seed and setting), so a killed target resumes with
 # the runs it has. Independent of the preset; results/bench/ is shared by all presets.
 BENCH = "results/bench"
@@ -51,6 +52,7 @@ rule bench:
     output:
         runs=f"{BENCH}/runtime_vs_error_runs.csv",
         errors=f"{BENCH}/runtime_vs_error.csv",
+        summary=f"{BENCH}/runtime_vs_error_summary.csv",
         figure=f"{BENCH}/runtime_vs_error.png",
     log:
         f"{BENCH}/logs/bench.log",

@@ -64,7 +64,7 @@ CUTOFFS = [float(c) for c in ANALYSIS.get("cutoffs", DEFAULT_CUTOFFS)]
 # of V in its window; the analysis bootstraps series up to ~2x slower than V in blocks of
 # block_factor tau_int and needs min_blocks of them, so with the stop on, min_blocks x
 # block_factor must leave that room, or its runs would stop too early to be analysed.
-_PRECISION_TAU = 20.0
+from chuteflow.engine.regime import PRECISION_MIN_TAU as _PRECISION_TAU
 if float(P["run"].get("regime", {}).get("target_rel_error", 0.0)) > 0:
     _need = (int(ANALYSIS.get("min_blocks", 3)) * float(ANALYSIS.get("block_factor", 5.0))
              * 2.0)

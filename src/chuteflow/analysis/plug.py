@@ -41,7 +41,9 @@ DEFAULT_CUTOFFS = (0.01, 0.007, 0.005)
 DIFFERENCE_POSITIONS = {"boundary": 1.0, "lower_centre": 0.5}
 
 
-def _difference_offset(difference_at: str) -> float:
+def difference_offset(difference_at: str) -> float:
+    """The offset (in dl above the bottom of layer l) of ``difference_at``; ValueError names a
+    bad one."""
     if difference_at not in DIFFERENCE_POSITIONS:
         raise ValueError(f"difference_at must be one of {sorted(DIFFERENCE_POSITIONS)}, "
                          f"got {difference_at!r}")
@@ -62,7 +64,7 @@ def relative_velocity_step(V):
 def plug_position(dvv, dl, cutoff, H, difference_at="boundary") -> float:
     """Y_c (same unit as dl) from the usable differences dvv[0 … l_s − 2] (module rule); H when
     there is no plug. ``difference_at``: where a difference is placed (module docstring)."""
-    off = _difference_offset(difference_at)
+    off = difference_offset(difference_at)
     a = np.abs(np.asarray(dvv, float))
     if a.size == 0:
         return float("nan")
@@ -86,7 +88,7 @@ def plug_scalars(V, H, dl, cutoffs=DEFAULT_CUTOFFS, difference_at="boundary",
 
     ``difference_at`` and ``H_plug`` (m; None: H): the definitions of Y_c and H_c the paper
     leaves open (module docstring)."""
-    _difference_offset(difference_at)
+    difference_offset(difference_at)
     V = np.asarray(V, float)
     top = float(H) if H_plug is None else float(H_plug)
     out = {}
@@ -127,7 +129,7 @@ class PlugAnalysis:
     def __init__(self, cutoffs=DEFAULT_CUTOFFS, difference_at="boundary"):
         self.cutoffs = tuple(cutoffs)
         self.difference_at = difference_at
-        self._offset = _difference_offset(difference_at)
+        self._offset = difference_offset(difference_at)
         self._s = None
 
     def compute(self, V, H, dl, d=None, velocity_unit=1.0):

@@ -28,7 +28,7 @@ import numpy as np
 from .. import stats as bs
 from .contacts import Coordination
 from .frames import Frames
-from .plug import (DEFAULT_CUTOFFS, DIFFERENCE_POSITIONS, plug_scalars, relative_velocity_step,
+from .plug import (DEFAULT_CUTOFFS, difference_offset, plug_scalars, relative_velocity_step,
                    surface_layer)
 from .profiles import (accumulate_layers, flow_height, inertial_number, normalise_profile,
                        packed_depth, profile_from_accumulators, shear_rate)
@@ -96,9 +96,7 @@ class RunAnalysis:
         if unknown:
             raise ValueError(f"plug: unknown keys {sorted(unknown)} (difference_at, height)")
         self.difference_at = plug.get("difference_at", "boundary")
-        if self.difference_at not in DIFFERENCE_POSITIONS:
-            raise ValueError(f"plug difference_at must be one of {sorted(DIFFERENCE_POSITIONS)}, "
-                             f"got {self.difference_at!r}")
+        difference_offset(self.difference_at)  # a bad position is refused here, by name
         self.plug_height = plug.get("height", "flow")
         if self.plug_height not in ("flow", "packing"):
             raise ValueError(f"plug height must be 'flow' or 'packing', got {self.plug_height!r}")

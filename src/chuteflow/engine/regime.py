@@ -43,6 +43,11 @@ from ..stats import half_drift, mean_and_error
 
 REGIMES = ("no_flow", "steady", "accelerating", "undetermined")
 
+#: the precision stop trusts a standard error from this many integrated autocorrelation times of
+#: data on (module docstring, "Precision stop"); the workflow checks that a preset's analysis
+#: blocks fit into what the stop leaves (workflow/rules/common.smk)
+PRECISION_MIN_TAU = 20.0
+
 
 def _window_means(t: np.ndarray, v: np.ndarray, width: float, count: int):
     t_end = t[-1]
@@ -118,7 +123,7 @@ def precision_reached(t_star, v_star, n_contacts, cfg: RegimeConfig) -> tuple[st
     for name, x in (("V", np.asarray(v_star, float)[sel]),
                     ("n_c", np.asarray(n_contacts, float)[sel])):
         mean, err, tau = mean_and_error(x)
-        if x.size < 20.0 * tau or mean == 0.0 or err > cfg.target_rel_error * abs(mean):
+        if x.size < PRECISION_MIN_TAU * tau or mean == 0.0 or err > cfg.target_rel_error * abs(mean):
             return None
         if not abs(half_drift(x)[1]) <= 2.0:
             return None
