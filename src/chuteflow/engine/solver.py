@@ -160,9 +160,107 @@ def _push(vel, i, j, f, dpn, dpt):
     vel[j, 2] -= f[F_KJ] * dpt
 
 
+@njit(cache=True, inline="always")
+def _visit(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, accumulate, norms,
+           c, sum_dv2, sum_wr2, max_dv, max_viol):
+    """The local solve of contact c (module docstring: the Signorini and Coulomb projections),
+    in place on s_p[c] and on the velocities of its grains; its impulse change (N·s/m) stored in
+    (or, ``accumulate``, added to) dp[c]. Returns the sweep's running (Σ|W ΔP|², Σ|W P|²,
+    max |W ΔP|², max violation b_n − u_n) (m²/s², m/s) with this contact's terms added
+    (``norms``; without, the sums as they came).
+
+    Every array is indexed directly (no row view), each per-contact datum read once; the
+    arithmetic is that of the earlier row-view form operation for operation (the same result
+    to the bit), the loop body shorter."""
+    i = s_i[c]
+    j = s_j[c]
+    nxc = s_f[c, F_NX]
+    nyc = s_f[c, F_NY]
+    dvx = vel[i, 0] - vel[j, 0]
+    dvy = vel[i, 1] - vel[j, 1]
+    un = dvx * nxc + dvy * nyc
+    ut = -dvx * nyc + dvy * nxc - (s_f[c, F_RI] * vel[i, 2] + s_f[c, F_RJ] * vel[j, 2])
+    viol = s_f[c, F_BN] - un
+    a_imp = s_f[c, F_A]
+    pn_old = s_p[c, 0]
+    pt_old = s_p[c, 1]
+    pn_new = pn_old + viol * s_f[c, F_INV_WNN]
+    if pn_new < -a_imp:
+        pn_new = -a_imp
+    if relaxation != 1.0:
+        pn_new = relaxation * pn_new + (1.0 - relaxation) * pn_old
+        if pn_new < -a_imp:
+            pn_new = -a_imp
+    if shifted_friction:
+        s = mu * (pn_new + a_imp)
+    else:
+        s = mu * max(pn_new, 0.0)
+    pt_new = pt_old + (s_f[c, F_BT] - ut) * s_f[c, F_INV_WTT]
+    if relaxation != 1.0:
+        pt_new = relaxation * pt_new + (1.0 - relaxation) * pt_old
+    pt_new = min(max(pt_new, -s), s)
+    dpn = pn_new - pn_old
+    dpt = pt_new - pt_old
+    # vel += M⁻¹ H ΔP (no branch on a zero change: updating anyway is cheaper than a
+    # mispredicted branch)
+    px = dpn * nxc - dpt * nyc
+    py = dpn * nyc + dpt * nxc
+    mi = s_f[c, F_MI]
+    mj = s_f[c, F_MJ]
+    ki = s_f[c, F_KI]
+    kj = s_f[c, F_KJ]
+    wnn = s_f[c, F_WNN]
+    wtt = s_f[c, F_WTT]
+    vel[i, 0] += mi * px
+    vel[i, 1] += mi * py
+    vel[i, 2] -= ki * dpt
+    vel[j, 0] -= mj * px
+    vel[j, 1] -= mj * py
+    vel[j, 2] -= kj * dpt
+    s_p[c, 0] = pn_new
+    s_p[c, 1] = pt_new
+    if accumulate:
+        dp[c, 0] += dpn
+        dp[c, 1] += dpt
+    else:
+        dp[c, 0] = dpn
+        dp[c, 1] = dpt
+    if not norms:
+        return sum_dv2, sum_wr2, max_dv, max_viol
+    dvn = wnn * dpn
+    dvt = wtt * dpt
+    wrn = wnn * pn_new
+    wrt = wtt * pt_new
+    dv2 = dvn * dvn + dvt * dvt
+    return (sum_dv2 + dv2, sum_wr2 + (wrn * wrn + wrt * wrt), max(max_dv, dv2),
+            max(max_viol, viol))
+
+
+@njit(cache=True, inline="always")
+def _sweep_range(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, forward,
+                 accumulate, norms, start, stop):
+    """The loops of :func:`_sweep`, one per direction (a stride set before one loop costs more
+    than the second loop)."""
+    sum_dv2 = 0.0
+    sum_wr2 = 0.0
+    max_dv = 0.0
+    max_viol = 0.0
+    if forward:
+        for c in range(start, stop):
+            sum_dv2, sum_wr2, max_dv, max_viol = _visit(
+                vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, accumulate,
+                norms, c, sum_dv2, sum_wr2, max_dv, max_viol)
+    else:
+        for c in range(stop - 1, start - 1, -1):
+            sum_dv2, sum_wr2, max_dv, max_viol = _visit(
+                vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, accumulate,
+                norms, c, sum_dv2, sum_wr2, max_dv, max_viol)
+    return sum_dv2, sum_wr2, max_dv, max_viol
+
+
 @njit(cache=True)
 def _sweep(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, forward,
-           accumulate, start, stop):
+           accumulate, norms, start, stop):
     """One Gauss–Seidel sweep over the contacts start..stop−1, packed in sweep order (module
     docstring), forward or backward.
 
@@ -170,110 +268,73 @@ def _sweep(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, forwar
     (nc, N_F) per-contact data (columns F_*); s_p: (nc, 2) impulses (P_n, P_t) (N·s/m), updated
     in place; dp: (nc, 2) receives each contact's impulse change in this sweep (added to it
     when ``accumulate``).
-    Returns (Σ|W ΔP|², Σ|W P|², max |W ΔP|², max violation (m/s)), velocities in m/s.
-    """
-    sum_dv2 = 0.0
-    sum_wr2 = 0.0
-    max_dv = 0.0
-    max_viol = 0.0
-    for kk in range(stop - start):
-        c = start + kk if forward else stop - 1 - kk
-        i = s_i[c]
-        j = s_j[c]
-        f = s_f[c]
-        nxc = f[F_NX]
-        nyc = f[F_NY]
-        dvx = vel[i, 0] - vel[j, 0]
-        dvy = vel[i, 1] - vel[j, 1]
-        un = dvx * nxc + dvy * nyc
-        ut = -dvx * nyc + dvy * nxc - (f[F_RI] * vel[i, 2] + f[F_RJ] * vel[j, 2])
-        viol = f[F_BN] - un
-        max_viol = max(max_viol, viol)
-        a_imp = f[F_A]
-        pn_old = s_p[c, 0]
-        pt_old = s_p[c, 1]
-        pn_new = pn_old + viol * f[F_INV_WNN]
-        if pn_new < -a_imp:
-            pn_new = -a_imp
-        if relaxation != 1.0:
-            pn_new = relaxation * pn_new + (1.0 - relaxation) * pn_old
-            if pn_new < -a_imp:
-                pn_new = -a_imp
-        if shifted_friction:
-            s = mu * (pn_new + a_imp)
-        else:
-            s = mu * max(pn_new, 0.0)
-        pt_new = pt_old + (f[F_BT] - ut) * f[F_INV_WTT]
-        if relaxation != 1.0:
-            pt_new = relaxation * pt_new + (1.0 - relaxation) * pt_old
-        pt_new = min(max(pt_new, -s), s)
-        dpn = pn_new - pn_old
-        dpt = pt_new - pt_old
-        if accumulate:
-            dp[c, 0] += dpn
-            dp[c, 1] += dpt
-        else:
-            dp[c, 0] = dpn
-            dp[c, 1] = dpt
-        # no branch on a zero change: updating anyway is cheaper than a mispredicted branch
-        _push(vel, i, j, f, dpn, dpt)
-        s_p[c, 0] = pn_new
-        s_p[c, 1] = pt_new
-        dvn = f[F_WNN] * dpn
-        dvt = f[F_WTT] * dpt
-        dv2 = dvn * dvn + dvt * dvt
-        sum_dv2 += dv2
-        max_dv = max(max_dv, dv2)
-        wrn = f[F_WNN] * pn_new
-        wrt = f[F_WTT] * pt_new
-        sum_wr2 += wrn * wrn + wrt * wrt
-    return sum_dv2, sum_wr2, max_dv, max_viol
+    Returns (Σ|W ΔP|², Σ|W P|², max |W ΔP|², max violation (m/s)), velocities in m/s; all four
+    zero unless ``norms`` (a sweep whose norms nobody reads need not sum them: NNCG's forward
+    sweep).
 
+    The defaults (shifted friction threshold, no relaxation) get loops of their own for the
+    three sweeps the solvers make, with every flag a constant, so that the compiler drops their
+    branches from the loop body (the same arithmetic, ~10 % fewer instructions a contact,
+    benchmarks/instruction_count.py); any other setting runs the general loop.
+    """
+    if shifted_friction and relaxation == 1.0:
+        if accumulate and norms:        # NNCG's backward sweep
+            return _sweep_range(vel, s_i, s_j, s_f, s_p, dp, mu, True, 1.0, forward, True,
+                                True, start, stop)
+        if not accumulate and norms:    # NLGS
+            return _sweep_range(vel, s_i, s_j, s_f, s_p, dp, mu, True, 1.0, forward, False,
+                                True, start, stop)
+        if not accumulate:              # NNCG's forward sweep
+            return _sweep_range(vel, s_i, s_j, s_f, s_p, dp, mu, True, 1.0, forward, False,
+                                False, start, stop)
+    return _sweep_range(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation,
+                        forward, accumulate, norms, start, stop)
 
 
 @njit(cache=True)
 def _sweep_into(part, d, vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, forward,
-                accumulate, start, stop):
+                accumulate, norms, start, stop):
     """:func:`_sweep` of the contacts start..stop−1, its four sums stored in part[d]."""
     r = _sweep(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, forward,
-               accumulate, start, stop)
+               accumulate, norms, start, stop)
     for k in range(4):
         part[d, k] = r[k]
 
 
 @njit(cache=True, parallel=True)
 def _sweep_strips_parallel(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation,
-                           forward, accumulate, bounds, part):
+                           forward, accumulate, norms, bounds, part):
     """The strips' sweeps (contacts bounds[d]..bounds[d+1]−1 for strip d), one thread each;
     strips share no grain, so the result is that of the serial loop. part[d] receives strip d's
     (Σ|W ΔP|², Σ|W P|², max |W ΔP|², max violation)."""
     for d in prange(bounds.shape[0] - 2):
         _sweep_into(part, d, vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation,
-                    forward, accumulate, bounds[d], bounds[d + 1])
+                    forward, accumulate, norms, bounds[d], bounds[d + 1])
 
 
 @njit(cache=True)
 def _sweep_all(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, forward,
-               accumulate, bounds, part, parallel):
+               accumulate, norms, bounds, part, parallel):
     """One sweep over every contact, strip-split (module docstring): forward, the strips and
     then the contacts that cross strips (bounds[-2]..bounds[-1]−1); backward, the reverse. The
     strips run in parallel when ``parallel``, with the same result. Returns the sweep's
-    (Σ|W ΔP|², Σ|W P|², max |W ΔP|², max violation), combined in a fixed order."""
+    (Σ|W ΔP|², Σ|W P|², max |W ΔP|², max violation), combined in a fixed order (zeros unless
+    ``norms``)."""
     n_strips = bounds.shape[0] - 2
     nc = s_i.shape[0]
     if not forward:  # the crossing contacts first
         _sweep_into(part, n_strips, vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction,
-                    relaxation, forward, accumulate, bounds[n_strips], nc)
+                    relaxation, forward, accumulate, norms, bounds[n_strips], nc)
     if parallel:
         _sweep_strips_parallel(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation,
-                               forward, accumulate, bounds, part)
+                               forward, accumulate, norms, bounds, part)
     else:
         for d in range(n_strips):
             _sweep_into(part, d, vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation,
-                        forward, accumulate, bounds[d], bounds[d + 1])
+                        forward, accumulate, norms, bounds[d], bounds[d + 1])
     if forward:  # the crossing contacts last
         _sweep_into(part, n_strips, vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction,
-                    relaxation, forward, accumulate, bounds[n_strips], nc)
+                    relaxation, forward, accumulate, norms, bounds[n_strips], nc)
     sum_dv2 = 0.0
     sum_wr2 = 0.0
     max_dv = 0.0
@@ -294,6 +355,7 @@ def _momentum(vel, vel_start, s_p, dp, dir_p, dir_v, beta):
     it made (M⁻¹ H ΔP, already in vel): P += β p, vel += β u, and the direction becomes
     p ← β p + ΔP, u ← β u + ΔV, where u = M⁻¹ H p is the direction's velocity change, kept per
     grain so that the step costs two streaming passes instead of a scatter per contact.
+    vel_start becomes the new vel (the start of the next pair), in the same pass.
     Impulses N·s/m, velocities m/s.
     """
     for c in range(s_p.shape[0]):
@@ -308,6 +370,7 @@ def _momentum(vel, vel_start, s_p, dp, dir_p, dir_v, beta):
             du = beta * dir_v[a, k]
             dir_v[a, k] = du + (vel[a, k] - vel_start[a, k])
             vel[a, k] += du
+            vel_start[a, k] = vel[a, k]
 
 
 @njit(cache=True)
@@ -467,15 +530,16 @@ def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_i
                 prev_dv2 = 0.0
                 vel_start[:, :] = vel
         n_iter += 1
+        # (NNCG's forward sweep needs no norms unless the cap leaves it the step's last)
         sum_dv2, sum_wr2, max_dv, max_viol = _sweep_all(
             vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, nncg or it % 2 == 0,
-            False, bounds, part, parallel)
+            False, not nncg or it + 1 >= max_iterations, bounds, part, parallel)
         it += 1
         if nncg and it < max_iterations:
             # dp becomes Δ_k, the change over both sweeps; the stopping test and β use the
             # backward sweep's own change
             sum_dv2, sum_wr2, max_dv, max_viol = _sweep_all(
-                vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, False, True,
+                vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, False, True, True,
                 bounds, part, parallel)
             it += 1
         if sum_wr2 > 0.0:
@@ -494,8 +558,7 @@ def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_i
             prev_dv2 = sum_dv2
             if beta > 1.0:
                 beta = 0.0
-            _momentum(vel, vel_start, s_p, dp, dir_p, dir_v, beta)
-            vel_start[:, :] = vel
+            _momentum(vel, vel_start, s_p, dp, dir_p, dir_v, beta)  # (and vel_start = vel)
     return it, quad, residual, max_viol
 
 
