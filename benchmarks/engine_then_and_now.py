@@ -124,6 +124,7 @@ def worker(state_path, steps, method):
     print(json.dumps({
         "ms_per_step": 1e3 * wall / steps, "mean_sweeps": float(it.mean()),
         "ns_per_contact_sweep": 1e9 * wall / max(float(np.sum(it * nc)), 1.0),
+        "contact_sweeps": float(np.sum(it * nc)),  # Σ over the steps of sweeps × contacts
         "fraction_capped": float(np.mean(it >= solver.max_iterations)),
         "mean_vx_star_end": float(np.mean(scene.vx[:scene.n_free]) / math.sqrt(g * float(z["d"]))),
         # the state after the steps, to the bit: two engines that make the same trajectory

@@ -9,6 +9,7 @@ import pytest
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
                                 "benchmarks"))
 import compare_runs  # noqa: E402
+import instruction_count  # noqa: E402
 
 
 def _scalars(tmp_path, name, **values):
@@ -125,3 +126,11 @@ def test_runtime_vs_error_summary_tests_all_quantities_at_once():
     assert s.loc["biased", "worst_quantity"] == qs[0] and s.loc["biased", "max_abs_z"] == 4.0
     assert not s.loc["biased", "consistent_max_z"]
     assert s.loc["biased", "p_chi2"] == pytest.approx(stats.chi2.sf(16.0, n))
+
+
+def test_the_instruction_count_is_read_from_cachegrinds_summary():
+    stderr = ("==6590== Cachegrind, a cache and branch-prediction profiler\n"
+              "==6590== \n==6590== I   refs:      58,241,485,017\n")
+    assert instruction_count.instructions_in(stderr) == 58_241_485_017
+    with pytest.raises(RuntimeError, match="no instruction count"):
+        instruction_count.instructions_in("==1== valgrind: failed to start tool\n")
