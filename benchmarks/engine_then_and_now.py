@@ -100,6 +100,19 @@ def write_benchmark_state(path, state_file):
              e_t=0.0, **st)
 
 
+def make_state(path, run=None, state_file=None, tile=1, warmup=200):
+    """The benchmark state at ``path`` (.npz): from a finished run (:func:`write_state`) or a
+    state of benchmarks/flow_states.py (:func:`write_benchmark_state`, used as it is)."""
+    if bool(run) == bool(state_file):
+        raise ValueError("give one of a run file and a state file")
+    if state_file:
+        if tile != 1:
+            raise ValueError("--tile applies to --run only")
+        write_benchmark_state(path, state_file)
+    else:
+        write_state(path, run, tile, warmup)
+
+
 def worker(state_path, steps, method):
     """Time ``steps`` steps of the chuteflow on sys.path from the state; print one JSON line."""
     import chuteflow
@@ -177,12 +190,9 @@ def main(argv=None):
     best = {}
     with tempfile.TemporaryDirectory() as tmp:
         state = os.path.join(tmp, "state.npz")
-        if a.state:
-            if a.tile != 1:
-                p.error("--tile applies to --run only")
-            write_benchmark_state(state, a.state)
-        else:
-            write_state(state, a.run, a.tile, a.warmup)
+        if a.state and a.tile != 1:
+            p.error("--tile applies to --run only")
+        make_state(state, a.run, a.state, a.tile, a.warmup)
         z = np.load(state, allow_pickle=False)
         for _ in range(a.repeats):
             for label, method, src in engines:

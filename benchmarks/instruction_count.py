@@ -46,7 +46,7 @@ import pandas as pd
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
-from engine_then_and_now import write_benchmark_state, write_state  # noqa: E402
+from engine_then_and_now import make_state  # noqa: E402
 
 WORKER = os.path.join(HERE, "engine_then_and_now.py")
 
@@ -109,12 +109,9 @@ def main(argv=None):
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         state = os.path.join(tmp, "state.npz")
-        if a.state:
-            if a.tile != 1:
-                p.error("--tile applies to --run only")
-            write_benchmark_state(state, a.state)
-        else:
-            write_state(state, a.run, a.tile, a.warmup)
+        if a.state and a.tile != 1:
+            p.error("--tile applies to --run only")
+        make_state(state, a.run, a.state, a.tile, a.warmup)
         for label, src in zip(labels, a.src):
             src = os.path.abspath(src)
             count(state, 1, a.method, src)  # fills the cache: the two counts compile nothing
