@@ -264,7 +264,8 @@ def _sweep(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, forwar
     """One Gauss–Seidel sweep over the contacts start..stop−1, packed in sweep order (module
     docstring), forward or backward.
 
-    vel: (N, 3) velocities (vx, vy, ω), updated in place; s_i, s_j: (nc,) grain indices; s_f:
+    vel: (N, 3) velocities (vx, vy, ω), updated in place; s_i, s_j: (nc,) grain indices (rows
+    of vel; uint32 in the engine, any integer type works); s_f:
     (nc, N_F) per-contact data (columns F_*); s_p: (nc, 2) impulses (P_n, P_t) (N·s/m), updated
     in place; dp: (nc, 2) receives each contact's impulse change in this sweep (added to it
     when ``accumulate``).
@@ -863,8 +864,10 @@ def advance(
         for a in range(n_free):
             vel[slot[a], 0] += dt * gx
             vel[slot[a], 1] += dt * gy
-        s_i = np.empty(nc, dtype=np.int64)
-        s_j = np.empty(nc, dtype=np.int64)
+        # unsigned grain indices: an index the compiler knows to be non-negative needs no
+        # wrap-around test (Python's a[-1]) in the sweep's loop, ~5 % of the solve's time
+        s_i = np.empty(nc, dtype=np.uint32)
+        s_j = np.empty(nc, dtype=np.uint32)
         s_f = np.zeros((nc, N_F))
         s_p = np.empty((nc, 2))   # pn pt
         for kk in range(nc):
