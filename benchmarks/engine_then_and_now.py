@@ -14,7 +14,8 @@ This benchmark times both engines here, from the same state:
   ``--steps`` steps; the engines alternate, ``--repeats`` times, and the fastest of each is kept
   (the VM's speed drifts);
 * the earlier engine runs its default solver (solver "default" in the table: NLGS at d6b7418,
-  the only one it has); today's runs each of ``--settings`` (``nlgs``, ``nncg``, the default).
+  the only one it has); today's runs each of ``--settings`` (``nlgs``, ``nncg``, the default;
+  ``<method>_skip<k>``: that method with ``solver.skip_open_every: k``).
   Every other solver and contact setting is the default of both, which are the same keys and
   values (θ_MJ = 1, tolerance 1.666e-4, 1000 sweeps);
 * each subprocess also prints a SHA-256 digest of the final state (positions, angles,
@@ -36,6 +37,7 @@ import hashlib
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -113,6 +115,21 @@ def make_state(path, run=None, state_file=None, tile=1, warmup=200):
         write_state(path, run, tile, warmup)
 
 
+SETTING = re.compile(r"^(nlgs|nncg)(?:_skip([1-9][0-9]*))?$")
+
+
+def setting_keys(name):
+    """The solver keys of a ``--settings`` name: ``nncg``, ``nlgs``, or ``<method>_skip<k>``
+    (solver.skip_open_every: k)."""
+    m = SETTING.match(name)
+    if not m:
+        raise ValueError(f"unknown setting {name!r}: nlgs, nncg or <method>_skip<k>")
+    keys = {"method": m.group(1)}
+    if m.group(2):
+        keys["skip_open_every"] = int(m.group(2))
+    return keys
+
+
 def worker(state_path, steps, method):
     """Time ``steps`` steps of the chuteflow on sys.path from the state; print one JSON line."""
     import chuteflow
@@ -126,7 +143,7 @@ def worker(state_path, steps, method):
                   float(z["box_length"]), rho=float(z["rho"]))
     contact = ContactLawConfig(mu=float(z["mu"]), bog=float(z["bog"]), k_r=float(z["k_r"]),
                                e_n=float(z["e_n"]), e_t=float(z["e_t"]))
-    solver = SolverConfig() if method == "default" else SolverConfig(method=method)
+    solver = SolverConfig() if method == "default" else SolverConfig(**setting_keys(method))
     th = math.radians(float(z["theta_deg"]))
     g = float(z["g"])
     eng = ContactDynamics(scene, (g * math.sin(th), -g * math.cos(th)), float(z["dt"]), contact,
@@ -134,10 +151,16 @@ def worker(state_path, steps, method):
     diag, wall = timed_steps(eng, st, steps)
     it = diag[:, DIAGNOSTICS.index("iterations")]
     nc = diag[:, DIAGNOSTICS.index("n_solver_contacts")]
+    # the contacts the sweeps visited (sweeps × contacts unless open ones are skipped; an
+    # engine without the column visits every contact in every sweep)
+    visits = (float(np.sum(diag[:, DIAGNOSTICS.index("contact_visits")]))
+              if "contact_visits" in DIAGNOSTICS else float(np.sum(it * nc)))
     print(json.dumps({
         "ms_per_step": 1e3 * wall / steps, "mean_sweeps": float(it.mean()),
         "ns_per_contact_sweep": 1e9 * wall / max(float(np.sum(it * nc)), 1.0),
         "contact_sweeps": float(np.sum(it * nc)),  # Σ over the steps of sweeps × contacts
+        "contact_visits": visits,
+        "ns_per_contact_visit": 1e9 * wall / max(visits, 1.0),
         "fraction_capped": float(np.mean(it >= solver.max_iterations)),
         "mean_vx_star_end": float(np.mean(scene.vx[:scene.n_free]) / math.sqrt(g * float(z["d"]))),
         # the state after the steps, to the bit: two engines that make the same trajectory
@@ -169,8 +192,8 @@ def main(argv=None):
     p.add_argument("--repeats", type=int, default=2)
     p.add_argument("--then", help="src folder of a checkout of the earlier commit")
     p.add_argument("--then-label", default="then", help="its name in the table (a commit)")
-    p.add_argument("--settings", nargs="+", default=["nlgs", "nncg"], choices=["nlgs", "nncg"],
-                   help="today's solvers to time")
+    p.add_argument("--settings", nargs="+", default=["nlgs", "nncg"],
+                   help="today's solvers to time: nlgs, nncg, <method>_skip<k>")
     p.add_argument("--out", default=os.path.join("results", "benchmarks",
                                                  "engine_then_and_now.csv"))
     p.add_argument("--worker", help=argparse.SUPPRESS)
@@ -183,6 +206,9 @@ def main(argv=None):
         p.error("--then and one of --run, --state are required")
     if not os.path.isfile(os.path.join(a.then, "chuteflow", "engine", "solver.py")):
         p.error(f"--then {a.then!r} is not a chuteflow src folder (no chuteflow/engine/solver.py)")
+    for name in a.settings:
+        if not SETTING.match(name):
+            p.error(f"--settings: unknown setting {name!r} (nlgs, nncg or <method>_skip<k>)")
     if a.tile < 1 or a.steps < 1 or a.warmup < 0 or a.repeats < 1:
         p.error("--tile, --steps and --repeats must be >= 1, --warmup >= 0")
     engines = [(a.then_label, "default", os.path.abspath(a.then))]

@@ -46,7 +46,7 @@ import pandas as pd
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
-from engine_then_and_now import make_state  # noqa: E402
+from engine_then_and_now import SETTING, make_state  # noqa: E402
 
 WORKER = os.path.join(HERE, "engine_then_and_now.py")
 
@@ -91,11 +91,14 @@ def main(argv=None):
     p.add_argument("--src", nargs="+", default=[os.path.join(os.path.dirname(HERE), "src")],
                    help="src folders of the engines to count")
     p.add_argument("--labels", nargs="+", help="their names in the table (default: the folders)")
-    p.add_argument("--method", default="nncg", choices=["nncg", "nlgs", "default"],
-                   help="the solver (default: each engine's own default)")
+    p.add_argument("--method", default="nncg",
+                   help="the solver: nncg, nlgs, <method>_skip<k> (engine_then_and_now.py's "
+                   "settings) or default (each engine's own default)")
     p.add_argument("--out", default=os.path.join("results", "benchmarks",
                                                  "instruction_count.csv"))
     a = p.parse_args(argv)
+    if a.method != "default" and not SETTING.match(a.method):
+        p.error(f"--method: unknown setting {a.method!r}")
     if bool(a.run) == bool(a.state):
         p.error("one of --run, --state is required")
     if a.steps < 2 or a.tile < 1 or a.warmup < 0:
@@ -127,6 +130,9 @@ def main(argv=None):
                 # over the mean sweeps × contacts a step of the long count (the work outside
                 # the sweeps included)
                 instructions_per_contact_sweep=per_step * a.steps / r["contact_sweeps"],
+                # over the contacts the sweeps visited (fewer when open ones are skipped)
+                instructions_per_contact_visit=(per_step * a.steps
+                                                / r.get("contact_visits", r["contact_sweeps"])),
                 state_sha256=r["state_sha256"], chuteflow=r["chuteflow"],
                 date=time.strftime("%Y-%m-%d %H:%M"))
             print(row, flush=True)

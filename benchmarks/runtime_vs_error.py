@@ -76,6 +76,8 @@ SETTINGS = {
     # the time step (the same simulated time and frame times: steps and record_every scaled)
     "nncg_dt1e-04": dict(method="nncg", dt=1e-4),
     "nncg_dt4e-04": dict(method="nncg", dt=4e-4),
+    # skipping the open contacts between iterations over every contact (solver.skip_open_every)
+    "nncg_skip4": dict(method="nncg", skip_open_every=4),
 }
 
 

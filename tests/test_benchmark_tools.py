@@ -134,3 +134,13 @@ def test_the_instruction_count_is_read_from_cachegrinds_summary():
     assert instruction_count.instructions_in(stderr) == 58_241_485_017
     with pytest.raises(RuntimeError, match="no instruction count"):
         instruction_count.instructions_in("==1== valgrind: failed to start tool\n")
+
+
+def test_a_setting_name_gives_its_solver_keys():
+    import engine_then_and_now as ttn
+    assert ttn.setting_keys("nncg") == {"method": "nncg"}
+    assert ttn.setting_keys("nlgs_skip3") == {"method": "nlgs", "skip_open_every": 3}
+    assert ttn.setting_keys("nncg_skip12") == {"method": "nncg", "skip_open_every": 12}
+    for bad in ("nncg_skip0", "nncg_skip", "pgs", "nncg_skip4x"):
+        with pytest.raises(ValueError, match="unknown setting"):
+            ttn.setting_keys(bad)

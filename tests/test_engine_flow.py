@@ -6,6 +6,7 @@ import pytest
 
 from chuteflow.config import SOLVER_METHODS, ContactLawConfig, SolverConfig
 from chuteflow.engine import ContactDynamics
+from chuteflow.engine.solver import DIAGNOSTICS
 from chuteflow.engine.partition import (brute_force_pairs, build_neighbor_list,
                                        largest_relative_speed, list_margin, profile_at,
                                        streaming_profile)
@@ -500,6 +501,71 @@ def test_slab_correction_changes_the_path_not_the_solution(tiny_packing, method,
         out.append((np.c_[sc.vx, sc.vy, sc.omega * sc.radius], diag[0]))
     np.testing.assert_allclose(out[1][0], out[0][0], rtol=0, atol=1e-8 * math.sqrt(9.8 * d))
     assert out[1][1] != out[0][1]
+
+
+VISITS = DIAGNOSTICS.index("contact_visits")
+SWEEPS = DIAGNOSTICS.index("iterations")
+PAIRS = DIAGNOSTICS.index("n_solver_contacts")
+
+
+@pytest.mark.parametrize("method", SOLVER_METHODS)
+@pytest.mark.parametrize("bog", [0.0, 3.0])
+def test_skipping_open_contacts_changes_the_path_not_the_solution(tiny_packing, method, bog):
+    """One step from a flowing state solved to Quad < 1e-12 with and without skipping the open
+    contacts (solver.skip_open_every) gives the same velocities (to 1e-8 √(gd)) and impulses
+    (to 1e-7 of the largest); the skipping sweeps visit fewer contacts, and without it every
+    sweep visits every pair of the solver's list."""
+    state, _, gravity, d = _flowing(tiny_packing, bog)
+    out = {}
+    for every in (0, 3):
+        sc = tiny_packing.scene()
+        eng = ContactDynamics(sc, gravity, 2e-4, ContactLawConfig(bog=bog),
+                              SolverConfig(method=method, tol=1e-12, max_iterations=100000,
+                                           overlap_tol_d=1e-12, skip_open_every=every),
+                              d_ref=d, g_abs=9.8)
+        eng.set_state(state)
+        diag = eng.step(1)[0]
+        assert diag[SWEEPS] < 100000 and diag[2] < 1e-12
+        out[every] = (np.c_[sc.vx, sc.vy, sc.omega * sc.radius], eng.contacts.pn, diag)
+    np.testing.assert_allclose(out[3][0], out[0][0], rtol=0, atol=1e-8 * math.sqrt(9.8 * d))
+    pn_ref = out[0][1]
+    np.testing.assert_allclose(out[3][1], pn_ref, rtol=0, atol=1e-7 * np.abs(pn_ref).max())
+    full, skip = out[0][2], out[3][2]
+    assert full[VISITS] == full[SWEEPS] * full[PAIRS]
+    assert skip[VISITS] < 0.9 * skip[SWEEPS] * skip[PAIRS]  # open pairs were left out
+
+
+@pytest.mark.parametrize("method", SOLVER_METHODS)
+def test_skipping_open_contacts_keeps_every_grain_in_balance_and_every_impulse_admissible(
+        tiny_packing, method):
+    """Stopped at the cap mid-iteration (every 1: alternate full and skipping iterations),
+    each grain still satisfies m Δv = m g Δt + Σ H P (to rounding): a skipped contact's
+    impulse and its share of the velocities move together. The step's last iteration, at the
+    cap, visits every contact, so every impulse lies in the shifted Coulomb cone."""
+    bog = 3.0
+    state, _, gravity, d = _flowing(tiny_packing, bog)
+    sc = tiny_packing.scene()
+    eng = ContactDynamics(sc, gravity, 2e-4, ContactLawConfig(bog=bog),
+                          SolverConfig(method=method, skip_open_every=1, max_iterations=9,
+                                       min_iterations=9, tol=1e-30), d_ref=d, g_abs=9.8)
+    eng.set_state(state)
+    for _ in range(5):
+        v_before = (sc.vx.copy(), sc.vy.copy(), sc.omega.copy())
+        diag = eng.step(1)[0]
+        assert diag[VISITS] < diag[SWEEPS] * diag[PAIRS]
+        rx, ry, rw, ct = _grain_impulse_balance(sc, eng, v_before, gravity, 2e-4)
+        scale = sc.mass.max() * 9.8 * 2e-4
+        assert np.abs(rx).max() < 1e-9 * scale and np.abs(ry).max() < 1e-9 * scale
+        assert np.abs(rw).max() < 1e-9 * scale * d
+        fc = bog * 2 / (1 / sc.mass[ct["i"]] + 1 / sc.mass[ct["j"]]) * 9.8 * ct["bonded"]
+        assert np.all(ct["fn"] >= -fc * (1 + 1e-9) - 1e-15)
+        assert np.all(np.abs(ct["ft"]) <= 0.2 * (ct["fn"] + fc) * (1 + 1e-9) + 1e-15)
+
+
+def test_skip_open_every_must_be_a_nonnegative_integer():
+    for bad in (-1, 1.5, True):
+        with pytest.raises(ValueError, match="skip_open_every"):
+            SolverConfig(skip_open_every=bad).validate()
 
 
 def test_slab_correction_needs_the_shifted_friction_threshold(tiny_packing):

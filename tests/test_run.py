@@ -791,3 +791,21 @@ def test_the_slab_correction_enters_the_hashes_only_when_on(tiny_packing_file, t
         legacy["run"]["solver"].pop(k)
     legacy["run"]["regime"].pop("end_star")  # a later key, inert at 0
     assert config_hash(legacy) == off[0]
+
+
+def test_a_segment_written_before_a_diagnostics_column_gets_nan_in_it():
+    """A run resumed across versions: a segment with fewer diagnostics columns than today's
+    (contact_visits came later) is padded with NaN, so the segments concatenate; one with
+    every column is left as it is."""
+    from chuteflow.engine.run import _diagnostics_columns
+    from chuteflow.engine.solver import DIAGNOSTICS
+    n = len(DIAGNOSTICS)
+    old = np.arange(3.0 * (n - 1)).reshape(3, n - 1)
+    got = _diagnostics_columns(old)
+    assert got.shape == (3, n)
+    np.testing.assert_array_equal(got[:, :n - 1], old)
+    assert np.all(np.isnan(got[:, n - 1]))
+    now = np.ones((2, n))
+    np.testing.assert_array_equal(_diagnostics_columns(now), now)
+    assert _diagnostics_columns(np.zeros((0, n - 1))).shape == (0, n)
+    assert np.concatenate([got, now]).shape == (5, n)

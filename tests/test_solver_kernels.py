@@ -5,6 +5,8 @@ import pytest
 
 from chuteflow.engine import solver as S
 
+NO_IDX = np.zeros(0, dtype=np.uint32)
+
 
 def _contacts(seed, n_grains=12, n_contacts=30):
     """Random but admissible packed contacts: unit normals, positive masses and Delassus
@@ -47,7 +49,7 @@ def test_a_sweep_without_norms_moves_the_same_and_sums_nothing(forward, accumula
         v, p = vel.copy(), s_p.copy()
         dp = np.full((nc, 2), 0.25)  # accumulate adds to what is there
         sums = S._sweep(v, s_i, s_j, s_f, p, dp, 0.3, shifted, relaxation, forward, accumulate,
-                        norms, 0, nc)
+                        norms, 0, nc, NO_IDX, False)
         out[norms] = (v, p, dp, sums)
     for a, b in zip(out[True][:3], out[False][:3]):
         np.testing.assert_array_equal(a, b)  # the same iterate, to the bit
@@ -61,7 +63,7 @@ def test_the_sweep_norms_are_the_sums_of_the_local_changes():
     nc = s_i.shape[0]
     dp = np.zeros((nc, 2))
     sum_dv2, sum_wr2, max_dv, _ = S._sweep(vel, s_i, s_j, s_f, s_p, dp, 0.3, True, 1.0, True,
-                                           False, True, 0, nc)
+                                           False, True, 0, nc, NO_IDX, False)
     w = s_f[:, [S.F_WNN, S.F_WTT]]
     dv2 = ((w * dp) ** 2).sum(axis=1)
     assert sum_dv2 == pytest.approx(dv2.sum(), rel=1e-12)

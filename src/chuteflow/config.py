@@ -257,6 +257,12 @@ class SolverConfig:
                     changes the path of the iteration, not the problem or its stopping test
     coarse_every    iterations between two slab corrections, the first after as many (an nncg
                     iteration is two sweeps); a step converged sooner is not corrected
+    skip_open_every skipping open contacts (engine.solver, "Skipping open contacts"): after an
+                    iteration over every contact, the contacts that stayed at their open bound
+                    (P_n = −A, P_t = 0, unchanged) are left out of the next skip_open_every
+                    iterations; a step converges only on an iteration over every contact, so
+                    the stopping test is the same. 0 (default): off, every sweep visits every
+                    contact. It changes the path of the iteration, not the problem
     method          the contact solver: "nncg" (default; the nonsmooth nonlinear conjugate
                     gradient of Silcowitz, Niebe & Erleben 2010 over symmetric Gauss–Seidel
                     sweeps) or "nlgs" (nonlinear Gauss–Seidel, LMGC90's, the reference); both
@@ -280,6 +286,7 @@ class SolverConfig:
     strips: int = 1
     coarse_slab_d: float = 0.0
     coarse_every: int = 25
+    skip_open_every: int = 0
 
     def validate(self) -> None:
         _check(0.5 <= self.theta_mj <= 1.0, "theta_mj",
@@ -299,6 +306,9 @@ class SolverConfig:
                f"must be 0 (off) or a slab thickness >= 1 d, got {self.coarse_slab_d}")
         _check(isinstance(self.coarse_every, int) and self.coarse_every >= 1, "coarse_every",
                f"must be an integer >= 1, got {self.coarse_every!r}")
+        _check(isinstance(self.skip_open_every, int) and not isinstance(self.skip_open_every, bool)
+               and self.skip_open_every >= 0, "skip_open_every",
+               f"must be an integer >= 0 (0: off), got {self.skip_open_every!r}")
         _check(self.open_contact_bound in OPEN_CONTACT_BOUNDS, "open_contact_bound",
                f"must be one of {', '.join(OPEN_CONTACT_BOUNDS)}, got "
                f"{self.open_contact_bound!r}")

@@ -231,6 +231,8 @@ def physics_params(rid):
     if not solver.get("coarse_slab_d", 0.0):  # the slab correction off: its interval is inert
         solver.pop("coarse_slab_d", None)
         solver.pop("coarse_every", None)
+    if not solver.get("skip_open_every", 0):  # skipping open contacts off: runs keep their key
+        solver.pop("skip_open_every", None)
     regime = cfg.get("regime", {})
     if not regime.get("end_star", 0.0):  # no end before n_steps (runs made before the key)
         regime.pop("end_star", None)

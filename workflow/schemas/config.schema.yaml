@@ -105,6 +105,7 @@ $defs:
           strips: {type: integer, minimum: 1, maximum: 64}
           coarse_slab_d: {type: number, minimum: 0}
           coarse_every: {type: integer, minimum: 1}
+          skip_open_every: {type: integer, minimum: 0}
           method: {enum: [nlgs, nncg]}
           open_contact_bound: {enum: [end_of_step, next_prediction]}
           sweep_order: {enum: [top_down, bottom_up, key]}

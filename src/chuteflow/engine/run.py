@@ -48,6 +48,18 @@ UNITS = {
 _COMPRESS = {"compression": "gzip", "compression_opts": 4, "shuffle": True, "fletcher32": True}
 
 
+def _diagnostics_columns(diag):
+    """A segment's diagnostics (n_steps, n_columns) with the columns of today's DIAGNOSTICS: a
+    segment written before a column existed (a run resumed across versions) gets NaN in it."""
+    diag = np.asarray(diag, dtype=float)
+    if diag.ndim != 2:
+        diag = diag.reshape(-1, len(DIAGNOSTICS))
+    missing = len(DIAGNOSTICS) - diag.shape[1]
+    if missing > 0:
+        diag = np.hstack([diag, np.full((diag.shape[0], missing), np.nan)])
+    return diag
+
+
 @dataclass
 class RunSummary:
     path: str
@@ -181,6 +193,8 @@ class Simulation:
         if not solver.get("coarse_slab_d", 0.0):
             solver.pop("coarse_slab_d", None)
             solver.pop("coarse_every", None)
+        if not solver.get("skip_open_every", 0):  # off: the steps of the solver without it
+            solver.pop("skip_open_every", None)
         if not hashed["run"]["regime"].get("end_star", 0.0):  # no end: runs keep their hash
             hashed["run"]["regime"].pop("end_star", None)
         self.hash = config_hash(hashed)
@@ -476,7 +490,7 @@ class Simulation:
                 for name in contacts:
                     contacts[name].append(f[f"contacts/{name}"][()])
                 counts.append(f["contacts/count"][()])
-                diag.append(f["diagnostics"][()])
+                diag.append(_diagnostics_columns(f["diagnostics"][()]))
         frames = {k: np.concatenate(v) for k, v in frames.items()}
         contacts = {k: np.concatenate(v) for k, v in contacts.items()}
         counts = np.concatenate(counts)

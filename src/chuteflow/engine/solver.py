@@ -97,6 +97,20 @@ iteration, not the problem: the step still ends on a sweep that passes the same 
 spirit of the coarse corrections of multigrid for contact problems; benchmarks/engine_benchmark.py
 ``--coarse`` measures it (README, "Speed").
 
+Skipping open contacts (``solver.skip_open_every`` = k > 0)
+---------------------------------------------------------
+In a flowing layer about half of the solver's pairs are open (46 % in a developed flow at the
+paper's depth, (22°, 0)): pairs within the detection reach whose gap stays open, which every
+sweep visits only to find the impulse still at its bound. With k > 0, after each iteration over
+every contact the contacts at their open bound (P_n = −A, P_t = 0) that did not move in that
+iteration (ΔP = 0) are left out of the next k iterations; the others are swept in the same
+order. The step converges only on an iteration over every contact (an iteration over the kept
+ones that passes the test is followed by a full one), and the step's last iteration at the cap
+is a full one, so the stopping test and the problem are those without skipping; only the path
+changes. A skipped contact keeps ΔP = 0; with ``nncg`` its share of the conjugate direction
+still moves its impulse in the momentum step, so v = v_free + M⁻¹ H P holds throughout.
+The diagnostics' ``contact_visits`` counts the contacts the sweeps visited.
+
 The overlap guard is the max-norm check that catches the known failure of mean norms (a newly
 formed contact left unresolved while the average has converged).
 """
@@ -115,11 +129,13 @@ from .space import minimum_image, wrap
 DIAGNOSTICS = (
     "iterations", "residual", "quad", "max_violation", "largest_overlap", "kinetic_energy",
     "mean_vx", "n_contacts", "n_bonded", "wall_fx", "wall_fy", "n_solver_contacts",
+    "contact_visits",
 )
 DIAGNOSTIC_UNITS = {
     "iterations": "1", "residual": "1", "quad": "1", "max_violation": "m",
     "largest_overlap": "m", "kinetic_energy": "J/m", "mean_vx": "m/s", "n_contacts": "1",
     "n_bonded": "1", "wall_fx": "N/m", "wall_fy": "N/m", "n_solver_contacts": "1",
+    "contact_visits": "1",
 }
 N_DIAG = len(DIAGNOSTICS)
 
@@ -147,17 +163,19 @@ N_F = 16  # 128 bytes a contact (two cache lines); column 15 is padding
 
 
 @njit(cache=True, inline="always")
-def _push(vel, i, j, f, dpn, dpt):
-    """Apply the impulse increment (dpn, dpt) (N·s/m) of a contact, in its frame f (a row of
+def _push(vel, i, j, s_f, c, dpn, dpt):
+    """Apply the impulse increment (dpn, dpt) (N·s/m) of contact c, in its frame (row c of
     s_f), to the velocities of i (+) and j (−): vel += M⁻¹ H ΔP."""
-    px = dpn * f[F_NX] - dpt * f[F_NY]
-    py = dpn * f[F_NY] + dpt * f[F_NX]
-    vel[i, 0] += f[F_MI] * px
-    vel[i, 1] += f[F_MI] * py
-    vel[i, 2] -= f[F_KI] * dpt
-    vel[j, 0] -= f[F_MJ] * px
-    vel[j, 1] -= f[F_MJ] * py
-    vel[j, 2] -= f[F_KJ] * dpt
+    nxc = s_f[c, F_NX]
+    nyc = s_f[c, F_NY]
+    px = dpn * nxc - dpt * nyc
+    py = dpn * nyc + dpt * nxc
+    vel[i, 0] += s_f[c, F_MI] * px
+    vel[i, 1] += s_f[c, F_MI] * py
+    vel[i, 2] -= s_f[c, F_KI] * dpt
+    vel[j, 0] -= s_f[c, F_MJ] * px
+    vel[j, 1] -= s_f[c, F_MJ] * py
+    vel[j, 2] -= s_f[c, F_KJ] * dpt
 
 
 @njit(cache=True, inline="always")
@@ -203,20 +221,7 @@ def _visit(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, accumu
     dpt = pt_new - pt_old
     # vel += M⁻¹ H ΔP (no branch on a zero change: updating anyway is cheaper than a
     # mispredicted branch)
-    px = dpn * nxc - dpt * nyc
-    py = dpn * nyc + dpt * nxc
-    mi = s_f[c, F_MI]
-    mj = s_f[c, F_MJ]
-    ki = s_f[c, F_KI]
-    kj = s_f[c, F_KJ]
-    wnn = s_f[c, F_WNN]
-    wtt = s_f[c, F_WTT]
-    vel[i, 0] += mi * px
-    vel[i, 1] += mi * py
-    vel[i, 2] -= ki * dpt
-    vel[j, 0] -= mj * px
-    vel[j, 1] -= mj * py
-    vel[j, 2] -= kj * dpt
+    _push(vel, i, j, s_f, c, dpn, dpt)
     s_p[c, 0] = pn_new
     s_p[c, 1] = pt_new
     if accumulate:
@@ -227,6 +232,8 @@ def _visit(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, accumu
         dp[c, 1] = dpt
     if not norms:
         return sum_dv2, sum_wr2, max_dv, max_viol
+    wnn = s_f[c, F_WNN]
+    wtt = s_f[c, F_WTT]
     dvn = wnn * dpn
     dvt = wtt * dpt
     wrn = wnn * pn_new
@@ -238,14 +245,26 @@ def _visit(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, accumu
 
 @njit(cache=True, inline="always")
 def _sweep_range(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, forward,
-                 accumulate, norms, start, stop):
+                 accumulate, norms, start, stop, idx, use_idx):
     """The loops of :func:`_sweep`, one per direction (a stride set before one loop costs more
-    than the second loop)."""
+    than the second loop): over the contacts start..stop−1, or, ``use_idx``, over the contacts
+    idx[start..stop−1]."""
     sum_dv2 = 0.0
     sum_wr2 = 0.0
     max_dv = 0.0
     max_viol = 0.0
-    if forward:
+    if use_idx:
+        if forward:
+            for k in range(start, stop):
+                sum_dv2, sum_wr2, max_dv, max_viol = _visit(
+                    vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, accumulate,
+                    norms, idx[k], sum_dv2, sum_wr2, max_dv, max_viol)
+        else:
+            for k in range(stop - 1, start - 1, -1):
+                sum_dv2, sum_wr2, max_dv, max_viol = _visit(
+                    vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, accumulate,
+                    norms, idx[k], sum_dv2, sum_wr2, max_dv, max_viol)
+    elif forward:
         for c in range(start, stop):
             sum_dv2, sum_wr2, max_dv, max_viol = _visit(
                 vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, accumulate,
@@ -260,9 +279,10 @@ def _sweep_range(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, 
 
 @njit(cache=True)
 def _sweep(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, forward,
-           accumulate, norms, start, stop):
+           accumulate, norms, start, stop, idx, use_idx):
     """One Gauss–Seidel sweep over the contacts start..stop−1, packed in sweep order (module
-    docstring), forward or backward.
+    docstring), forward or backward; with ``use_idx``, over the contacts idx[start..stop−1]
+    (idx: uint32, increasing; the open contacts left out, "Skipping open contacts").
 
     vel: (N, 3) velocities (vx, vy, ω), updated in place; s_i, s_j: (nc,) grain indices (rows
     of vel; uint32 in the engine, any integer type works); s_f:
@@ -281,61 +301,64 @@ def _sweep(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, forwar
     if shifted_friction and relaxation == 1.0:
         if accumulate and norms:        # NNCG's backward sweep
             return _sweep_range(vel, s_i, s_j, s_f, s_p, dp, mu, True, 1.0, forward, True,
-                                True, start, stop)
+                                True, start, stop, idx, use_idx)
         if not accumulate and norms:    # NLGS
             return _sweep_range(vel, s_i, s_j, s_f, s_p, dp, mu, True, 1.0, forward, False,
-                                True, start, stop)
+                                True, start, stop, idx, use_idx)
         if not accumulate:              # NNCG's forward sweep
             return _sweep_range(vel, s_i, s_j, s_f, s_p, dp, mu, True, 1.0, forward, False,
-                                False, start, stop)
+                                False, start, stop, idx, use_idx)
     return _sweep_range(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation,
-                        forward, accumulate, norms, start, stop)
+                        forward, accumulate, norms, start, stop, idx, use_idx)
 
 
 @njit(cache=True)
 def _sweep_into(part, d, vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, forward,
-                accumulate, norms, start, stop):
-    """:func:`_sweep` of the contacts start..stop−1, its four sums stored in part[d]."""
+                accumulate, norms, start, stop, idx, use_idx):
+    """:func:`_sweep` of the contacts start..stop−1 (or idx[start..stop−1]), its four sums
+    stored in part[d]."""
     r = _sweep(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, forward,
-               accumulate, norms, start, stop)
+               accumulate, norms, start, stop, idx, use_idx)
     for k in range(4):
         part[d, k] = r[k]
 
 
 @njit(cache=True, parallel=True)
 def _sweep_strips_parallel(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation,
-                           forward, accumulate, norms, bounds, part):
-    """The strips' sweeps (contacts bounds[d]..bounds[d+1]−1 for strip d), one thread each;
+                           forward, accumulate, norms, bounds, part, idx, use_idx):
+    """The strips' sweeps (contacts bounds[d]..bounds[d+1]−1 for strip d, or idx[…] of them
+    with ``use_idx``), one thread each;
     strips share no grain, so the result is that of the serial loop. part[d] receives strip d's
     (Σ|W ΔP|², Σ|W P|², max |W ΔP|², max violation)."""
     for d in prange(bounds.shape[0] - 2):
         _sweep_into(part, d, vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation,
-                    forward, accumulate, norms, bounds[d], bounds[d + 1])
+                    forward, accumulate, norms, bounds[d], bounds[d + 1], idx, use_idx)
 
 
 @njit(cache=True)
 def _sweep_all(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, forward,
-               accumulate, norms, bounds, part, parallel):
+               accumulate, norms, bounds, part, parallel, idx, use_idx):
     """One sweep over every contact, strip-split (module docstring): forward, the strips and
     then the contacts that cross strips (bounds[-2]..bounds[-1]−1); backward, the reverse. The
     strips run in parallel when ``parallel``, with the same result. Returns the sweep's
     (Σ|W ΔP|², Σ|W P|², max |W ΔP|², max violation), combined in a fixed order (zeros unless
-    ``norms``)."""
+    ``norms``). With ``use_idx`` the sweep visits the contacts idx[…] only, bounds then
+    indexing idx (:func:`_kept_contacts`)."""
     n_strips = bounds.shape[0] - 2
-    nc = s_i.shape[0]
+    nc = idx.shape[0] if use_idx else s_i.shape[0]
     if not forward:  # the crossing contacts first
         _sweep_into(part, n_strips, vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction,
-                    relaxation, forward, accumulate, norms, bounds[n_strips], nc)
+                    relaxation, forward, accumulate, norms, bounds[n_strips], nc, idx, use_idx)
     if parallel:
         _sweep_strips_parallel(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation,
-                               forward, accumulate, norms, bounds, part)
+                               forward, accumulate, norms, bounds, part, idx, use_idx)
     else:
         for d in range(n_strips):
             _sweep_into(part, d, vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation,
-                        forward, accumulate, norms, bounds[d], bounds[d + 1])
+                        forward, accumulate, norms, bounds[d], bounds[d + 1], idx, use_idx)
     if forward:  # the crossing contacts last
         _sweep_into(part, n_strips, vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction,
-                    relaxation, forward, accumulate, norms, bounds[n_strips], nc)
+                    relaxation, forward, accumulate, norms, bounds[n_strips], nc, idx, use_idx)
     sum_dv2 = 0.0
     sum_wr2 = 0.0
     max_dv = 0.0
@@ -487,9 +510,29 @@ def _slabs(s_i, s_j, order, height, n_grains, slab_thickness):
 
 
 @njit(cache=True)
+def _kept_contacts(s_p, s_f, dp, bounds):
+    """The contacts a sweep keeps while the open ones are skipped ("Skipping open contacts" in
+    the module docstring): every contact except those at their open bound (P_n = −A, P_t = 0)
+    that did not move in the last iteration (dp = 0). Returns (idx, sub_bounds): idx (uint32)
+    the kept contacts in sweep order, sub_bounds the strips' bounds into idx."""
+    nc = s_p.shape[0]
+    keep = np.empty(nc, dtype=np.uint32)
+    sub_bounds = np.zeros(bounds.shape[0], dtype=np.int64)
+    n = 0
+    for d in range(bounds.shape[0] - 1):
+        for c in range(bounds[d], bounds[d + 1]):
+            if not (s_p[c, 0] == -s_f[c, F_A] and s_p[c, 1] == 0.0 and dp[c, 0] == 0.0
+                    and dp[c, 1] == 0.0):
+                keep[n] = c
+                n += 1
+        sub_bounds[d + 1] = n
+    return keep[:n].copy(), sub_bounds
+
+
+@njit(cache=True)
 def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_iterations,
            min_iterations, viol_tol, method, bounds, parallel, coarse_every, slab, n_slabs, lo,
-           n_slots, inv_m, inv_i):
+           n_slots, inv_m, inv_i, skip_open_every):
     """Solve one step's contact problem by Gauss–Seidel sweeps (see the module docstring).
 
     method 0 (``nlgs``): one sweep per iteration, the direction alternating (symmetric GS).
@@ -505,8 +548,14 @@ def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_i
     coarse_every > 0: the slab correction (module docstring) after every ``coarse_every``
     iterations (slab, n_slabs, lo, n_slots from :func:`_slabs`;
     inv_m, inv_i per row of vel); 0: none.
+    skip_open_every > 0: after each iteration over every contact, the contacts that stayed at
+    their open bound are left out of the next ``skip_open_every`` iterations ("Skipping open
+    contacts" in the module docstring); the step converges only on an iteration over every
+    contact. 0: none.
     viol_tol: the overlap guard as a velocity (m/s). Returns (sweeps, quad, residual,
-    max violation (m/s)); an nncg iteration counts as two sweeps.
+    max violation (m/s), contact visits); an nncg iteration counts as two sweeps, and the
+    contact visits are the contacts the sweeps visited, summed over the sweeps (sweeps × nc
+    without skipping).
     """
     nc = s_i.shape[0]
     quad = 0.0
@@ -522,45 +571,69 @@ def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_i
     prev_dv2 = 0.0
     V = np.zeros((vel.shape[0] if coarse_every > 0 else 0, n_slots, 3))
     n_iter = 0
+    visits = 0
+    # skipping open contacts: the kept contacts (idx, sub_bounds) and the iterations since the
+    # last iteration over every contact
+    use_idx = False
+    idx = np.zeros(0, dtype=np.uint32)
+    sub_bounds = bounds
+    since_full = 0
     while it < max_iterations and nc > 0:
         if coarse_every > 0 and n_iter > 0 and n_iter % coarse_every == 0:
             _slab_correction(vel, s_i, s_j, s_f, s_p, mu, slab, n_slabs, lo, inv_m, inv_i, V)
+            use_idx = False  # (the correction moved every contact)
             if nncg:  # restart the conjugate direction from the corrected iterate
                 dir_p[:, :] = 0.0
                 dir_v[:, :] = 0.0
                 prev_dv2 = 0.0
                 vel_start[:, :] = vel
+        if use_idx and it + (2 if nncg else 1) >= max_iterations:
+            use_idx = False  # the step's last iteration, at the cap, visits every contact
+        b = sub_bounds if use_idx else bounds
+        n_visit = idx.shape[0] if use_idx else nc
         n_iter += 1
         # (NNCG's forward sweep needs no norms unless the cap leaves it the step's last)
         sum_dv2, sum_wr2, max_dv, max_viol = _sweep_all(
             vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, nncg or it % 2 == 0,
-            False, not nncg or it + 1 >= max_iterations, bounds, part, parallel)
+            False, not nncg or it + 1 >= max_iterations, b, part, parallel, idx, use_idx)
         it += 1
+        visits += n_visit
         if nncg and it < max_iterations:
             # dp becomes Δ_k, the change over both sweeps; the stopping test and β use the
             # backward sweep's own change
             sum_dv2, sum_wr2, max_dv, max_viol = _sweep_all(
                 vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, False, True, True,
-                bounds, part, parallel)
+                b, part, parallel, idx, use_idx)
             it += 1
+            visits += n_visit
         if sum_wr2 > 0.0:
             quad = math.sqrt(sum_dv2 / sum_wr2)
-            residual = math.sqrt(max_dv) / math.sqrt(sum_wr2 / nc)
+            residual = math.sqrt(max_dv) / math.sqrt(sum_wr2 / n_visit)
         elif sum_dv2 == 0.0:
             quad = 0.0
             residual = 0.0
         else:
             quad = np.inf
             residual = np.inf
-        if it >= min_iterations and quad < tol and max_viol < viol_tol:
+        passed = it >= min_iterations and quad < tol and max_viol < viol_tol
+        if passed and not use_idx:
             break
+        if skip_open_every > 0:
+            if not use_idx:  # after an iteration over every contact: leave the open ones out
+                idx, sub_bounds = _kept_contacts(s_p, s_f, dp, bounds)
+                use_idx = idx.shape[0] < nc
+                since_full = 0
+            else:
+                since_full += 1
+                if passed or since_full >= skip_open_every:
+                    use_idx = False  # the next iteration visits every contact
         if nncg and it < max_iterations:  # (at the cap the step ends on a sweep's impulses)
             beta = sum_dv2 / prev_dv2 if prev_dv2 > 0.0 else 0.0
             prev_dv2 = sum_dv2
             if beta > 1.0:
                 beta = 0.0
             _momentum(vel, vel_start, s_p, dp, dir_p, dir_v, beta)  # (and vel_start = vel)
-    return it, quad, residual, max_viol
+    return it, quad, residual, max_viol, visits
 
 
 
@@ -672,6 +745,7 @@ def advance(
     wet_onset, next_prediction_bound,    # contact.adhesion_onset, solver.open_contact_bound
     n_strips, parallel_from,             # solver.strips; strips in parallel from this many contacts
     coarse_slab, coarse_every,           # slab correction: thickness (m; 0: off), every k iterations
+    skip_open_every,                     # skipping open contacts: k iterations between full ones (0: off)
     c_key, c_pn, c_pt, c_bond,           # persistent contact state, sorted by key
     nb_i, nb_j, ref_x, ref_y, nb_extra,  # Verlet list, the positions it was built at, its reach
     ref_u, prof_u, prof_par,             # its streaming profile (partition module docstring)
@@ -894,7 +968,7 @@ def advance(
             f[F_KJ] = radius[j] * inv_inertia[j]
             s_p[kk, 0] = pn[c]
             s_p[kk, 1] = pt[c]
-            _push(vel, slot[i], slot[j], f, pn[c], pt[c])  # the warm start
+            _push(vel, slot[i], slot[j], s_f, kk, pn[c], pt[c])  # the warm start
         # ---- nonlinear Gauss–Seidel ----
         every = coarse_every if coarse_slab > 0.0 else 0
         if every > 0:
@@ -904,11 +978,11 @@ def advance(
                 inv_i_s[slot[a]] = inv_inertia[a]
         else:
             slab, n_slabs, lo, n_slots = np.zeros(0, dtype=np.int64), 1, np.zeros(0, dtype=np.int64), 1
-        it, quad, residual, max_viol = _solve(
+        it, quad, residual, max_viol, visits = _solve(
             vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_iterations,
             min_iterations, overlap_tol / (theta * dt), method, bounds,
             n_strips > 1 and nc >= parallel_from, every, slab, n_slabs, lo, n_slots, inv_m_s,
-            inv_i_s)
+            inv_i_s, skip_open_every)
         for kk in range(nc):
             c = order[kk]
             pn[c] = s_p[kk, 0]
@@ -954,6 +1028,7 @@ def advance(
         diag[row, 9] = wfx / dt
         diag[row, 10] = wfy / dt
         diag[row, 11] = nc
+        diag[row, 12] = visits
         c_key = keys
         c_pn = pn
         c_pt = pt
