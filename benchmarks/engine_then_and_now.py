@@ -15,7 +15,8 @@ This benchmark times both engines here, from the same state:
   (the VM's speed drifts);
 * the earlier engine runs its default solver (solver "default" in the table: NLGS at d6b7418,
   the only one it has); today's runs each of ``--settings`` (``nlgs``, ``nncg``, the default;
-  ``<method>_skip<k>``: that method with ``solver.skip_open_every: k``).
+  ``<method>[_skip<k>][_tol<x>]``: that method with ``solver.skip_open_every: k`` and
+  ``solver.tol: x``).
   Every other solver and contact setting is the default of both, which are the same keys and
   values (θ_MJ = 1, tolerance 1.666e-4, 1000 sweeps);
 * each subprocess also prints a SHA-256 digest of the final state (positions, angles,
@@ -115,18 +116,23 @@ def make_state(path, run=None, state_file=None, tile=1, warmup=200):
         write_state(path, run, tile, warmup)
 
 
-SETTING = re.compile(r"^(nlgs|nncg)(?:_skip([1-9][0-9]*))?$")
+SETTING = re.compile(r"^(nlgs|nncg)(?:_skip([1-9][0-9]*))?"
+                     r"(?:_tol([0-9]+(?:\.[0-9]+)?e-[0-9]+))?$")
 
 
 def setting_keys(name):
-    """The solver keys of a ``--settings`` name: ``nncg``, ``nlgs``, or ``<method>_skip<k>``
-    (solver.skip_open_every: k)."""
+    """The solver keys of a ``--settings`` name: ``<method>[_skip<k>][_tol<x>]``, the method
+    ``nncg`` or ``nlgs``, optionally with solver.skip_open_every: k and solver.tol: x (written
+    as 1e-04, 1.666e-04)."""
     m = SETTING.match(name)
     if not m:
-        raise ValueError(f"unknown setting {name!r}: nlgs, nncg or <method>_skip<k>")
+        raise ValueError(f"unknown setting {name!r}: <method>[_skip<k>][_tol<x>], method nlgs "
+                         "or nncg")
     keys = {"method": m.group(1)}
     if m.group(2):
         keys["skip_open_every"] = int(m.group(2))
+    if m.group(3):
+        keys["tol"] = float(m.group(3))
     return keys
 
 
@@ -193,7 +199,7 @@ def main(argv=None):
     p.add_argument("--then", help="src folder of a checkout of the earlier commit")
     p.add_argument("--then-label", default="then", help="its name in the table (a commit)")
     p.add_argument("--settings", nargs="+", default=["nlgs", "nncg"],
-                   help="today's solvers to time: nlgs, nncg, <method>_skip<k>")
+                   help="today's solvers to time: nlgs, nncg, <method>[_skip<k>][_tol<x>]")
     p.add_argument("--out", default=os.path.join("results", "benchmarks",
                                                  "engine_then_and_now.csv"))
     p.add_argument("--worker", help=argparse.SUPPRESS)
@@ -208,7 +214,7 @@ def main(argv=None):
         p.error(f"--then {a.then!r} is not a chuteflow src folder (no chuteflow/engine/solver.py)")
     for name in a.settings:
         if not SETTING.match(name):
-            p.error(f"--settings: unknown setting {name!r} (nlgs, nncg or <method>_skip<k>)")
+            p.error(f"--settings: unknown setting {name!r} (<method>[_skip<k>][_tol<x>])")
     if a.tile < 1 or a.steps < 1 or a.warmup < 0 or a.repeats < 1:
         p.error("--tile, --steps and --repeats must be >= 1, --warmup >= 0")
     engines = [(a.then_label, "default", os.path.abspath(a.then))]

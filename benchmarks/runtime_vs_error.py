@@ -78,6 +78,8 @@ SETTINGS = {
     "nncg_dt4e-04": dict(method="nncg", dt=4e-4),
     # skipping the open contacts between iterations over every contact (solver.skip_open_every)
     "nncg_skip4": dict(method="nncg", skip_open_every=4),
+    "nncg_skip4_tol1e-04": dict(method="nncg", tol=1e-4, skip_open_every=4),
+    "nncg_tol1e-04": dict(method="nncg", tol=1e-4),
 }
 
 

@@ -6,7 +6,10 @@ From each kept state, one step is solved by every setting and by a converged ref
 Quad < 1e-10, overlap guard 1e-10 d, up to 200000 sweeps), and the end-of-step velocities are
 compared: rms and max over the free grains of |v − v_ref| in √(gd) (ω r counted with v). This
 is the solver's own error, free of the statistical noise of a flow average: it says how far from
-the solution of the same discrete problem each setting stops.
+the solution of the same discrete problem each setting stops. Two signed errors say whether a
+setting errs one way: the mean over the free grains of vx − vx_ref (in √(gd)) and the relative
+error of the free grains' kinetic energy (translation + rotation), each averaged over the states
+with its standard error (a bias shows as a mean several standard errors from zero).
 
     python benchmarks/step_accuracy.py --case 330,20,22,0,10
     python benchmarks/step_accuracy.py --case 1320,20,20,0,5 --states 5
@@ -40,6 +43,10 @@ SETTINGS = {
     # the slab correction (solver.coarse_slab_d): slabs of 2 d, every 25 iterations
     "nncg_slabs2_tol1.666e-04": dict(method="nncg", tol=1.666e-4, coarse_slab_d=2.0,
                                      coarse_every=25),
+    # skipping open contacts (solver.skip_open_every)
+    "nncg_skip4_tol1.666e-04": dict(method="nncg", tol=1.666e-4, skip_open_every=4),
+    "nncg_skip4_tol1e-04": dict(method="nncg", tol=1e-4, skip_open_every=4),
+    "nncg_tol1e-04": dict(method="nncg", tol=1e-4),
 }
 CONVERGED = dict(method="nncg", tol=1e-10, overlap_tol_d=1e-10, max_iterations=200000)
 
@@ -48,6 +55,14 @@ def _velocities(eng):
     s = eng.scene
     nf = s.n_free
     return np.c_[s.vx[:nf], s.vy[:nf], s.omega[:nf] * s.radius[:nf]]
+
+
+def _kinetic(eng, v):
+    """Kinetic energy (J/m) of the free grains with velocities v = (vx, vy, ω r)."""
+    s = eng.scene
+    nf = s.n_free
+    m = s.mass[:nf]
+    return float(np.sum(0.5 * m * (v[:, 0] ** 2 + v[:, 1] ** 2) + 0.25 * m * v[:, 2] ** 2))
 
 
 def main(argv=None):
@@ -85,8 +100,11 @@ def main(argv=None):
             t0 = time.perf_counter()
             dg = eng.step(1)[0]
             wall = time.perf_counter() - t0
-            err = np.linalg.norm(_velocities(eng) - v_ref, axis=1) / v_unit
+            v = _velocities(eng)
+            err = np.linalg.norm(v - v_ref, axis=1) / v_unit
             results[name].append(dict(rms=float(np.sqrt(np.mean(err**2))), max=float(err.max()),
+                                      vx_bias=float(np.mean(v[:, 0] - v_ref[:, 0])) / v_unit,
+                                      ke_bias=_kinetic(eng, v) / _kinetic(ref, v_ref) - 1.0,
                                       sweeps=dg[0], quad=dg[2], ms=1e3 * wall,
                                       ref_quad=d[2], capped=dg[0] >= kw.get(
                                           "max_iterations", SolverConfig().max_iterations)))
@@ -97,6 +115,10 @@ def main(argv=None):
                          rms_velocity_error_star=r.rms.mean(),
                          max_velocity_error_star=r["max"].max(),
                          median_max_velocity_error_star=r["max"].median(),
+                         mean_vx_bias_star=r.vx_bias.mean(),
+                         mean_vx_bias_star_err=r.vx_bias.std(ddof=1) / math.sqrt(len(r)),
+                         kinetic_energy_bias=r.ke_bias.mean(),
+                         kinetic_energy_bias_err=r.ke_bias.std(ddof=1) / math.sqrt(len(r)),
                          mean_sweeps=r.sweeps.mean(), capped_steps=int(r.capped.sum()),
                          ms_per_step=r.ms.mean(), reference_quad_max=r.ref_quad.max()))
     out = pd.DataFrame(rows)

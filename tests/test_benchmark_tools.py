@@ -141,6 +141,10 @@ def test_a_setting_name_gives_its_solver_keys():
     assert ttn.setting_keys("nncg") == {"method": "nncg"}
     assert ttn.setting_keys("nlgs_skip3") == {"method": "nlgs", "skip_open_every": 3}
     assert ttn.setting_keys("nncg_skip12") == {"method": "nncg", "skip_open_every": 12}
-    for bad in ("nncg_skip0", "nncg_skip", "pgs", "nncg_skip4x"):
+    assert ttn.setting_keys("nncg_skip4_tol1e-04") == {"method": "nncg", "skip_open_every": 4,
+                                                       "tol": 1e-4}
+    assert ttn.setting_keys("nlgs_tol1.666e-04") == {"method": "nlgs", "tol": 1.666e-4}
+    for bad in ("nncg_skip0", "nncg_skip", "pgs", "nncg_skip4x", "nncg_tol", "nncg_tol1e4",
+                "nncg_tol1e-04_skip4"):
         with pytest.raises(ValueError, match="unknown setting"):
             ttn.setting_keys(bad)

@@ -18,12 +18,14 @@ _METHOD = {"name": "nlgs"}
 
 
 SLABS = "nncg_slabs"  # NNCG with the slab correction at every iteration, slabs of 1 d
+SKIP = "nncg_skip_open"  # NNCG leaving the open contacts out of every other iteration
 
 
-@pytest.fixture(autouse=True, params=[*SOLVER_METHODS, SLABS])
+@pytest.fixture(autouse=True, params=[*SOLVER_METHODS, SLABS, SKIP])
 def solver_method(request):
     """Every analytic scene is solved by each contact solver (issue 9: the new solver passes
-    every analytic test as the reference NLGS does), and by NNCG with the slab correction."""
+    every analytic test as the reference NLGS does), by NNCG with the slab correction, and by
+    NNCG skipping open contacts (solver.skip_open_every = 1)."""
     _METHOD["name"] = request.param
     yield request.param
     _METHOD["name"] = "nlgs"
@@ -35,6 +37,8 @@ def engine(scene, gravity=(0.0, -G), contact=None, solver=TIGHT, dt=DT):
         # (the correction needs the shifted friction threshold; other scenes run without it)
         slab = 1.0 if contact.friction_threshold == "shifted" else 0.0
         solver = dataclasses.replace(solver, method="nncg", coarse_slab_d=slab, coarse_every=1)
+    elif _METHOD["name"] == SKIP:
+        solver = dataclasses.replace(solver, method="nncg", skip_open_every=1)
     else:
         solver = dataclasses.replace(solver, method=_METHOD["name"])
     return ContactDynamics(scene, gravity, dt, contact, solver, d_ref=2 * R, g_abs=G)
