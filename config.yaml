@@ -322,7 +322,10 @@ presets:
       # two strips swept by two threads: 1.5x faster per run at 5280 grains (README, "Two cores").
       # The slab correction (solver.coarse_slab_d) stays off: it saves 1.3-1.5x of the sweeps
       # while a deep layer develops, but costs 7-20 % in the developed flow a paper run spends
-      # most of its steps in (docs/results.md, "The slab correction", "In a developed flow")
+      # most of its steps in (docs/results.md, "The slab correction", "In a developed flow").
+      # Skipping open contacts (solver.skip_open_every) stays off too: 10-31 % fewer contact
+      # visits in developed flow, but the flow-average tests have not cleared it yet
+      # (docs/results.md, "Skipping open contacts")
       solver: {threads: 2, strips: 2}
       # the precision stop as in deep_steady: a steady run ends once V and the contact count over
       # the steady window are known to 2 % (no drift), from ~295 sqrt(H/g) on
