@@ -457,6 +457,18 @@ def _grain_impulse_balance(sc, eng, v_before, gravity, dt):
     return rx, ry, rw, ct
 
 
+def _assert_in_balance_and_admissible(sc, eng, v_before, gravity, d, bog, dt=2e-4, mu=0.2):
+    """Every free grain satisfies m Δv = m g Δt + Σ H P (to rounding, N·s/m) and every impulse
+    lies in the shifted Coulomb cone with P_n ≥ −A (forces, N/m)."""
+    rx, ry, rw, ct = _grain_impulse_balance(sc, eng, v_before, gravity, dt)
+    scale = sc.mass.max() * 9.8 * dt
+    assert np.abs(rx).max() < 1e-9 * scale and np.abs(ry).max() < 1e-9 * scale
+    assert np.abs(rw).max() < 1e-9 * scale * d
+    fc = bog * 2 / (1 / sc.mass[ct["i"]] + 1 / sc.mass[ct["j"]]) * 9.8 * ct["bonded"]
+    assert np.all(ct["fn"] >= -fc * (1 + 1e-9) - 1e-15)
+    assert np.all(np.abs(ct["ft"]) <= mu * (ct["fn"] + fc) * (1 + 1e-9) + 1e-15)
+
+
 @pytest.mark.parametrize("bog", [0.0, 3.0])
 def test_slab_correction_keeps_every_grain_in_balance_and_every_impulse_admissible(
         tiny_packing, bog):
@@ -473,13 +485,7 @@ def test_slab_correction_keeps_every_grain_in_balance_and_every_impulse_admissib
     for _ in range(5):
         v_before = (sc.vx.copy(), sc.vy.copy(), sc.omega.copy())
         eng.step(1)
-        rx, ry, rw, ct = _grain_impulse_balance(sc, eng, v_before, gravity, 2e-4)
-        scale = sc.mass.max() * 9.8 * 2e-4
-        assert np.abs(rx).max() < 1e-9 * scale and np.abs(ry).max() < 1e-9 * scale
-        assert np.abs(rw).max() < 1e-9 * scale * d
-        fc = bog * 2 / (1 / sc.mass[ct["i"]] + 1 / sc.mass[ct["j"]]) * 9.8 * ct["bonded"]
-        assert np.all(ct["fn"] >= -fc * (1 + 1e-9) - 1e-15)
-        assert np.all(np.abs(ct["ft"]) <= 0.2 * (ct["fn"] + fc) * (1 + 1e-9) + 1e-15)
+        _assert_in_balance_and_admissible(sc, eng, v_before, gravity, d, bog)
 
 
 @pytest.mark.parametrize("method", SOLVER_METHODS)
@@ -553,13 +559,7 @@ def test_skipping_open_contacts_keeps_every_grain_in_balance_and_every_impulse_a
         v_before = (sc.vx.copy(), sc.vy.copy(), sc.omega.copy())
         diag = eng.step(1)[0]
         assert diag[VISITS] < diag[SWEEPS] * diag[PAIRS]
-        rx, ry, rw, ct = _grain_impulse_balance(sc, eng, v_before, gravity, 2e-4)
-        scale = sc.mass.max() * 9.8 * 2e-4
-        assert np.abs(rx).max() < 1e-9 * scale and np.abs(ry).max() < 1e-9 * scale
-        assert np.abs(rw).max() < 1e-9 * scale * d
-        fc = bog * 2 / (1 / sc.mass[ct["i"]] + 1 / sc.mass[ct["j"]]) * 9.8 * ct["bonded"]
-        assert np.all(ct["fn"] >= -fc * (1 + 1e-9) - 1e-15)
-        assert np.all(np.abs(ct["ft"]) <= 0.2 * (ct["fn"] + fc) * (1 + 1e-9) + 1e-15)
+        _assert_in_balance_and_admissible(sc, eng, v_before, gravity, d, bog)
 
 
 def test_skip_open_every_must_be_a_nonnegative_integer():
