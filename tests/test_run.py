@@ -770,14 +770,18 @@ def test_a_full_disk_is_one_line_and_leaves_no_file(tiny_packing_file, tiny_file
     assert not list(tiny_filesystem.glob("**/*.tmp"))
 
 
+def _run_hashes(packing_file, out, solver):
+    """(config hash, trajectory hash) of a PRECISE run with these solver keys."""
+    sim = Simulation(packing_file, run_from_dict(dict(PRECISE, solver=solver)), out)
+    return sim.hash, sim.trajectory_hash
+
+
 def test_the_slab_correction_enters_the_hashes_only_when_on(tiny_packing_file, tmp_path):
     """Off (coarse_slab_d = 0), its interval changes nothing, and a run keeps the hashes of the
     solver without the option (a checkpoint made before it existed still resumes); on, it
     changes the path of the iteration, so both hashes change."""
     def hashes(solver, name):
-        sim = Simulation(tiny_packing_file, run_from_dict(dict(PRECISE, solver=solver)),
-                         tmp_path / f"{name}.h5")
-        return sim.hash, sim.trajectory_hash
+        return _run_hashes(tiny_packing_file, tmp_path / f"{name}.h5", solver)
 
     off = hashes({}, "off")
     assert hashes({"coarse_every": 7}, "off7") == off
@@ -789,7 +793,31 @@ def test_the_slab_correction_enters_the_hashes_only_when_on(tiny_packing_file, t
     legacy = json.loads(json.dumps(sim.full_config))
     for k in ("threads", "coarse_slab_d", "coarse_every"):
         legacy["run"]["solver"].pop(k)
+    legacy["run"]["solver"].pop("skip_open_every")  # a later key, inert at 0
     legacy["run"]["regime"].pop("end_star")  # a later key, inert at 0
+    assert config_hash(legacy) == off[0]
+
+
+def test_skipping_open_contacts_enters_the_hashes_only_when_on(tiny_packing_file, tmp_path):
+    """Off (skip_open_every = 0, the default) a run keeps the hashes of the solver without the
+    option, so runs and checkpoints made before it existed are still found and resumed; on, it
+    changes the path of the iteration, so both hashes change, and k = 4 is not k = 2."""
+    def hashes(solver, name):
+        return _run_hashes(tiny_packing_file, tmp_path / f"{name}.h5", solver)
+
+    off = hashes({}, "off")
+    assert hashes({"skip_open_every": 0}, "off0") == off
+    on = hashes({"skip_open_every": 4}, "on")
+    assert on[0] != off[0] and on[1] != off[1]
+    assert hashes({"skip_open_every": 2}, "on2") != on
+    sim = Simulation(tiny_packing_file, run_from_dict(PRECISE), tmp_path / "plain.h5")
+    legacy = json.loads(json.dumps(sim.full_config))
+    legacy["run"]["solver"].pop("threads")
+    assert legacy["run"]["solver"].pop("skip_open_every") == 0
+    if not legacy["run"]["solver"]["coarse_slab_d"]:
+        legacy["run"]["solver"].pop("coarse_slab_d")
+        legacy["run"]["solver"].pop("coarse_every")
+    legacy["run"]["regime"].pop("end_star")
     assert config_hash(legacy) == off[0]
 
 
