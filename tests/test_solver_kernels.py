@@ -8,12 +8,16 @@ from chuteflow.engine import solver as S
 NO_IDX = np.zeros(0, dtype=np.uint32)
 
 
-def _contacts(seed, n_grains=12, n_contacts=30):
+def _contacts(seed, n_grains=12, n_contacts=30, pairs=None):
     """Random but admissible packed contacts: unit normals, positive masses and Delassus
-    diagonals, warm-start impulses in the shifted Coulomb cone (SI-like magnitudes)."""
+    diagonals, warm-start impulses in the shifted Coulomb cone (SI-like magnitudes); ``pairs``
+    (a list of (i, j)) fixes the grains of each contact."""
     rng = np.random.default_rng(seed)
     s_i = rng.integers(0, n_grains, n_contacts)
     s_j = (s_i + rng.integers(1, n_grains, n_contacts)) % n_grains
+    if pairs is not None:
+        s_i, s_j = np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
+        n_contacts = len(pairs)
     s_f = np.zeros((n_contacts, S.N_F))
     ang = rng.uniform(0, 2 * np.pi, n_contacts)
     s_f[:, S.F_NX], s_f[:, S.F_NY] = np.cos(ang), np.sin(ang)
@@ -88,3 +92,26 @@ def test_the_momentum_step_follows_its_formulas_and_restarts_the_pair_at_vel():
     np.testing.assert_allclose(vel, want_vel, rtol=0, atol=1e-15)
     np.testing.assert_allclose(dir_v, want_dir_v, rtol=0, atol=1e-15)
     np.testing.assert_array_equal(vel_start, vel)  # the next pair starts here
+
+
+def test_the_slab_correction_stays_inside_its_slabs_when_a_grain_starts_in_the_top_one():
+    """Grain 2 touches only the top slab (lo = 1) while grain 1 spans both (two slots): its
+    second slot would index slab 2 of two. Run as plain Python (numpy checks every index) the
+    correction must stay inside its arrays, and the compiled kernel must give the same result."""
+    pairs = [(0, 1), (1, 2)]
+    vel, s_i, s_j, s_f, s_p = _contacts(4, n_grains=3, pairs=pairs)
+    slab = np.array([0, 1])
+    lo = np.array([0, 0, 1])
+    n_slabs, n_slots = 2, 2
+    inv_m = np.array([1.0, 1.5, 0.8])
+    radius = 0.5
+    inv_i = inv_m / (0.5 * radius ** 2)
+    out = []
+    for kernel in (S._slab_correction.py_func, S._slab_correction):
+        v, p = vel.copy(), s_p.copy()
+        V = np.zeros((3, n_slots, 3))
+        tau = kernel(v, s_i, s_j, s_f, p, 0.3, slab, n_slabs, lo, inv_m, inv_i, V)
+        out.append((v, p, tau))
+    np.testing.assert_allclose(out[1][0], out[0][0], rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(out[1][1], out[0][1], rtol=1e-12, atol=1e-14)
+    assert 0.0 < out[0][2] <= 1.0 and np.all(np.isfinite(out[0][0]))

@@ -443,8 +443,11 @@ def _slab_correction(vel, s_i, s_j, s_f, s_p, mu, slab, n_slabs, lo, inv_m, inv_
             continue
         ma = 1.0 / inv_m[a]
         ia = 1.0 / inv_i[a] if inv_i[a] > 0.0 else 0.0
-        for p in range(n_slots):
-            for q in range(n_slots):
+        # a grain's slots run from its lowest slab up, but never past the top slab (its slots
+        # beyond hold zeros; indexing G or c there would read and write outside them)
+        m_a = min(n_slots, n_slabs - lo[a])
+        for p in range(m_a):
+            for q in range(m_a):
                 G[lo[a] + p, lo[a] + q] += (ma * (V[a, p, 0] * V[a, q, 0] + V[a, p, 1] * V[a, q, 1])
                                             + ia * V[a, p, 2] * V[a, q, 2])
     # G c = −g (G is a Gram matrix, symmetric positive semi-definite; a slab that carries no
@@ -470,7 +473,7 @@ def _slab_correction(vel, s_i, s_j, s_f, s_p, mu, slab, n_slabs, lo, inv_m, inv_
     for a in range(n):
         if lo[a] < 0:
             continue
-        for p in range(n_slots):
+        for p in range(min(n_slots, n_slabs - lo[a])):
             cs = tau * cvec[lo[a] + p]
             for k in range(3):
                 vel[a, k] += cs * V[a, p, k]
