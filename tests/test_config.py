@@ -140,3 +140,13 @@ def test_merge_config_merges_sections_at_every_depth_and_copies():
     out["contact"]["mu"] = 9.0
     assert base["contact"]["mu"] == 0.2 and over["contact"]["mu"] == 0.3
     assert merge_config({"a": {"b": 1}}, {"a": 5}) == {"a": 5}  # a value replaces a section
+
+
+def test_inert_solver_keys_are_dropped_only_while_inert():
+    from chuteflow.config import drop_inert_solver_keys
+    off = {"threads": 2, "coarse_slab_d": 0.0, "coarse_every": 25, "skip_open_every": 0,
+           "tol": 1e-4}
+    assert drop_inert_solver_keys(off) == {"tol": 1e-4}
+    on = {"threads": 2, "coarse_slab_d": 2.0, "coarse_every": 25, "skip_open_every": 4}
+    assert drop_inert_solver_keys(on) == {"coarse_slab_d": 2.0, "coarse_every": 25,
+                                          "skip_open_every": 4}

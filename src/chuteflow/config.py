@@ -424,6 +424,20 @@ def run_from_dict(data: Mapping[str, Any] | None) -> RunConfig:
     return _from_dict(RunConfig, data, "run", sections)
 
 
+def drop_inert_solver_keys(solver: dict) -> dict:
+    """Remove, in place, the solver keys that do not change a run's steps: ``threads`` (the
+    result does not depend on it), the slab correction's keys while it is off, and
+    ``skip_open_every`` while it is 0 (off: the steps of the solver without the option, so runs
+    made before a key existed keep their hash and their tracked parameters). Returns it."""
+    solver.pop("threads", None)
+    if not solver.get("coarse_slab_d", 0.0):
+        solver.pop("coarse_slab_d", None)
+        solver.pop("coarse_every", None)
+    if not solver.get("skip_open_every", 0):
+        solver.pop("skip_open_every", None)
+    return solver
+
+
 def config_hash(data: Mapping[str, Any]) -> str:
     """sha256 of the canonical JSON (sorted keys, floats in repr) of a configuration."""
     text = json.dumps(data, sort_keys=True, separators=(",", ":"), default=float)

@@ -13,7 +13,8 @@ from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
 
 from chuteflow.analysis.plug import DEFAULT_CUTOFFS
-from chuteflow.config import ConfigError, geometry_from_dict, merge_config, run_from_dict
+from chuteflow.config import (ConfigError, drop_inert_solver_keys, geometry_from_dict,
+                              merge_config, run_from_dict)
 
 
 def _schema_error(exc):
@@ -226,13 +227,7 @@ def physics_params(rid):
     (checkpoint_every, solver.threads): as a tracked parameter, changing those reruns nothing."""
     cfg = copy.deepcopy(RUNS[rid]["run"])
     cfg.pop("checkpoint_every", None)
-    solver = cfg.get("solver", {})
-    solver.pop("threads", None)
-    if not solver.get("coarse_slab_d", 0.0):  # the slab correction off: its interval is inert
-        solver.pop("coarse_slab_d", None)
-        solver.pop("coarse_every", None)
-    if not solver.get("skip_open_every", 0):  # skipping open contacts off: runs keep their key
-        solver.pop("skip_open_every", None)
+    drop_inert_solver_keys(cfg.get("solver", {}))
     regime = cfg.get("regime", {})
     if not regime.get("end_star", 0.0):  # no end before n_steps (runs made before the key)
         regime.pop("end_star", None)

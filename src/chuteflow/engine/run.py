@@ -29,7 +29,7 @@ import h5py
 import numpy as np
 
 from .. import __version__
-from ..config import GeometryConfig, RunConfig, config_hash
+from ..config import GeometryConfig, RunConfig, config_hash, drop_inert_solver_keys
 from .packing import Packing, read_packing
 from .regime import certain_regime, classify, end_reached, precision_reached
 from .scene import ContactDynamics, set_threads
@@ -52,8 +52,6 @@ def _diagnostics_columns(diag):
     """A segment's diagnostics (n_steps, n_columns) with the columns of today's DIAGNOSTICS: a
     segment written before a column existed (a run resumed across versions) gets NaN in it."""
     diag = np.asarray(diag, dtype=float)
-    if diag.ndim != 2:
-        diag = diag.reshape(-1, len(DIAGNOSTICS))
     missing = len(DIAGNOSTICS) - diag.shape[1]
     if missing > 0:
         diag = np.hstack([diag, np.full((diag.shape[0], missing), np.nan)])
@@ -188,13 +186,7 @@ class Simulation:
         # does the slab correction's interval while the correction is off (the steps are those
         # of the solver without it, bit for bit, so runs made before it existed keep their hash)
         hashed = json.loads(json.dumps(self.full_config))
-        solver = hashed["run"]["solver"]
-        solver.pop("threads", None)
-        if not solver.get("coarse_slab_d", 0.0):
-            solver.pop("coarse_slab_d", None)
-            solver.pop("coarse_every", None)
-        if not solver.get("skip_open_every", 0):  # off: the steps of the solver without it
-            solver.pop("skip_open_every", None)
+        drop_inert_solver_keys(hashed["run"]["solver"])
         if not hashed["run"]["regime"].get("end_star", 0.0):  # no end: runs keep their hash
             hashed["run"]["regime"].pop("end_star", None)
         self.hash = config_hash(hashed)
