@@ -11,13 +11,19 @@ setting is the reference of the comparison: for each quantity, the difference of
 setting from it in units of σ = √(err² + err_ref²) (the runs' block-bootstrap errors), and
 relative to it. Both runs start from one state, so they are one realisation each; the σ are
 those of their time averages (docs/results.md, "Run time against error", on what they miss).
+``--frames`` gives more realisations: every setting starts again from each of these frames of
+the source run (e.g. ``-1 -41 -81``: the last frame and frames 40 and 80 recordings before it,
+~20 and ~40 √(H/g) earlier in a ``deep_steady`` run), and ``<out>_summary.csv`` gives, per run,
+setting and quantity, the mean relative difference from the reference over the realisations
+with its standard error from their scatter: the pairs share a start, so this scatter is that of
+the trajectories themselves, which no run's bootstrap error sees.
 
     python benchmarks/settings_at_depth.py --runs results/deep_steady/runs/theta22.0_bog0_e0.00 \\
         --settings nncg nncg_skip4 --steps 54000
 
 Runs are cached under ``--runs-dir`` (default results/benchmarks/settings_at_depth/runs; a killed
 run resumes from its checkpoint); writes results/benchmarks/settings_at_depth.csv (one row per
-run, setting and quantity; rows of other runs and settings kept) and prints it. The wall time of
+run, setting, start frame and quantity; rows of other runs and settings kept) and prints it. The wall time of
 each run (one core) is kept beside it.
 """
 from __future__ import annotations
@@ -30,6 +36,7 @@ import os
 import sys
 
 import h5py
+import numpy as np
 import pandas as pd
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -41,9 +48,11 @@ QUANTITIES = ["u_max_star", "u_slip_star", "gdot_b_star", "phi_bulk", "I_mid", "
               "Hc_star_0.01", "Hc_star_0.007", "Hc_star_0.005", "sigma_eta_star"]
 
 
-def run_setting(run_dir: str, setting: str, steps: int, runs_dir: str, packing: str | None):
-    """The run of ``setting`` from the last frame of ``run_dir``'s run.h5 (cached). Returns
-    (path, wall seconds, mean sweeps per step, mean contact visits per step)."""
+def run_setting(run_dir: str, setting: str, steps: int, runs_dir: str, packing: str | None,
+                frame: int = -1):
+    """The run of ``setting`` from frame ``frame`` (negative: from the end) of ``run_dir``'s
+    run.h5 (cached). Returns (path, wall seconds, mean sweeps per step, mean contact visits per
+    step)."""
     from chuteflow.config import geometry_from_dict, run_from_dict
     from chuteflow.engine.run import Simulation
 
@@ -58,13 +67,14 @@ def run_setting(run_dir: str, setting: str, steps: int, runs_dir: str, packing: 
     cfg["solver"].update(setting_keys(setting))
     cfg["regime"].update(early_stop=False, target_rel_error=0.0, average_from_star=0.0)
     cfg["regime"].pop("end_star", None)
+    tag = "" if frame == -1 else f"_f{frame}"
     out = os.path.join(runs_dir, f"{os.path.basename(os.path.abspath(run_dir))}_{setting}"
-                                 f"_n{steps}.h5")
+                                 f"_n{steps}{tag}.h5")
     wall_file = out + ".wall.json"
     if not (os.path.exists(out) and os.path.exists(wall_file)):
         os.makedirs(runs_dir, exist_ok=True)
         summary = Simulation(packing, run_from_dict(cfg), out, expect_geometry=geom,
-                             start_from=source).run(resume=True)
+                             start_from=source, start_frame=frame).run(resume=True)
         with open(wall_file, "w") as f:
             json.dump({"wall_seconds": summary.wall_seconds}, f)
     with open(wall_file) as f:
@@ -76,6 +86,56 @@ def run_setting(run_dir: str, setting: str, steps: int, runs_dir: str, packing: 
     return out, wall, float(sweeps.mean()), float(visits.mean())
 
 
+def compare_from_frame(run_dir: str, frame: int, a) -> list[dict]:
+    """Rows of the comparison of ``a.settings`` started from frame ``frame`` of ``run_dir``."""
+    res = {}
+    for name in a.settings:
+        path, wall, sweeps, visits = run_setting(run_dir, name, a.steps, a.runs_dir, a.packing,
+                                                 frame)
+        with h5py.File(path, "r") as f:
+            t0_star = float(f["frames/time"][0]) / math.sqrt(
+                float(f.attrs["height"]) / float(f.attrs["g"]))
+        res[name] = (analysed_scalars(path, QUANTITIES, t0_star + a.skip_star), wall,
+                     sweeps, visits)
+    ref = a.settings[0]
+    r_sc = res[ref][0]
+    rows = []
+    for name in a.settings:
+        sc, wall, sweeps, visits = res[name]
+        for q in QUANTITIES:
+            v, e = sc[q], sc[q + "_err"]
+            v0, e0 = r_sc[q], r_sc[q + "_err"]
+            sigma = math.hypot(e, e0)
+            rows.append(dict(
+                run=os.path.basename(os.path.abspath(run_dir)), setting=name, reference=ref,
+                start_frame=frame, quantity=q, value=v, err=e, reference_value=v0,
+                error_in_sigma=(v - v0) / sigma if sigma > 0 else float("nan"),
+                relative_error=(v - v0) / v0 if v0 else float("nan"),
+                steps=a.steps, analysed_from_star=a.skip_star, wall_seconds=wall,
+                mean_sweeps=sweeps, mean_contact_visits=visits))
+    return rows
+
+
+def over_realisations(rows: pd.DataFrame) -> pd.DataFrame:
+    """Per run, setting and quantity: the mean relative difference from the reference over the
+    realisations (start frames), its standard error from their scatter (the realisations are
+    paired: each setting and the reference start from one state, so the scatter is that of the
+    trajectories, which a run's bootstrap error does not see), and t = mean / standard error
+    (undefined with one realisation)."""
+    out = []
+    for (run, setting, q), g in rows[rows["setting"] != rows["reference"]].groupby(
+            ["run", "setting", "quantity"], sort=True):
+        r = g["relative_error"].to_numpy(float)
+        n = int(np.isfinite(r).sum())
+        mean = float(np.nanmean(r)) if n else float("nan")
+        se = float(np.nanstd(r, ddof=1) / math.sqrt(n)) if n > 1 else float("nan")
+        out.append(dict(run=run, setting=setting, reference=g["reference"].iloc[0], quantity=q,
+                        realisations=n, mean_relative_error=mean, standard_error=se,
+                        t=mean / se if se and se > 0 else float("nan"),
+                        mean_error_in_sigma=float(g["error_in_sigma"].mean())))
+    return pd.DataFrame(out)
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -85,6 +145,9 @@ def main(argv=None):
     p.add_argument("--steps", type=int, default=54000)
     p.add_argument("--skip-star", type=float, default=5.0,
                    help="analyse from this many √(H/g) after the start")
+    p.add_argument("--frames", nargs="+", type=int, default=[-1],
+                   help="start frames of the source run (index; negative from the end), one "
+                        "realisation each, e.g. -1 -61 -121")
     p.add_argument("--packing", help="the runs' packing file (default: <preset>/packings/main.h5)")
     p.add_argument("--runs-dir", default=os.path.join("results", "benchmarks",
                                                       "settings_at_depth", "runs"))
@@ -103,40 +166,23 @@ def main(argv=None):
         p.error("--steps must be >= 1 and --skip-star >= 0")
     rows = []
     for run_dir in a.runs:
-        res = {}
-        for name in a.settings:
-            path, wall, sweeps, visits = run_setting(run_dir, name, a.steps, a.runs_dir,
-                                                     a.packing)
-            with h5py.File(path, "r") as f:
-                t0_star = float(f["frames/time"][0]) / math.sqrt(
-                    float(f.attrs["height"]) / float(f.attrs["g"]))
-            res[name] = (analysed_scalars(path, QUANTITIES, t0_star + a.skip_star), wall,
-                         sweeps, visits)
-        ref = a.settings[0]
-        r_sc = res[ref][0]
-        for name in a.settings:
-            sc, wall, sweeps, visits = res[name]
-            for q in QUANTITIES:
-                v, e = sc[q], sc[q + "_err"]
-                v0, e0 = r_sc[q], r_sc[q + "_err"]
-                sigma = math.hypot(e, e0)
-                rows.append(dict(
-                    run=os.path.basename(os.path.abspath(run_dir)), setting=name, reference=ref,
-                    quantity=q, value=v, err=e, reference_value=v0,
-                    error_in_sigma=(v - v0) / sigma if sigma > 0 else float("nan"),
-                    relative_error=(v - v0) / v0 if v0 else float("nan"),
-                    steps=a.steps, analysed_from_star=a.skip_star, wall_seconds=wall,
-                    mean_sweeps=sweeps, mean_contact_visits=visits))
+        for frame in a.frames:
+            rows += compare_from_frame(run_dir, frame, a)
     new = pd.DataFrame(rows)
     os.makedirs(os.path.dirname(os.path.abspath(a.out)), exist_ok=True)
     if os.path.exists(a.out):
         old = pd.read_csv(a.out)
+        if "start_frame" not in old:  # rows written before starts could be chosen: the last frame
+            old["start_frame"] = -1
         keep = ~(old["run"].isin(new["run"]) & old["setting"].isin(new["setting"])
-                 & old["steps"].isin(new["steps"]))
+                 & old["steps"].isin(new["steps"]) & old["start_frame"].isin(new["start_frame"]))
         new = pd.concat([old[keep], new], ignore_index=True)
     new.to_csv(a.out, index=False)
+    summary = over_realisations(new)
+    summary.to_csv(a.out.replace(".csv", "_summary.csv"), index=False)
     with pd.option_context("display.width", 200, "display.max_columns", 20):
         print(new.to_string(index=False))
+        print(summary.to_string(index=False))
 
 
 if __name__ == "__main__":

@@ -582,6 +582,28 @@ def test_a_started_run_resumes_bit_for_bit(reference_run, tiny_packing_file, tmp
             np.testing.assert_array_equal(got[k], v, err_msg=k)
 
 
+def test_a_run_can_start_from_an_earlier_frame(reference_run, tiny_packing_file, tmp_path):
+    ref = _read_all(reference_run[0])
+    frames = ref["frames/step"]
+    k = int(np.flatnonzero(frames == 300)[0])
+    cfg = run_from_dict(dict(RUN, n_steps=100))
+    last = Simulation(tiny_packing_file, cfg, tmp_path / "a.h5", start_from=reference_run[0])
+    same = Simulation(tiny_packing_file, cfg, tmp_path / "b.h5", start_from=reference_run[0],
+                      start_frame=len(frames) - 1)
+    # the last frame named by its index is the default start: the same run, the same hash
+    assert same.hash == last.hash
+    early = Simulation(tiny_packing_file, cfg, tmp_path / "c.h5", start_from=reference_run[0],
+                       start_frame=k)
+    for q in ("x", "y", "angle", "vx", "vy", "omega"):
+        np.testing.assert_array_equal(early._start[q], ref[f"frames/{q}"][k], err_msg=q)
+    assert early.full_config["start_from"]["step"] == 300 and early.hash != last.hash
+    for bad in (len(frames), -len(frames) - 1):
+        with pytest.raises(ValueError, match=f"no frame {bad}"):
+            Simulation(tiny_packing_file, cfg, tmp_path / "d.h5", start_from=reference_run[0],
+                       start_frame=bad)
+    assert not (tmp_path / "d.h5").exists()
+
+
 def test_start_from_refuses_a_run_of_another_packing(reference_run, tmp_path):
     from chuteflow.config import GeometryConfig
     from chuteflow.engine.packing import make_packing, write_packing

@@ -128,8 +128,9 @@ def _alive(pid: int) -> bool:
     return True
 
 
-def read_start_state(run_path, packing: Packing) -> tuple[dict, dict]:
-    """The last recorded frame of the run file ``run_path``, as the initial state of a new run.
+def read_start_state(run_path, packing: Packing, frame: int = -1) -> tuple[dict, dict]:
+    """A recorded frame of the run file ``run_path`` (``frame``: its index among the run's
+    frames, negative from the end; default the last), as the initial state of a new run.
 
     Returns (arrays, info): ``arrays`` maps x, y (m), angle (rad), vx, vy (m/s), omega (rad/s)
     to (n_free,) arrays; ``info`` identifies the source (its config_hash, step and time in s)
@@ -155,9 +156,14 @@ def read_start_state(run_path, packing: Packing) -> tuple[dict, dict]:
         n = f["frames/time"].shape[0]
         if n == 0:
             raise ValueError(f"start_from: {run_path} holds no frame")
-        arrays = {k: np.asarray(f[f"frames/{k}"][n - 1], dtype=np.float64) for k in FRAME_FIELDS}
-        info = {"config_hash": str(a["config_hash"]), "step": int(f["frames/step"][n - 1]),
-                "time_s": float(f["frames/time"][n - 1]), "regime": str(a["regime"])}
+        if not -n <= int(frame) < n:
+            raise ValueError(f"start_from: {run_path} holds {n} frames, no frame {frame}")
+        k = int(frame) % n
+        arrays = {q: np.asarray(f[f"frames/{q}"][k], dtype=np.float64) for q in FRAME_FIELDS}
+        # the step identifies the frame, so a start from the last frame keeps the hash it had
+        # before frames could be chosen
+        info = {"config_hash": str(a["config_hash"]), "step": int(f["frames/step"][k]),
+                "time_s": float(f["frames/time"][k]), "regime": str(a["regime"])}
     return arrays, info
 
 
@@ -165,14 +171,15 @@ class Simulation:
     """One run of ``cfg`` on the packing file ``packing_path``, written to ``out_path``.
 
     ``expect_geometry``: refuse a packing of another geometry (ValueError, before any write).
-    ``start_from``: a run file on the same packing; the run starts from its last frame (positions
-    and velocities of the free grains; the contacts start without memory: no impulse to warm the
+    ``start_from``: a run file on the same packing; the run starts from its frame ``start_frame``
+    (default the last; :func:`read_start_state`) (positions and velocities of the free grains; the contacts start without memory: no impulse to warm the
     solver, no bond until a contact closes) instead of the packing at rest. The run's own time
     starts at 0. The source is recorded in the configuration (``start_from``) and its hash.
     """
 
     def __init__(self, packing_path, cfg: RunConfig, out_path,
-                 expect_geometry: GeometryConfig | None = None, start_from=None):
+                 expect_geometry: GeometryConfig | None = None, start_from=None,
+                 start_frame: int = -1):
         cfg.validate()
         self.cfg = cfg
         self.packing = read_packing(packing_path, expect=expect_geometry)
@@ -180,7 +187,7 @@ class Simulation:
         self.parts = self.out_path + ".parts"
         self._start, start_info = None, None
         if start_from is not None:
-            self._start, start_info = read_start_state(start_from, self.packing)
+            self._start, start_info = read_start_state(start_from, self.packing, start_frame)
         self.full_config = _full_config(cfg, self.packing, start_info)
         # the hash identifies the physics: the thread count does not change the results, nor
         # does the slab correction's interval while the correction is off (the steps are those
