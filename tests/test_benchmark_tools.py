@@ -148,3 +148,23 @@ def test_a_setting_name_gives_its_solver_keys():
                 "nncg_tol1e-04_skip4"):
         with pytest.raises(ValueError, match="unknown setting"):
             ttn.setting_keys(bad)
+
+
+def test_realisations_are_summarised_by_their_paired_scatter():
+    import settings_at_depth
+
+    rows = []
+    # three realisations; the setting differs from the reference by +1 %, +3 %, +2 %
+    for frame, rel in ((-1, 0.01), (-41, 0.03), (-81, 0.02)):
+        for setting, value in (("nncg", 10.0), ("nncg_skip4", 10.0 * (1 + rel))):
+            rows.append(dict(run="r", setting=setting, reference="nncg", start_frame=frame,
+                             quantity="u_max_star", relative_error=(value - 10.0) / 10.0,
+                             error_in_sigma=rel / 0.001))
+    s = settings_at_depth.over_realisations(pd.DataFrame(rows))
+    assert len(s) == 1  # the reference against itself is not a comparison
+    r = s.iloc[0]
+    assert r["realisations"] == 3 and r["mean_relative_error"] == pytest.approx(0.02)
+    assert r["standard_error"] == pytest.approx(0.01 / math.sqrt(3))  # sample sd 0.01
+    assert r["t"] == pytest.approx(0.02 / (0.01 / math.sqrt(3)))
+    one = settings_at_depth.over_realisations(pd.DataFrame(rows[:2]))
+    assert one.iloc[0]["realisations"] == 1 and math.isnan(one.iloc[0]["t"])
