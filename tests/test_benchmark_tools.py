@@ -168,3 +168,42 @@ def test_realisations_are_summarised_by_their_paired_scatter():
     assert r["t"] == pytest.approx(0.02 / (0.01 / math.sqrt(3)))
     one = settings_at_depth.over_realisations(pd.DataFrame(rows[:2]))
     assert one.iloc[0]["realisations"] == 1 and math.isnan(one.iloc[0]["t"])
+
+
+def test_campaign_projection_decides_outcomes_by_monotonicity():
+    import campaign_projection as cp
+
+    facts = [(10.0, 20.0, True), (20.0, 22.0, False)]  # (Bo_g, θ, flows)
+    assert cp.decide(20.0, 10.0, facts) == "flows"
+    assert cp.decide(24.0, 5.0, facts) == "flows"       # steeper and less cohesive
+    assert cp.decide(18.0, 10.0, facts) == "undecided"  # gentler: the fact says nothing
+    assert cp.decide(22.0, 20.0, facts) == "no_flow"
+    assert cp.decide(20.0, 30.0, facts) == "no_flow"    # gentler and more cohesive
+    assert cp.decide(24.0, 20.0, facts) == "undecided"
+    assert cp.decide(12.0, 0.0, []) == "no_flow"        # below the static friction
+    with pytest.raises(ValueError, match="contradictory"):
+        cp.decide(20.0, 15.0, [(20.0, 20.0, True), (10.0, 22.0, False)])
+
+
+def test_campaign_projection_brackets_the_restitution_runs():
+    import campaign_projection as cp
+
+    m = pd.DataFrame(dict(study="restitution", e=[0.0, 0.2, 0.5],
+                          regime=["no_flow", "accelerating", "steady"]))
+    assert cp.restitution_outcome(m, 0.0) == "no_flow"
+    assert cp.restitution_outcome(m, 0.1) == "undecided"
+    assert cp.restitution_outcome(m, 0.3) == "flows"
+    assert cp.restitution_outcome(m, 0.8) == "flows"    # beyond the range: the nearest
+
+
+def test_campaign_projection_lengthens_a_capped_run_to_its_autocorrelation_need():
+    import campaign_projection as cp
+
+    src = dict(stopped_early=False, regime="steady", stop_reason="completed n_steps",
+               t_end_star=336.0, average_from_star=255.0, v_frames_per_tau=10.0)
+    # 81 √(H/g) of average hold 10 τ_int; the stop needs 20: 162, so 255 + 162 = 417
+    assert cp.run_length_star(src, 555.0, low=True) == pytest.approx(417.0)
+    assert cp.run_length_star(src, 400.0, low=True) == pytest.approx(400.0)  # the preset's end
+    assert cp.run_length_star(src, 555.0, low=False) == pytest.approx(555.0)
+    stopped = dict(src, stopped_early=True, t_end_star=305.0)
+    assert cp.run_length_star(stopped, 555.0, low=False) == pytest.approx(305.0)
