@@ -348,7 +348,10 @@ if _dry_run():
     _h, _d = campaign_projection()
     print(f"preset {PRESET}: {len(RUNS)} simulations, projected {_h:.3g} core-hours by the "
           f"runtime model of workflow/rules/common.smk: {24 * _d:.3g} h ({_d:.3g} days) on 2 cores "
-          f"(every run to n_steps or its end_star; early and precision stops end runs sooner)", file=sys.stderr)
+          f"(every run to n_steps or its end_star, at the slower processor's cost: the bound the "
+          f"cluster resources use; early and precision stops end runs sooner, and "
+          f"benchmarks/campaign_projection.py projects the paper campaign from measured runs)",
+          file=sys.stderr)
 
 
 def sim_priority(wildcards):
