@@ -64,6 +64,8 @@ PROBES = [(0, 16.0, 20, True), (10, 20.0, 20, True), (10, 22.0, 20, True),
           (20, 20.0, 20, False), (20, 20.0, 40, False), (20, 20.0, 80, False),
           (20, 22.0, 20, False), (20, 24.0, 20, True), (20, 26.0, 20, True),
           (30, 24.0, 20, False), (50, 26.0, 20, False), (50, 28.0, 20, False)]
+#: the paper's layer depth (H / d), Sec. II
+PAPER_DEPTH_D = 64.0
 #: tan(12°) = 0.21 < μ_s: no flow without cohesion, hence none with it
 NO_FLOW_BY_FRICTION_DEG = 12.0
 #: the precision stop trusts V's error from this many integrated autocorrelation times on
@@ -122,14 +124,30 @@ def measured_runs(runs_dir: str) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def outcome_map(measured: pd.DataFrame, box80: bool) -> list[tuple[float, float, bool]]:
-    """(Bo_g, θ, flows) facts: the measured runs' regimes and the probes (the 80 d box's only
-    with ``box80``, which also drops the 20 d box's no-flow facts not confirmed on 80 d)."""
+def read_probes(paths) -> list[tuple[float, float, int, bool]]:
+    """(Bo_g, θ, box L/d rounded to 20, 40 or 80, flows) of onset_probe.py's CSV files: the
+    probes at the paper's depth (H within 10 % of 64 d) without restitution; an
+    ``undetermined`` verdict decides nothing and is left out."""
+    out = []
+    for path in paths:
+        t = pd.read_csv(path)
+        for r in t.itertuples():
+            if (r.verdict in ("flows", "no_flow") and float(r.e) == 0.0
+                    and abs(float(r.H_over_d) - PAPER_DEPTH_D) <= 0.1 * PAPER_DEPTH_D):
+                box = int(20 * round(float(r.L_over_d) / 20.0))
+                out.append((float(r.Bo_g), float(r.theta_deg), box, r.verdict == "flows"))
+    return out
+
+
+def outcome_map(measured: pd.DataFrame, box80: bool, probes=()) -> list[tuple[float, float, bool]]:
+    """(Bo_g, θ, flows) facts: the measured runs' regimes and the probes (``PROBES`` and
+    ``probes``, from read_probes; the 80 d box's only with ``box80``, which also drops the 20 d
+    box's no-flow facts not confirmed on 80 d)."""
     facts = []
     camp = measured[measured["study"] == "campaign"]
     for r in camp.itertuples():
         facts.append((r.bog, r.theta_deg, 20, r.regime != "no_flow"))
-    facts += [(b, th, box, flows) for b, th, box, flows in PROBES]
+    facts += [(b, th, box, flows) for b, th, box, flows in PROBES] + list(probes)
     if not box80:
         return [(b, th, fl) for b, th, box, fl in facts if box == 20]
     confirmed = {(b, th) for b, th, box, fl in facts if box == 80 and not fl}
@@ -194,7 +212,7 @@ def run_length_star(src, cap_star: float, low: bool) -> float:
 
 
 def project(grid, preset, measured, a) -> pd.DataFrame:
-    facts = outcome_map(measured, a.box80)
+    facts = outcome_map(measured, a.box80, read_probes(a.probes))
     rows = []
     t_unit_paper = None
     for r in grid:
@@ -238,6 +256,8 @@ def main(argv=None):
                    help="per grain and step outside the solver (0.10 ms / 330 grains)")
     p.add_argument("--box80", action="store_true",
                    help="trust only the no-flow outcomes the 80 d box confirmed")
+    p.add_argument("--probes", nargs="*", default=[],
+                   help="more onset_probe.py CSV files (the appendix's are not read: e = 0 only)")
     p.add_argument("--cores", type=int, default=2)
     p.add_argument("--out", default=os.path.join("results", "benchmarks",
                                                  "campaign_projection.csv"))

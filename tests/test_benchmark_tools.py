@@ -207,3 +207,16 @@ def test_campaign_projection_lengthens_a_capped_run_to_its_autocorrelation_need(
     assert cp.run_length_star(src, 555.0, low=False) == pytest.approx(555.0)
     stopped = dict(src, stopped_early=True, t_end_star=305.0)
     assert cp.run_length_star(stopped, 555.0, low=False) == pytest.approx(305.0)
+
+
+def test_campaign_projection_reads_only_probes_at_the_papers_depth(tmp_path):
+    import campaign_projection as cp
+
+    path = tmp_path / "probe.csv"
+    pd.DataFrame(dict(theta_deg=[20.0, 22.0, 24.5, 26.0, 18.0],
+                      Bo_g=[15.0, 20.0, 30.0, 30.0, 5.0], e=[0.0, 0.0, 0.0, 0.5, 0.0],
+                      verdict=["flows", "no_flow", "no_flow", "flows", "undetermined"],
+                      H_over_d=[63.5, 64.9, 55.1, 64.0, 64.0],
+                      L_over_d=[79.1, 19.6, 19.6, 19.6, 19.6])).to_csv(path, index=False)
+    # the 55 d layer, the restitution run and the undetermined point decide nothing
+    assert cp.read_probes([path]) == [(15.0, 20.0, 80, True), (20.0, 22.0, 20, False)]
