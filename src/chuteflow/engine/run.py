@@ -172,8 +172,9 @@ class Simulation:
 
     ``expect_geometry``: refuse a packing of another geometry (ValueError, before any write).
     ``start_from``: a run file on the same packing; the run starts from its frame ``start_frame``
-    (default the last; :func:`read_start_state`) (positions and velocities of the free grains; the contacts start without memory: no impulse to warm the
-    solver, no bond until a contact closes) instead of the packing at rest. The run's own time
+    (an index among its frames, negative from the end; default the last: :func:`read_start_state`)
+    — positions and velocities of the free grains; the contacts start without memory: no impulse
+    to warm the solver, no bond until a contact closes — instead of the packing at rest. The run's own time
     starts at 0. The source is recorded in the configuration (``start_from``) and its hash.
     """
 
