@@ -324,8 +324,10 @@ presets:
       # while a deep layer develops, but costs 7-20 % in the developed flow a paper run spends
       # most of its steps in (docs/results.md, "The slab correction", "In a developed flow").
       # Skipping open contacts (solver.skip_open_every) stays off too: 10-31 % fewer contact
-      # visits in developed flow, but the flow-average tests have not cleared it yet
-      # (docs/results.md, "Skipping open contacts")
+      # visits in developed flow; over 4-5 realisations at this depth nothing moves beyond the
+      # noise but u_max of a non-cohesive flow (+0.35 +- 0.14 % at 22 deg), and the quick
+      # layer's non-cohesive test does not clear it (docs/results.md, "Skipping open contacts").
+      # On a 2-core machine run it with --set-threads simulate=1 (two runs at once, README)
       solver: {threads: 2, strips: 2}
       # the precision stop as in deep_steady: a steady run ends once V and the contact count over
       # the steady window are known to 2 % (no drift), from ~295 sqrt(H/g) on
