@@ -24,11 +24,13 @@ def _stats(env):
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def test_second_process_does_not_recompile(tmp_path):
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
-    first = _stats(env)
-    second = _stats(env)
-    assert first["advance"][1] >= 1  # compiled (and saved) the first time
-    assert second["advance"][0] >= 1  # loaded from the cache the second time
-    for name in first:
+def test_second_process_does_not_recompile():
+    # this process is the first: it runs the kernels (compiling them into the cache, or loading
+    # them if an earlier test or session did), then a second process with the same cache
+    # directory must find every one of them there. (A cache of its own, as this test once had,
+    # compiled the whole engine twice more: three minutes of the suite.)
+    exec(compile(SCRIPT.replace("print(", "_ = ("), "<first process>", "exec"), {})
+    second = _stats(dict(os.environ))
+    assert second["advance"][0] >= 1  # loaded from the cache
+    for name in second:
         assert second[name][1] == 0, name  # nothing compiled the second time
