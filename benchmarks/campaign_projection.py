@@ -214,7 +214,6 @@ def run_length_star(src, cap_star: float, low: bool) -> float:
 def project(grid, preset, measured, a) -> pd.DataFrame:
     facts = outcome_map(measured, a.box80, read_probes(a.probes))
     rows = []
-    t_unit_paper = None
     for r in grid:
         if r["study"] == "restitution":
             state = restitution_outcome(measured, r["e"])
