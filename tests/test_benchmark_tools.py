@@ -220,3 +220,49 @@ def test_campaign_projection_reads_only_probes_at_the_papers_depth(tmp_path):
                       L_over_d=[79.1, 19.6, 19.6, 19.6, 19.6])).to_csv(path, index=False)
     # the 55 d layer, the restitution run and the undetermined point decide nothing
     assert cp.read_probes([path]) == [(15.0, 20.0, 80, True), (20.0, 22.0, 20, False)]
+
+
+def test_a_continuation_starts_from_the_recorded_contacts_and_resumes_exactly(
+        tiny_packing_file, tmp_path):
+    """extend_to_precision.py: the state rebuilt from a run file's last frame is the run's own
+    final state (positions and velocities exactly, the active contacts' impulses to rounding);
+    a continuation killed after a checkpoint and resumed makes the steps of one uninterrupted."""
+    import h5py
+    import numpy as np
+
+    import extend_to_precision as ext
+    from chuteflow.config import run_from_dict
+    from chuteflow.engine.run import Simulation
+
+    run_dir = tmp_path / "runs" / "r"
+    run_dir.mkdir(parents=True)
+    cfg = run_from_dict(dict(theta_deg=24.0, dt=2e-4, n_steps=300, record_every=50,
+                             checkpoint_every=100, contact={"bog": 10.0}))
+    sim = Simulation(tiny_packing_file, cfg, run_dir / "run.h5")
+    sim.run()
+    final = sim.engine.get_state()
+    nf = sim.scene.n_free
+    fresh = Simulation(tiny_packing_file, cfg, tmp_path / "unused.h5")
+    st = ext.last_frame_state(str(run_dir / "run.h5"), fresh.engine, nf)
+    for k in ("x", "y", "angle", "vx", "vy", "omega"):
+        np.testing.assert_array_equal(st[k], final[k], err_msg=k)
+    active = (final["c_pn"] != 0) | (final["c_pt"] != 0) | (final["c_bonded"] != 0)
+    assert active.sum() > 10 and np.any(final["c_bonded"][active])
+    np.testing.assert_array_equal(st["c_key"], final["c_key"][active])
+    np.testing.assert_array_equal(st["c_bonded"], final["c_bonded"][active])
+    for k in ("c_pn", "c_pt"):
+        np.testing.assert_allclose(st[k], final[k][active], rtol=1e-14, atol=0, err_msg=k)
+
+    whole = ext.continue_run(str(run_dir), str(tmp_path / "w1"), 10_000, tiny_packing_file,
+                             max_steps=200, log=open(os.devnull, "w"))
+    part = ext.continue_run(str(run_dir), str(tmp_path / "w2"), 10_000, tiny_packing_file,
+                            max_steps=100, log=open(os.devnull, "w"))
+    assert part["steps"] == 400 and (tmp_path / "w2" / "r.checkpoint.h5").exists()
+    with h5py.File(tmp_path / "w2" / "r.checkpoint.h5", "r") as f:
+        assert int(f.attrs["step"]) == 400 and len(f["t"]) == 2
+    rest = ext.continue_run(str(run_dir), str(tmp_path / "w2"), 10_000, tiny_packing_file,
+                            max_steps=200, log=open(os.devnull, "w"))
+    assert rest["resumed_from"] == 400 and whole["steps"] == rest["steps"] == 500
+    for k in ("sweeps_per_step", "contact_sweeps_per_step", "v_end_star"):
+        assert rest[k] == whole[k], k
+    assert not whole["stopped"] and whole["source_steps"] == 300
