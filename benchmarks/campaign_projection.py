@@ -20,7 +20,9 @@ not an expectation. This script projects what the campaign would cost, from meas
   (nearest in (θ / 2°, Bo_g / 10)), in √(H/g): the precision stop where it stopped, and for a run
   that reached the session cap (306 000 steps, 336 √(H/g)) without stopping, either (low) the time
   at which V's average would hold the 20 integrated autocorrelation times the stop requires, at
-  the τ_int measured at the cap, or (high) the preset's n_steps (5·10⁵, 555 √(H/g)). A pile at
+  the τ_int measured at the cap, or (high) the preset's n_steps (5·10⁵, 555 √(H/g)); with
+  ``--extended`` (benchmarks/extend_to_precision.py's CSV files: such runs continued until their
+  stop) where the continuation stopped, or the preset's end if it did not, in both. A pile at
   rest stops at the early stop (``deep_steady``'s (20°, 20): 200 √(H/g), the regime rule's
   min_time_star). The restitution runs end at 120 √(H/g) (end_star).
 * **What a step costs.** The paper's box is the 20 d box four times over (L = 80 d against 20 d,
@@ -55,6 +57,7 @@ import yaml
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 sys.path.insert(0, os.path.join(ROOT, "src"))
+from chuteflow.engine.regime import PRECISION_MIN_TAU  # noqa: E402
 from chuteflow.stats import mean_and_error  # noqa: E402
 
 #: onset probes from rest at the paper's depth (docs/results.md, "Which points flow from rest at
@@ -69,8 +72,7 @@ PAPER_DEPTH_D = 64.0
 #: tan(12°) = 0.21 < μ_s: no flow without cohesion, hence none with it
 NO_FLOW_BY_FRICTION_DEG = 12.0
 #: the precision stop trusts V's error from this many integrated autocorrelation times on
-#: (chuteflow.engine.regime.PRECISION_MIN_TAU)
-MIN_TAU = 20.0
+MIN_TAU = PRECISION_MIN_TAU
 
 
 def paper_grid(config_path: str, preset: str) -> list[dict]:
@@ -198,12 +200,35 @@ def nearest(measured: pd.DataFrame, theta: float, bog: float, flowing: bool, stu
     return m.loc[d.idxmin()]
 
 
+def read_extended(measured: pd.DataFrame, paths) -> pd.DataFrame:
+    """``measured`` with the continuations of extend_to_precision.py's CSV files (``paths``)
+    joined by run name: ext_t_end_star, ext_stopped, ext_contact_sweeps_per_step (NaN where a
+    run was not continued). A run continued twice is refused."""
+    cols = ["run", "t_end_star", "stopped", "contact_sweeps_per_step"]
+    ext = (pd.concat([pd.read_csv(p)[cols] for p in paths], ignore_index=True) if paths
+           else pd.DataFrame(columns=cols))
+    if ext["run"].duplicated().any():
+        raise ValueError(f"runs continued twice in {list(paths)}: "
+                         f"{sorted(set(ext['run'][ext['run'].duplicated()]))}")
+    unknown = set(ext["run"]) - set(measured["run"])
+    if unknown:
+        raise ValueError(f"continuations of runs not among the measured ones: {sorted(unknown)}")
+    ext = ext.rename(columns={c: f"ext_{c}" for c in cols[1:]})
+    out = measured.merge(ext, on="run", how="left")
+    out["ext_stopped"] = out["ext_stopped"].astype("boolean")
+    return out
+
+
 def run_length_star(src, cap_star: float, low: bool) -> float:
-    """The run's length in √(H/g) for a run like ``src``: its own, if it stopped; else (low)
-    where V's average holds MIN_TAU autocorrelation times at the rate measured, or (high) the
-    preset's end, never more than the preset's end."""
+    """The run's length in √(H/g) for a run like ``src``: its own, if it stopped; if it was
+    continued (``ext_t_end_star``), where the continuation stopped, or the preset's end if it did
+    not; else (low) where V's average holds MIN_TAU autocorrelation times at the rate measured,
+    or (high) the preset's end; never more than the preset's end."""
     if src["stopped_early"] or src["regime"] == "no_flow" or "end_star" in src["stop_reason"]:
         return float(src["t_end_star"])
+    ext = src.get("ext_t_end_star", float("nan"))
+    if ext == ext:  # continued
+        return float(min(ext, cap_star)) if bool(src["ext_stopped"]) else cap_star
     if not low:
         return cap_star
     span = src["t_end_star"] - src["average_from_star"]
@@ -228,9 +253,12 @@ def project(grid, preset, measured, a) -> pd.DataFrame:
             length = run_length_star(src, cap_star, case == "low")
             steps = min(steps_cap, int(math.ceil(length * src["t_unit"] / src["dt"])))
             # the source's work per step over its own steps, its developed work beyond them
+            # (its continuation's, where it was continued)
             own = min(steps, int(src["steps"]))
-            work = (own * src["contact_sweeps_per_step"]
-                    + (steps - own) * src["contact_sweeps_per_step_last_fifth"])
+            beyond = src.get("ext_contact_sweeps_per_step", float("nan"))
+            if beyond != beyond:
+                beyond = src["contact_sweeps_per_step_last_fifth"]
+            work = own * src["contact_sweeps_per_step"] + (steps - own) * beyond
             n_free = a.box_factor * src["n_free"]
             seconds = (a.box_factor * work * a.ns_per_contact_sweep
                        + steps * n_free * a.ns_per_grain) * 1e-9
@@ -257,6 +285,8 @@ def main(argv=None):
                    help="trust only the no-flow outcomes the 80 d box confirmed")
     p.add_argument("--probes", nargs="*", default=[],
                    help="more onset_probe.py CSV files (the appendix's are not read: e = 0 only)")
+    p.add_argument("--extended", nargs="*", default=[],
+                   help="extend_to_precision.py CSV files: capped runs continued to their stop")
     p.add_argument("--cores", type=int, default=2)
     p.add_argument("--out", default=os.path.join("results", "benchmarks",
                                                  "campaign_projection.csv"))
@@ -268,6 +298,10 @@ def main(argv=None):
     measured = measured_runs(a.measured)
     if measured.empty:
         p.error(f"--measured: no run.h5 under {a.measured}")
+    try:
+        measured = read_extended(measured, a.extended)
+    except (ValueError, OSError, KeyError) as err:
+        p.error(f"--extended: {err}")
     table = project(grid, preset, measured, a)
     os.makedirs(os.path.dirname(os.path.abspath(a.out)), exist_ok=True)
     table.to_csv(a.out, index=False)

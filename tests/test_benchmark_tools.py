@@ -207,6 +207,33 @@ def test_campaign_projection_lengthens_a_capped_run_to_its_autocorrelation_need(
     assert cp.run_length_star(src, 555.0, low=False) == pytest.approx(555.0)
     stopped = dict(src, stopped_early=True, t_end_star=305.0)
     assert cp.run_length_star(stopped, 555.0, low=False) == pytest.approx(305.0)
+    # continued to its stop (extend_to_precision.py): where it stopped, in both projections
+    for low in (True, False):
+        assert cp.run_length_star(dict(src, ext_t_end_star=380.0, ext_stopped=True), 555.0,
+                                  low=low) == pytest.approx(380.0)
+        assert cp.run_length_star(dict(src, ext_t_end_star=555.2, ext_stopped=False), 555.0,
+                                  low=low) == pytest.approx(555.0)
+    assert cp.run_length_star(dict(src, ext_t_end_star=float("nan")), 555.0,
+                              low=True) == pytest.approx(417.0)
+
+
+def test_campaign_projection_joins_continuations_by_run_and_refuses_strangers(tmp_path):
+    import campaign_projection as cp
+
+    measured = pd.DataFrame({"run": ["a", "b"], "t_end_star": [336.0, 300.0]})
+    ext = tmp_path / "ext.csv"
+    pd.DataFrame({"run": ["a"], "t_end_star": [401.0], "stopped": [True],
+                  "contact_sweeps_per_step": [2.5e5], "wall_seconds": [9.0]}).to_csv(ext)
+    got = cp.read_extended(measured, [ext]).set_index("run")
+    assert got.loc["a", "ext_t_end_star"] == 401.0 and bool(got.loc["a", "ext_stopped"])
+    assert math.isnan(got.loc["b", "ext_t_end_star"]) and got.loc["b", "t_end_star"] == 300.0
+    with pytest.raises(ValueError, match="continued twice"):
+        cp.read_extended(measured, [ext, ext])
+    other = tmp_path / "other.csv"
+    pd.DataFrame({"run": ["z"], "t_end_star": [1.0], "stopped": [False],
+                  "contact_sweeps_per_step": [1.0]}).to_csv(other)
+    with pytest.raises(ValueError, match="not among the measured"):
+        cp.read_extended(measured, [other])
 
 
 def test_campaign_projection_reads_only_probes_at_the_papers_depth(tmp_path):
