@@ -124,9 +124,10 @@ def continue_run(run_dir: str, work_dir: str, n_steps: int, packing: str | None 
     limit = cfg.n_steps if max_steps is None else min(cfg.n_steps, src_steps + max_steps)
     while step < limit and early is None:
         t0 = time.time()
-        diag = eng.step(cfg.record_every)
+        n = min(cfg.record_every - step % cfg.record_every, limit - step)  # as Simulation
+        diag = eng.step(n)
         wall += time.time() - t0
-        step += cfg.record_every
+        step += n
         sweeps += float(diag[:, it_col].sum())
         work += float((diag[:, it_col] * diag[:, pairs_col]).sum())
         vals = (step * cfg.dt, float(np.mean(sim.scene.vx[:nf])),

@@ -293,3 +293,7 @@ def test_a_continuation_starts_from_the_recorded_contacts_and_resumes_exactly(
     for k in ("sweeps_per_step", "contact_sweeps_per_step", "v_end_star"):
         assert rest[k] == whole[k], k
     assert not whole["stopped"] and whole["source_steps"] == 300
+    # the preset's end is not a multiple of record_every: the continuation ends on it
+    short = ext.continue_run(str(run_dir), str(tmp_path / "w3"), 420, tiny_packing_file,
+                             log=open(os.devnull, "w"))
+    assert short["steps"] == 420 and not short["stopped"]
