@@ -86,6 +86,9 @@ def continue_run(run_dir: str, work_dir: str, n_steps: int, packing: str | None 
         a = f.attrs
         full = json.loads(a["config_json"])
         src_steps = int(a["n_steps_done"])
+        if bool(a["stopped_early"]):
+            raise ValueError(f"{source}: the run stopped by its own rules ({a['stop_reason']}); "
+                             "only a run that reached its n_steps can be continued")
         t_rec = list(f["frames/time"][()])
         mean_v = list(f["frames/vx"][()].mean(axis=1))
         n_contacts = list(np.diff(f["contacts/offset"][()]))
@@ -177,9 +180,16 @@ def main(argv=None):
     a = p.parse_args(argv)
     if a.n_steps < 1:
         p.error("--n-steps must be >= 1")
-    for r in a.runs:
-        if not os.path.exists(os.path.join(r, "run.h5")):
+    for r in a.runs:  # every run checked before the first one starts
+        path = os.path.join(r, "run.h5")
+        if not os.path.exists(path):
             p.error(f"--runs: no run.h5 in {r}")
+        with h5py.File(path, "r") as f:
+            if bool(f.attrs["stopped_early"]):
+                p.error(f"--runs: {path} stopped by its own rules ({f.attrs['stop_reason']})")
+            if int(f.attrs["n_steps_done"]) >= a.n_steps:
+                p.error(f"--runs: {path} already made {int(f.attrs['n_steps_done'])} steps, "
+                        f"--n-steps is {a.n_steps}")
     os.makedirs(a.work_dir, exist_ok=True)
     for r in a.runs:
         row = continue_run(r, a.work_dir, a.n_steps, a.packing)

@@ -297,3 +297,8 @@ def test_a_continuation_starts_from_the_recorded_contacts_and_resumes_exactly(
     short = ext.continue_run(str(run_dir), str(tmp_path / "w3"), 420, tiny_packing_file,
                              log=open(os.devnull, "w"))
     assert short["steps"] == 420 and not short["stopped"]
+    # a run that stopped by its own rules has nothing to continue
+    with h5py.File(run_dir / "run.h5", "r+") as f:
+        f.attrs["stopped_early"] = True
+    with pytest.raises(ValueError, match="stopped by its own rules"):
+        ext.continue_run(str(run_dir), str(tmp_path / "w4"), 10_000, tiny_packing_file)
