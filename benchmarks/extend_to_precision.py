@@ -33,7 +33,6 @@ import argparse
 import json
 import math
 import os
-import platform
 import sys
 import time
 
@@ -43,6 +42,8 @@ import pandas as pd
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(os.path.dirname(HERE), "src"))
+sys.path.insert(0, HERE)
+from engine_benchmark import _cpu_model  # noqa: E402
 
 
 def last_frame_state(source: str, engine, n_free: int, frame: int = -1) -> dict:
@@ -113,7 +114,7 @@ def continue_run(run_dir: str, work_dir: str, n_steps: int, packing: str | None 
     new_t, new_v, new_nc = [], [], []  # the continuation's recordings
     if os.path.exists(ckpt):
         with h5py.File(ckpt, "r") as f:
-            if f.attrs["source_hash"] != sim.hash:
+            if f.attrs["source_hash"] != sim.trajectory_hash:
                 raise ValueError(f"{ckpt} is the continuation of another run; delete it")
             eng.set_state({k: f[f"state/{k}"][()] for k in f["state"].keys()})
             step = int(f.attrs["step"])
@@ -147,8 +148,8 @@ def continue_run(run_dir: str, work_dir: str, n_steps: int, packing: str | None 
         if step % cfg.checkpoint_every == 0 and early is None:
             tmp = ckpt + ".tmp"
             with h5py.File(tmp, "w") as f:
-                f.attrs.update(source_hash=sim.hash, step=step, sweeps=sweeps, work=work,
-                               wall=wall)
+                f.attrs.update(source_hash=sim.trajectory_hash, step=step, sweeps=sweeps,
+                               work=work, wall=wall)
                 for k, v in eng.get_state().items():
                     f[f"state/{k}"] = v
                 f["t"], f["v"], f["n_c"] = np.asarray(new_t), np.asarray(new_v), np.asarray(new_nc)
@@ -162,8 +163,7 @@ def continue_run(run_dir: str, work_dir: str, n_steps: int, packing: str | None 
                 stopped=early is not None, regime=regime, reason=reason,
                 v_end_star=float(mean_v[-1]) / sim.v_unit,
                 sweeps_per_step=sweeps / done, contact_sweeps_per_step=work / done,
-                wall_seconds=wall, resumed_from=start_step, processor=platform.processor()
-                or platform.machine())
+                wall_seconds=wall, resumed_from=start_step, processor=_cpu_model())
 
 
 def main(argv=None):

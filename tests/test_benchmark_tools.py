@@ -287,7 +287,8 @@ def test_a_continuation_starts_from_the_recorded_contacts_and_resumes_exactly(
     assert part["steps"] == 400 and (tmp_path / "w2" / "r.checkpoint.h5").exists()
     with h5py.File(tmp_path / "w2" / "r.checkpoint.h5", "r") as f:
         assert int(f.attrs["step"]) == 400 and len(f["t"]) == 2
-    rest = ext.continue_run(str(run_dir), str(tmp_path / "w2"), 10_000, tiny_packing_file,
+    # (resumed by a longer continuation: the same trajectory, whatever the preset's end)
+    rest = ext.continue_run(str(run_dir), str(tmp_path / "w2"), 20_000, tiny_packing_file,
                             max_steps=200, log=open(os.devnull, "w"))
     assert rest["resumed_from"] == 400 and whole["steps"] == rest["steps"] == 500
     for k in ("sweeps_per_step", "contact_sweeps_per_step", "v_end_star"):
