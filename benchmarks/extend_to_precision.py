@@ -10,8 +10,8 @@ For each run given, the continuation starts from the run's last recorded frame w
 that frame records (pairs, impulses fn·Δt and ft·Δt, bonds: the warm start the run itself had,
 up to the rounding of fn = pn / Δt; the open pairs, which carry nothing, are rebuilt by the
 detection), steps ``record_every`` at a time with the run's own configuration, and after each
-recording asks the run's stop rules — certain_regime, precision_reached and end_reached, as
-Simulation does — over the whole history: the run's recorded frames followed by the
+recording asks the run's stop rules (chuteflow.engine.regime.stop_reached, as Simulation does)
+over the whole history: the run's recorded frames followed by the
 continuation's. It ends at the first stop or at the configuration's n_steps (5·10⁵ in
 ``deep_steady``: 555 √(H/g)). The continuation is not the run's trajectory bit for bit (the
 trajectory is chaotic and the restart rounds the impulses), but a realisation of the same flow
@@ -75,7 +75,7 @@ def continue_run(run_dir: str, work_dir: str, n_steps: int, packing: str | None 
     returns the result row. ``max_steps``: stop after this many steps of the continuation (a
     test's short run), without a stop."""
     from chuteflow.config import geometry_from_dict, run_from_dict
-    from chuteflow.engine.regime import certain_regime, end_reached, precision_reached
+    from chuteflow.engine.regime import stop_reached
     from chuteflow.engine.run import Simulation
     from chuteflow.engine.scene import set_threads
     from chuteflow.engine.solver import DIAGNOSTICS
@@ -142,9 +142,7 @@ def continue_run(run_dir: str, work_dir: str, n_steps: int, packing: str | None 
             new.append(x)
         t_star = np.asarray(t_rec) / sim.t_unit
         v_star = np.asarray(mean_v) / sim.v_unit
-        early = (certain_regime(t_star, v_star, cfg.regime)
-                 or precision_reached(t_star, v_star, n_contacts, cfg.regime)
-                 or end_reached(t_star, v_star, cfg.regime))
+        early = stop_reached(t_star, v_star, n_contacts, cfg.regime)
         if step % cfg.checkpoint_every == 0 and early is None:
             tmp = ckpt + ".tmp"
             with h5py.File(tmp, "w") as f:

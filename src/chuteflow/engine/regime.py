@@ -144,3 +144,13 @@ def end_reached(t_star, v_star, cfg: RegimeConfig) -> tuple[str, str] | None:
         return None
     regime, reason = classify(t, v_star, cfg)
     return regime, f"end of the run at t* = {t[-1]:.4g} (end_star {cfg.end_star:g}): {reason}"
+
+
+def stop_reached(t_star, v_star, n_contacts, cfg: RegimeConfig) -> tuple[str, str] | None:
+    """(regime, reason) once a run may end before its n_steps — its regime is certain
+    (:func:`certain_regime`), its averages are precise (:func:`precision_reached`) or its end is
+    reached (:func:`end_reached`), checked in that order — else None. t_star (√(H/g)), v_star
+    (√(g d)), n_contacts: per recorded frame."""
+    return (certain_regime(t_star, v_star, cfg)
+            or precision_reached(t_star, v_star, n_contacts, cfg)
+            or end_reached(t_star, v_star, cfg))

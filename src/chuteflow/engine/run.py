@@ -31,7 +31,7 @@ import numpy as np
 from .. import __version__
 from ..config import GeometryConfig, RunConfig, config_hash, drop_inert_solver_keys
 from .packing import Packing, read_packing
-from .regime import certain_regime, classify, end_reached, precision_reached
+from .regime import classify, stop_reached
 from .scene import ContactDynamics, set_threads
 from .solver import DIAGNOSTIC_UNITS, DIAGNOSTICS
 
@@ -436,9 +436,7 @@ class Simulation:
                 self._record(step)
                 t_star = np.asarray(self._t_rec) / self.t_unit
                 v_star = np.asarray(self._mean_v) / self.v_unit
-                early = (certain_regime(t_star, v_star, cfg.regime)
-                         or precision_reached(t_star, v_star, self._n_contacts, cfg.regime)
-                         or end_reached(t_star, v_star, cfg.regime))
+                early = stop_reached(t_star, v_star, self._n_contacts, cfg.regime)
             last = step == cfg.n_steps or early is not None
             if step % cfg.checkpoint_every == 0 or last:
                 if log is not None:
