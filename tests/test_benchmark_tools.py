@@ -303,3 +303,57 @@ def test_a_continuation_starts_from_the_recorded_contacts_and_resumes_exactly(
         f.attrs["stopped_early"] = True
     with pytest.raises(ValueError, match="stopped by its own rules"):
         ext.continue_run(str(run_dir), str(tmp_path / "w4"), 10_000, tiny_packing_file)
+
+
+def test_campaign_rate_divides_each_logged_interval_by_its_own_contact_visits(tmp_path):
+    """A log of a run started, killed after one line, resumed: each interval's ns per
+    contact-sweep is its ms per step over the mean contact visits of exactly its steps, read
+    from the segments of a run in progress; an interval beyond the diagnostics is left out."""
+    import h5py
+    import numpy as np
+
+    import campaign_rate
+    from chuteflow.engine.solver import DIAGNOSTICS
+
+    log = tmp_path / "r.log"
+    log.write_text(
+        "2026-12-18 01:00:00 run.h5: started of 400 (5280 free grains)\n"
+        "2026-12-18 01:10:00 step 100/400: t* = 1.5, V = 0.25 sqrt(g d), 90 sweeps and"
+        " 20 ms per step over the last 100 steps\n"
+        "2026-12-18 02:00:00 run.h5: resumed at step 100 of 400 (5280 free grains)\n"
+        "2026-12-18 02:10:00 step 200/400: t* = 3, V = 1.5 sqrt(g d), 100 sweeps and"
+        " 10 ms per step over the last 100 steps\n"
+        "2026-12-18 02:20:00 step 300/400: t* = 4.5, V = 2 sqrt(g d), 100 sweeps and"
+        " 10 ms per step over the last 100 steps\n")
+    parts = tmp_path / "runs" / "r" / "run.h5.parts"
+    parts.mkdir(parents=True)
+    visits_col = DIAGNOSTICS.index("contact_visits")
+    sweeps_col = DIAGNOSTICS.index("iterations")
+    for k, visits in enumerate((1e5, 2e5)):  # steps 1-100 and 101-200 only
+        d = np.zeros((100, len(DIAGNOSTICS)))
+        d[:, visits_col] = visits
+        d[:, sweeps_col] = 50.0 * (k + 1)
+        d[::2, visits_col] *= 3.0  # every other step costs 3x: the mean is 2x
+        with h5py.File(parts / f"segment_{k:05d}.h5", "w") as f:
+            f["diagnostics"] = d
+    out = tmp_path / "rate.csv"
+    campaign_rate.main(["--runs", str(tmp_path / "runs" / "r"), "--logs", str(log),
+                        "--out", str(out)])
+    t = pd.read_csv(out)
+    assert list(t["step_to"]) == [100, 200]  # the third interval has no diagnostics yet
+    assert t["ns_per_contact_sweep"].tolist() == pytest.approx(
+        [1e6 * 20 / 2e5, 1e6 * 10 / 4e5])
+    assert t["sweeps_per_step"].tolist() == pytest.approx([50.0, 100.0])
+    assert t["log_time"].iloc[1] == "2026-12-18 02:10:00"
+
+
+def test_campaign_rate_refuses_a_log_whose_intervals_do_not_join(tmp_path):
+    import campaign_rate
+
+    log = tmp_path / "r.log"
+    log.write_text(
+        "2026-12-18 01:00:00 run.h5: started of 400 (5280 free grains)\n"
+        "2026-12-18 01:10:00 step 100/400: t* = 1.5, V = 0.25 sqrt(g d), 90 sweeps and"
+        " 20 ms per step over the last 90 steps\n")
+    with pytest.raises(ValueError, match="step 100 covers 90 steps"):
+        campaign_rate.read_intervals(str(log))

@@ -1,0 +1,150 @@
+"""What a contact-sweep costs in the workflow's own runs, checkpoint interval by interval.
+
+benchmarks/campaign_projection.py turns the contact-sweeps a paper campaign needs into hours
+with one number, the cost of a contact-sweep (``--ns-per-contact-sweep``, the whole step
+included). The benchmarks measure that cost over minutes; a campaign runs for days, two runs at
+once on a 2-core machine, on a VM whose speed drifts within the hour. This script measures it
+where it matters: in the runs the workflow itself makes.
+
+Every simulation logs one line per checkpoint (chuteflow.engine.run.Simulation, the rule's
+``log:``)::
+
+    2026-12-17 11:24:26 step 287000/500000: t* = 318.7, V = 38.97 sqrt(g d), 95 sweeps and
+    46.8 ms per step over the last 37000 steps
+
+and its diagnostics hold, per step, the sweeps and the contacts they visited
+(``diagnostics/contact_visits``: sweeps × solver contacts). For each logged interval this script
+divides the interval's wall time (ms per step × steps) by the contact visits of its steps, read
+from the finished run.h5, or, for a run still going, from the segments in ``run.h5.parts/``:
+
+    ns per contact-sweep = 10⁶ · (ms per step) · (steps) / Σ_steps contact_visits
+
+    python benchmarks/campaign_rate.py --runs results/paper/runs/theta20.0_bog0_e0.00 \
+        results/paper/runs/theta24.0_bog30_e0.00 --out results/benchmarks/campaign_rate.csv
+
+The log of a run is ``<results>/<preset>/logs/simulate/<run id>.log`` (``--logs`` to name it).
+Columns: run, log_time (the line's clock), step_from, step_to, steps, ms_per_step,
+sweeps_per_step, contact_visits_per_step, ns_per_contact_sweep, t_star (the interval's end, in
+√(H/g)), v_star (√(g d)). An interval whose steps are not all in the diagnostics yet (a run
+killed after the line) is left out; one that starts at a resumption starts there.
+"""
+from __future__ import annotations
+
+import argparse
+import glob
+import os
+import re
+
+import h5py
+import numpy as np
+import pandas as pd
+
+START = re.compile(r"^(\d{4}-\d\d-\d\d \d\d:\d\d:\d\d) \S+: (?:resumed at step (\d+)|started)"
+                   r" of (\d+)")
+PROGRESS = re.compile(
+    r"^(\d{4}-\d\d-\d\d \d\d:\d\d:\d\d) step (\d+)/(\d+): t\* = ([-0-9.e+]+), "
+    r"V = ([-0-9.e+a-z]+) sqrt\(g d\), (\d+) sweeps and ([0-9.e+]+) ms per step over the last "
+    r"(\d+) steps$")
+
+
+def read_intervals(log_path: str) -> list[dict]:
+    """The progress lines of a simulate log: (log_time, step_from, step_to, ms_per_step, t_star,
+    v_star) per line, step_from being the previous line's step or the step the run (re)started
+    at. Other lines (the summary, a discarded checkpoint) are skipped."""
+    out, last = [], None
+    with open(log_path) as f:
+        for line in f:
+            line = line.rstrip("\n")
+            m = START.match(line)
+            if m:
+                last = int(m.group(2) or 0)
+                continue
+            m = PROGRESS.match(line)
+            if not m:
+                continue
+            step, done = int(m.group(2)), int(m.group(8))
+            start = step - done
+            if last is not None and last != start:
+                raise ValueError(f"{log_path}: the line at step {step} covers {done} steps, "
+                                 f"but the previous mark is step {last}")
+            out.append(dict(log_time=m.group(1), step_from=start, step_to=step, steps=done,
+                            ms_per_step=float(m.group(7)), t_star=float(m.group(4)),
+                            v_star=float(m.group(5))))
+            last = step
+    return out
+
+
+def read_diagnostics(run_dir: str) -> tuple[np.ndarray, np.ndarray]:
+    """(sweeps, contact_visits) per step from step 1 on, of the finished run.h5 or else of the
+    segments of the run in progress (``run.h5.parts/segment_*.h5``, in order)."""
+    from chuteflow.engine.solver import DIAGNOSTICS
+
+    path = os.path.join(run_dir, "run.h5")
+    if os.path.exists(path):
+        with h5py.File(path, "r") as f:
+            g = f["diagnostics"]
+            sweeps = g["iterations"][()]
+            visits = (g["contact_visits"][()] if "contact_visits" in g
+                      else sweeps * g["n_solver_contacts"][()])
+        return np.asarray(sweeps, float), np.asarray(visits, float)
+    segs = sorted(glob.glob(os.path.join(path + ".parts", "segment_*.h5")))
+    if not segs:
+        raise FileNotFoundError(f"{run_dir}: neither run.h5 nor segments in run.h5.parts")
+    it, cv, nsc = (DIAGNOSTICS.index(k) for k in
+                   ("iterations", "contact_visits", "n_solver_contacts"))
+    parts = []
+    for s in segs:
+        with h5py.File(s, "r") as f:
+            parts.append(np.asarray(f["diagnostics"][()], float))
+    d = np.concatenate(parts)
+    visits = d[:, cv] if d.shape[1] > cv else d[:, it] * d[:, nsc]
+    return d[:, it], visits
+
+
+def interval_rates(intervals: list[dict], sweeps: np.ndarray, visits: np.ndarray) -> list[dict]:
+    """Each interval with its sweeps and contact visits per step and ns per contact-sweep
+    (steps step_from+1..step_to are rows step_from..step_to−1 of the diagnostics); intervals
+    beyond the diagnostics are left out."""
+    rows = []
+    for iv in intervals:
+        a, b = iv["step_from"], iv["step_to"]
+        if b > len(visits) or b <= a:
+            continue
+        v = visits[a:b]
+        rows.append(dict(iv, sweeps_per_step=float(sweeps[a:b].mean()),
+                         contact_visits_per_step=float(v.mean()),
+                         ns_per_contact_sweep=1e6 * iv["ms_per_step"] / float(v.mean())))
+    return rows
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--runs", nargs="+", required=True, help="run folders of the workflow")
+    p.add_argument("--logs", nargs="+",
+                   help="their simulate logs, in the same order (default: <results>/<preset>/"
+                        "logs/simulate/<run id>.log beside runs/)")
+    p.add_argument("--out", default=os.path.join("results", "benchmarks", "campaign_rate.csv"))
+    a = p.parse_args(argv)
+    if a.logs and len(a.logs) != len(a.runs):
+        p.error("--logs: one log per run")
+    rows = []
+    for k, run_dir in enumerate(a.runs):
+        run_dir = os.path.abspath(run_dir)
+        rid = os.path.basename(run_dir)
+        log = (a.logs[k] if a.logs else
+               os.path.join(os.path.dirname(os.path.dirname(run_dir)), "logs", "simulate",
+                            rid + ".log"))
+        if not os.path.isfile(log):
+            p.error(f"{rid}: no log at {log}")
+        sweeps, visits = read_diagnostics(run_dir)
+        rows += [dict(run=rid, **r) for r in interval_rates(read_intervals(log), sweeps, visits)]
+    df = pd.DataFrame(rows)
+    os.makedirs(os.path.dirname(os.path.abspath(a.out)), exist_ok=True)
+    df.to_csv(a.out, index=False)
+    with pd.option_context("display.width", 200, "display.max_columns", 20):
+        print(df.to_string(index=False))
+
+
+if __name__ == "__main__":
+    main()
