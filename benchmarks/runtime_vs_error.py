@@ -80,6 +80,13 @@ SETTINGS = {
     "nncg_skip4": dict(method="nncg", skip_open_every=4),
     "nncg_skip4_tol1e-04": dict(method="nncg", tol=1e-4, skip_open_every=4),
     "nncg_tol1e-04": dict(method="nncg", tol=1e-4),
+    # session 15: the other knobs, one at a time around the default (nncg, 1.666e-4)
+    "nncg_dt8e-04": dict(method="nncg", dt=8e-4),
+    "nncg_thmj0.5": dict(method="nncg", theta_mj=0.5),   # the Moreau–Jean θ (default 1)
+    "nncg_cap100": dict(method="nncg", max_iterations=100),   # the sweep cap (default 1000)
+    "nncg_cap200": dict(method="nncg", max_iterations=200),
+    "nncg_order_bottom_up": dict(method="nncg", sweep_order="bottom_up"),  # default top_down
+    "nncg_order_key": dict(method="nncg", sweep_order="key"),
 }
 
 
@@ -246,8 +253,12 @@ def figure(err: pd.DataFrame, path: str):
         # one series per knob: each solver's tolerance, and the time step (Δt 2e-4 s otherwise)
         for knob, marker, sel in (("nlgs, tolerance", "o", "nlgs_tol"),
                                   ("nncg, tolerance", "s", "nncg_tol"),
-                                  ("nncg, Δt (s)", "^", "nncg_dt")):
-            w = worst[worst.index.str.startswith(sel)]
+                                  ("nncg, Δt (s)", "^", "nncg_dt"),
+                                  ("nncg, θ_MJ", "v", "nncg_thmj"),
+                                  ("nncg, sweep cap", "D", "nncg_cap"),
+                                  ("nncg, sweep order", "P", "nncg_order"),
+                                  ("nncg, skip open contacts", "X", "nncg_skip")):
+            w = worst[[name.startswith(sel) for name in worst.index]]
             if w.empty:
                 continue
             ax.plot(w.cost, w.z, marker, ls="none", label=knob)
