@@ -53,6 +53,9 @@ SETTINGS = {
     "nncg_sweeps2": dict(method="nncg", max_iterations=2, min_iterations=1),
     "nncg_slabs2_strips2x2": dict(method="nncg", coarse_slab_d=2.0, coarse_every=25, strips=2,
                                   threads=2),
+    # tighter tolerances: what a setting closer to the converged step costs in developed flow
+    "nncg_tol5e-05": dict(method="nncg", tol=5e-5),
+    "nncg_tol1e-06": dict(method="nncg", tol=1e-6, max_iterations=20000),
 }
 
 
