@@ -109,7 +109,8 @@ def main(argv=None):
     p.add_argument("--warmup", type=int, default=200)
     p.add_argument("--steps", type=int, default=100)
     p.add_argument("--repeats", type=int, default=1)
-    p.add_argument("--settings", nargs="+", choices=list(SETTINGS), default=list(SETTINGS))
+    p.add_argument("--settings", nargs="+", choices=list(SETTINGS),
+                   default=[k for k in SETTINGS if "_tol" not in k])
     p.add_argument("--out", default=os.path.join("results", "benchmarks", "developed_flow.csv"))
     a = p.parse_args(argv)
     if a.tile < 1 or a.steps < 1 or a.warmup < 0:
