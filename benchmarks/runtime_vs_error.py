@@ -57,6 +57,7 @@ RUN = dict(dt=2e-4, record_every=100, checkpoint_every=3000, contact=dict(mu=0.2
                        early_stop=False))
 SOURCE_STEPS = 9000
 REFERENCE = "nncg_tol1e-06"
+DEFAULT = "nncg_tol1.666e-04"  # every preset's setting
 SETTINGS = {
     REFERENCE: dict(method="nncg", tol=1e-6, overlap_tol_d=1e-6, max_iterations=20000),
     "nlgs_tol1.666e-04": dict(method="nlgs", tol=1.666e-4),
@@ -250,6 +251,8 @@ def figure(err: pd.DataFrame, path: str):
         n_q = int(e.groupby("setting").error_in_sigma.count().max()) if len(e) else 0
         ref_cost = err[(err.scene == scene) & (err.setting == REFERENCE)][
             "wall_s_per_simulated_s"]
+        default_cost = (float(worst.loc[DEFAULT, "cost"]) if DEFAULT in worst.index
+                        else None)
         # one series per knob: each solver's tolerance, and the time step (Δt 2e-4 s otherwise)
         for knob, marker, sel in (("nlgs, tolerance", "o", "nlgs_tol"),
                                   ("nncg, tolerance", "s", "nncg_tol"),
@@ -258,13 +261,18 @@ def figure(err: pd.DataFrame, path: str):
                                   ("nncg, sweep cap", "D", "nncg_cap"),
                                   ("nncg, sweep order", "P", "nncg_order"),
                                   ("nncg, skip open contacts", "X", "nncg_skip")):
-            w = worst[[name.startswith(sel) for name in worst.index]]
+            w = worst[[name.startswith(sel) for name in worst.index]].sort_values("cost")
             if w.empty:
                 continue
-            ax.plot(w.cost, w.z, marker, ls="none", label=knob)
+            # a knob's settings joined in order of cost: one curve per knob
+            ax.plot(w.cost, w.z, marker, ls="-", lw=0.6, label=knob)
             for name, r in w.iterrows():
-                ax.annotate(name.split("_", 1)[1], (r.cost, r.z), fontsize=7,
-                            xytext=(3, 3), textcoords="offset points")
+                # labels where they can be read: the crowded band near the default (|z| < 3,
+                # within a factor 1.6 of its cost) is left to the CSV
+                crowded = r.z < 3.0 and default_cost and abs(math.log(r.cost / default_cost)) < 0.47
+                if not crowded or name == DEFAULT:
+                    ax.annotate(name.split("_", 1)[1], (r.cost, r.z), fontsize=7,
+                                xytext=(3, 3), textcoords="offset points")
         # Pareto front: no other setting is both cheaper and more accurate
         pts = worst.sort_values("cost")
         front, best = [], np.inf
@@ -275,6 +283,9 @@ def figure(err: pd.DataFrame, path: str):
         if front:
             ax.plot(*zip(*front), "k--", lw=0.8, marker="o", mfc="none", ms=11,
                     label="Pareto front")
+        if default_cost:
+            ax.plot([default_cost], [float(worst.loc[DEFAULT, "z"])], "*", color="k", ms=12,
+                    mfc="gold", zorder=5, label="the presets' default")
         if len(ref_cost):
             ax.axvline(float(ref_cost.iloc[0]), color="grey", lw=0.8, ls=":",
                        label="reference (tol 1e-6)")
