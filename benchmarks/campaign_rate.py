@@ -23,9 +23,11 @@ from the finished run.h5, or, for a run still going, from the segments in ``run.
         results/paper/runs/theta24.0_bog30_e0.00 --out results/benchmarks/campaign_rate.csv
 
 The log of a run is ``<results>/<preset>/logs/simulate/<run id>.log`` (``--logs`` to name it).
-Columns: run, log_time (the line's clock), step_from, step_to, steps, ms_per_step,
-sweeps_per_step, contact_visits_per_step, ns_per_contact_sweep, t_star (the interval's end, in
-√(H/g)), v_star (√(g d)). An interval whose steps are not all in the diagnostics yet (a run
+Columns: run, log_time_from and log_time (the clock at the interval's start and end), step_from,
+step_to, steps, ms_per_step (less the pauses ``--pauses`` lists: a run stopped with SIGSTOP to
+free its core for a while), ms_per_step_logged, paused_s, sweeps_per_step,
+contact_visits_per_step, ns_per_contact_sweep, t_star (the interval's end, in √(H/g)), v_star
+(√(g d)). An interval whose steps are not all in the diagnostics yet (a run
 killed after the line) is left out; one that starts at a resumption starts there.
 """
 from __future__ import annotations
@@ -51,13 +53,14 @@ def read_intervals(log_path: str) -> list[dict]:
     """The progress lines of a simulate log: (log_time, step_from, step_to, ms_per_step, t_star,
     v_star) per line, step_from being the previous line's step or the step the run (re)started
     at. Other lines (the summary, a discarded checkpoint) are skipped."""
-    out, last = [], None
+    out, last, last_time = [], None, None
     with open(log_path) as f:
         for line in f:
             line = line.rstrip("\n")
             m = START.match(line)
             if m:
                 last = int(m.group(2) or 0)
+                last_time = m.group(1)
                 continue
             m = PROGRESS.match(line)
             if not m:
@@ -67,11 +70,24 @@ def read_intervals(log_path: str) -> list[dict]:
             if last is not None and last != start:
                 raise ValueError(f"{log_path}: the line at step {step} covers {done} steps, "
                                  f"but the previous mark is step {last}")
-            out.append(dict(log_time=m.group(1), step_from=start, step_to=step, steps=done,
-                            ms_per_step=float(m.group(7)), t_star=float(m.group(4)),
-                            v_star=float(m.group(5))))
-            last = step
+            out.append(dict(log_time_from=last_time, log_time=m.group(1), step_from=start,
+                            step_to=step, steps=done, ms_per_step=float(m.group(7)),
+                            t_star=float(m.group(4)), v_star=float(m.group(5))))
+            last, last_time = step, m.group(1)
     return out
+
+
+def paused_seconds(pauses: pd.DataFrame, run: str, t_from: str, t_to: str) -> float:
+    """Seconds of the run's pauses (rows run, start, end: clock times 'YYYY-mm-dd HH:MM:SS', e.g.
+    a SIGSTOP to free a core) that fall within [t_from, t_to]."""
+    if pauses is None or t_from is None:
+        return 0.0
+    a, b = pd.Timestamp(t_from), pd.Timestamp(t_to)
+    total = 0.0
+    for r in pauses[pauses["run"] == run].itertuples():
+        lo, hi = max(a, pd.Timestamp(r.start)), min(b, pd.Timestamp(r.end))
+        total += max((hi - lo).total_seconds(), 0.0)
+    return total
 
 
 def read_diagnostics(run_dir: str) -> tuple[np.ndarray, np.ndarray]:
@@ -101,19 +117,24 @@ def read_diagnostics(run_dir: str) -> tuple[np.ndarray, np.ndarray]:
     return d[:, it], visits
 
 
-def interval_rates(intervals: list[dict], sweeps: np.ndarray, visits: np.ndarray) -> list[dict]:
+def interval_rates(intervals: list[dict], sweeps: np.ndarray, visits: np.ndarray,
+                   paused=lambda iv: 0.0) -> list[dict]:
     """Each interval with its sweeps and contact visits per step and ns per contact-sweep
     (steps step_from+1..step_to are rows step_from..step_to−1 of the diagnostics); intervals
-    beyond the diagnostics are left out."""
+    beyond the diagnostics are left out. ``paused(interval)``: seconds of the interval during
+    which the run was stopped, taken off its wall time (``ms_per_step_logged`` keeps the log's)."""
     rows = []
     for iv in intervals:
         a, b = iv["step_from"], iv["step_to"]
         if b > len(visits) or b <= a:
             continue
         v = visits[a:b]
-        rows.append(dict(iv, sweeps_per_step=float(sweeps[a:b].mean()),
+        stop = paused(iv)
+        ms = iv["ms_per_step"] - 1e3 * stop / iv["steps"]
+        rows.append(dict(iv, ms_per_step=ms, ms_per_step_logged=iv["ms_per_step"],
+                         paused_s=stop, sweeps_per_step=float(sweeps[a:b].mean()),
                          contact_visits_per_step=float(v.mean()),
-                         ns_per_contact_sweep=1e6 * iv["ms_per_step"] / float(v.mean())))
+                         ns_per_contact_sweep=1e6 * ms / float(v.mean())))
     return rows
 
 
@@ -124,10 +145,18 @@ def main(argv=None):
     p.add_argument("--logs", nargs="+",
                    help="their simulate logs, in the same order (default: <results>/<preset>/"
                         "logs/simulate/<run id>.log beside runs/)")
+    p.add_argument("--pauses", help="CSV (run, start, end: clock times) of the times a run "
+                                    "was stopped (SIGSTOP), taken off its intervals")
     p.add_argument("--out", default=os.path.join("results", "benchmarks", "campaign_rate.csv"))
     a = p.parse_args(argv)
     if a.logs and len(a.logs) != len(a.runs):
         p.error("--logs: one log per run")
+    pauses = None
+    if a.pauses:
+        pauses = pd.read_csv(a.pauses)
+        missing = {"run", "start", "end"} - set(pauses.columns)
+        if missing:
+            p.error(f"--pauses: no column {', '.join(sorted(missing))}")
     rows = []
     for k, run_dir in enumerate(a.runs):
         run_dir = os.path.abspath(run_dir)
@@ -138,7 +167,9 @@ def main(argv=None):
         if not os.path.isfile(log):
             p.error(f"{rid}: no log at {log}")
         sweeps, visits = read_diagnostics(run_dir)
-        rows += [dict(run=rid, **r) for r in interval_rates(read_intervals(log), sweeps, visits)]
+        rows += [dict(run=rid, **r) for r in interval_rates(
+            read_intervals(log), sweeps, visits,
+            lambda iv, rid=rid: paused_seconds(pauses, rid, iv["log_time_from"], iv["log_time"]))]
     df = pd.DataFrame(rows)
     os.makedirs(os.path.dirname(os.path.abspath(a.out)), exist_ok=True)
     df.to_csv(a.out, index=False)

@@ -345,6 +345,20 @@ def test_campaign_rate_divides_each_logged_interval_by_its_own_contact_visits(tm
         [1e6 * 20 / 2e5, 1e6 * 10 / 4e5])
     assert t["sweeps_per_step"].tolist() == pytest.approx([50.0, 100.0])
     assert t["log_time"].iloc[1] == "2026-12-18 02:10:00"
+    # a pause of 0.5 s within the second interval (and one outside every interval) comes off
+    # its wall time: 10 ms x 100 steps = 1 s, of which 0.5 s ran
+    pauses = tmp_path / "pauses.csv"
+    pd.DataFrame([dict(run="r", start="2026-12-18 02:05:00", end="2026-12-18 02:05:00.5"),
+                  dict(run="r", start="2026-12-18 01:20:00", end="2026-12-18 01:30:00"),
+                  dict(run="other", start="2026-12-18 01:00:00", end="2026-12-18 03:00:00")]
+                 ).to_csv(pauses, index=False)
+    campaign_rate.main(["--runs", str(tmp_path / "runs" / "r"), "--logs", str(log),
+                        "--pauses", str(pauses), "--out", str(out)])
+    t = pd.read_csv(out)
+    assert t["paused_s"].tolist() == pytest.approx([0.0, 0.5])
+    assert t["ms_per_step"].tolist() == pytest.approx([20.0, 5.0])
+    assert t["ns_per_contact_sweep"].tolist() == pytest.approx([1e6 * 20 / 2e5, 1e6 * 5 / 4e5])
+    assert t["ms_per_step_logged"].tolist() == pytest.approx([20.0, 10.0])
 
 
 def test_campaign_rate_refuses_a_log_whose_intervals_do_not_join(tmp_path):
