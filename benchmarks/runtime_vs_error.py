@@ -241,7 +241,10 @@ def figure(err: pd.DataFrame, path: str):
     import matplotlib.pyplot as plt
     import matplotlib.ticker
     scenes = sorted(err.scene.unique())
-    fig, axes = plt.subplots(1, len(scenes), figsize=(5.5 * len(scenes), 4.2), squeeze=False)
+    # the layout named here: a style that sets another layout engine (the project's figures
+    # do) must not make this figure switch engines with a warning
+    fig, axes = plt.subplots(1, len(scenes), figsize=(5.5 * len(scenes), 4.2), squeeze=False,
+                             layout="tight")
     same = identical_to_reference(err)
     for ax, scene in zip(axes[0], scenes):
         e = err[(err.scene == scene) & (err.setting != REFERENCE)]
@@ -302,7 +305,6 @@ def figure(err: pd.DataFrame, path: str):
         ax.set_ylabel("largest |error| over the quantities\n(σ of the bootstrap errors)")
         ax.set_title(scene)
         ax.legend(fontsize=6, loc="best", framealpha=0.8)
-    fig.tight_layout()
     fig.savefig(path, dpi=150)
 
 
