@@ -37,9 +37,14 @@ import glob
 import os
 import re
 
+import sys
+
 import h5py
 import numpy as np
 import pandas as pd
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from flow_states import sweeps_and_visits  # noqa: E402
 
 START = re.compile(r"^(\d{4}-\d\d-\d\d \d\d:\d\d:\d\d) \S+: (?:resumed at step (\d+)|started)"
                    r" of (\d+)")
@@ -97,12 +102,7 @@ def read_diagnostics(run_dir: str) -> tuple[np.ndarray, np.ndarray]:
 
     path = os.path.join(run_dir, "run.h5")
     if os.path.exists(path):
-        with h5py.File(path, "r") as f:
-            g = f["diagnostics"]
-            sweeps = g["iterations"][()]
-            visits = (g["contact_visits"][()] if "contact_visits" in g
-                      else sweeps * g["n_solver_contacts"][()])
-        return np.asarray(sweeps, float), np.asarray(visits, float)
+        return sweeps_and_visits(path)
     segs = sorted(glob.glob(os.path.join(path + ".parts", "segment_*.h5")))
     if not segs:
         raise FileNotFoundError(f"{run_dir}: neither run.h5 nor segments in run.h5.parts")

@@ -46,6 +46,17 @@ sys.path.insert(0, HERE)
 from engine_benchmark import _cpu_model  # noqa: E402
 
 
+def not_continuable(attrs, n_steps: int | None = None) -> str | None:
+    """Why a run file (its root attributes) cannot be continued, or None: it stopped by its own
+    rules, or (``n_steps`` given) it already made that many steps."""
+    if bool(attrs["stopped_early"]):
+        return (f"the run stopped by its own rules ({attrs['stop_reason']}); only a run that "
+                "reached its n_steps can be continued")
+    if n_steps is not None and int(attrs["n_steps_done"]) >= n_steps:
+        return f"the run already made {int(attrs['n_steps_done'])} steps, --n-steps is {n_steps}"
+    return None
+
+
 def last_frame_state(source: str, engine, n_free: int, frame: int = -1) -> dict:
     """The engine state of frame ``frame`` of the run file ``source``: the free grains' positions
     and velocities, and the contacts it records (key i·N + j, impulses fn·Δt and ft·Δt (N s/m),
@@ -87,9 +98,9 @@ def continue_run(run_dir: str, work_dir: str, n_steps: int, packing: str | None 
         a = f.attrs
         full = json.loads(a["config_json"])
         src_steps = int(a["n_steps_done"])
-        if bool(a["stopped_early"]):
-            raise ValueError(f"{source}: the run stopped by its own rules ({a['stop_reason']}); "
-                             "only a run that reached its n_steps can be continued")
+        why = not_continuable(a)
+        if why:
+            raise ValueError(f"{source}: {why}")
         t_rec = list(f["frames/time"][()])
         mean_v = list(f["frames/vx"][()].mean(axis=1))
         n_contacts = list(np.diff(f["contacts/offset"][()]))
@@ -183,11 +194,9 @@ def main(argv=None):
         if not os.path.exists(path):
             p.error(f"--runs: no run.h5 in {r}")
         with h5py.File(path, "r") as f:
-            if bool(f.attrs["stopped_early"]):
-                p.error(f"--runs: {path} stopped by its own rules ({f.attrs['stop_reason']})")
-            if int(f.attrs["n_steps_done"]) >= a.n_steps:
-                p.error(f"--runs: {path} already made {int(f.attrs['n_steps_done'])} steps, "
-                        f"--n-steps is {a.n_steps}")
+            why = not_continuable(f.attrs, a.n_steps)
+        if why:
+            p.error(f"--runs: {path}: {why}")
     os.makedirs(a.work_dir, exist_ok=True)
     for r in a.runs:
         row = continue_run(r, a.work_dir, a.n_steps, a.packing)

@@ -71,6 +71,17 @@ def analysed_scalars(path: str, quantities, t_min_star: float,
     return out
 
 
+def sweeps_and_visits(path: str) -> tuple[np.ndarray, np.ndarray]:
+    """(sweeps, contact visits) per step of a finished run file; a run written before
+    ``contact_visits`` was recorded visits every solver contact at every sweep."""
+    with h5py.File(path, "r") as f:
+        g = f["diagnostics"]
+        sweeps = np.asarray(g["iterations"][()], float)
+        visits = (np.asarray(g["contact_visits"][()], float) if "contact_visits" in g
+                  else sweeps * g["n_solver_contacts"][()])
+    return sweeps, visits
+
+
 def make_engine(packing, theta_deg: float, bog: float, solver: SolverConfig,
                 contact: ContactLawConfig | None = None, dt: float = DT):
     """A ContactDynamics on a fresh scene of ``packing`` tilted to θ (deg), adhesion Bo_g."""

@@ -42,7 +42,7 @@ import pandas as pd
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 from engine_then_and_now import SETTING, setting_keys  # noqa: E402
-from flow_states import analysed_scalars  # noqa: E402
+from flow_states import analysed_scalars, sweeps_and_visits  # noqa: E402
 
 QUANTITIES = ["u_max_star", "u_slip_star", "gdot_b_star", "phi_bulk", "I_mid", "Z", "Zc",
               "Hc_star_0.01", "Hc_star_0.007", "Hc_star_0.005", "sigma_eta_star"]
@@ -79,10 +79,7 @@ def run_setting(run_dir: str, setting: str, steps: int, runs_dir: str, packing: 
             json.dump({"wall_seconds": summary.wall_seconds}, f)
     with open(wall_file) as f:
         wall = float(json.load(f)["wall_seconds"])
-    with h5py.File(out, "r") as f:
-        sweeps = f["diagnostics/iterations"][()]
-        visits = (f["diagnostics/contact_visits"][()] if "contact_visits" in f["diagnostics"]
-                  else sweeps * f["diagnostics/n_solver_contacts"][()])
+    sweeps, visits = sweeps_and_visits(out)
     return out, wall, float(sweeps.mean()), float(visits.mean())
 
 
