@@ -4,7 +4,7 @@ The quick layer's flow test (runtime_vs_error.py) runs 330 grains on 16 d. A set
 the paper's depth is compared here on it: for each finished run given (``--runs``, e.g. the
 ``deep_steady`` runs: 1320 grains, L = 20 d, H ≈ 64 d, developed after ~300 √(H/g)), every
 setting (``--settings``, the names of engine_then_and_now.py: ``nncg``, ``nlgs``,
-``<method>[_skip<k>][_tol<x>]``) runs ``--steps`` steps from the run's last frame (``start_from``)
+``<method>[_skip<k>][_tol<x>][_cap<n>]``) runs ``--steps`` steps from the run's last frame (``start_from``)
 with the run's own configuration otherwise (no early stop, no precision stop), and is analysed
 by chuteflow.analysis.RunAnalysis from ``--skip-star`` √(H/g) after its start on. The first
 setting is the reference of the comparison: for each quantity, the difference of every other
@@ -155,7 +155,7 @@ def main(argv=None):
         p.error("--settings: a reference and at least one setting to compare")
     for name in a.settings:
         if not SETTING.match(name):
-            p.error(f"--settings: unknown setting {name!r} (<method>[_skip<k>][_tol<x>])")
+            p.error(f"--settings: unknown setting {name!r} (<method>[_skip<k>][_tol<x>][_cap<n>])")
     for run_dir in a.runs:
         if not os.path.isfile(os.path.join(run_dir, "run.h5")):
             p.error(f"--runs: {run_dir} has no run.h5")

@@ -144,8 +144,11 @@ def test_a_setting_name_gives_its_solver_keys():
     assert ttn.setting_keys("nncg_skip4_tol1e-04") == {"method": "nncg", "skip_open_every": 4,
                                                        "tol": 1e-4}
     assert ttn.setting_keys("nlgs_tol1.666e-04") == {"method": "nlgs", "tol": 1.666e-4}
+    assert ttn.setting_keys("nncg_tol1e-06_cap20000") == {"method": "nncg", "tol": 1e-6,
+                                                          "max_iterations": 20000}
+    assert ttn.setting_keys("nncg_cap200") == {"method": "nncg", "max_iterations": 200}
     for bad in ("nncg_skip0", "nncg_skip", "pgs", "nncg_skip4x", "nncg_tol", "nncg_tol1e4",
-                "nncg_tol1e-04_skip4"):
+                "nncg_tol1e-04_skip4", "nncg_cap0", "nncg_cap20000_tol1e-06", "nncg_cap"):
         with pytest.raises(ValueError, match="unknown setting"):
             ttn.setting_keys(bad)
 
@@ -371,3 +374,32 @@ def test_campaign_rate_refuses_a_log_whose_intervals_do_not_join(tmp_path):
         " 20 ms per step over the last 90 steps\n")
     with pytest.raises(ValueError, match="step 100 covers 90 steps"):
         campaign_rate.read_intervals(str(log))
+
+
+def test_the_plug_error_is_the_change_of_the_layer_steps_of_the_mean_profile():
+    """plug_step_error.py: layers cut as the analysis cuts them, and δ(ΔV/V) to first order."""
+    import types
+
+    import numpy as np
+    import plug_step_error as pse
+    d = 1e-3
+    # 4 free grains over 2 glued ones whose tops are at y0 = 0.6 mm (mean of 0.5 and 0.7)
+    scene = types.SimpleNamespace(
+        n_free=4, y=np.array([0.0004, 0.0011, 0.0019, 0.0032, 0.0002, 0.0004]),
+        radius=np.full(6, 0.0003), vx=np.array([1.0, 2.0, 4.0, 8.0, 0.0, 0.0]))
+    # layer 0 holds the grain below y0 and the one 0.5 mm above it; layers 1 and 2 one each
+    assert pse.grain_layers(scene, d).tolist() == [0, 0, 1, 2]
+    V = pse.layer_velocity(scene, d)
+    assert V.tolist() == [1.5, 4.0, 8.0]
+    assert np.allclose(pse.relative_steps(V), [2.5 / 1.5, 1.0])
+    # the first-order change matches the exact change of (ΔV/V) for a small perturbation, row
+    # by row, and is linear (the mean of the rows is the change of the mean profile)
+    V = np.array([2.0, 3.0, 3.3, 3.31])
+    dV = 1e-6 * np.array([[1.0, -2.0, 0.5, 3.0], [-1.0, 4.0, 2.0, 0.0]])
+    got = pse.relative_step_change(V, dV)
+    exact = np.array([pse.relative_steps(V + row) - pse.relative_steps(V) for row in dV])
+    assert np.allclose(got, exact, rtol=1e-4, atol=1e-12)
+    assert np.allclose(got.mean(0), pse.relative_step_change(V, dV.mean(0, keepdims=True))[0])
+    # a uniform shift of the whole profile changes ΔV/V by −(ΔV/V) δ/V, not by zero
+    shift = pse.relative_step_change(V, np.full((1, 4), 1e-6))[0]
+    assert np.allclose(shift, -pse.relative_steps(V) * 1e-6 / V[:-1])

@@ -1,0 +1,255 @@
+"""The solver's one-step error in the layer velocity profile of a developed flow (the plug's).
+
+settings_at_depth.py found that the default solver (``nncg``, Quad < 1.666e-4) makes the plug of
+a cohesive flow at the paper's depth 5.6 ± 1.2 % thinner at the finest cutoff (H_c where
+|ΔV/V| < 0.005, eq. 18 of the paper) than the tight setting (Quad < 1e-6). A flow average needs
+hours of runs per setting to see that; this benchmark measures its cause directly. The plug
+rule reads the layer profile V_l (the mean of vx over the grains of layer l) through the layer
+differences (ΔV/V)_l = (V_(l+1) − V_l)/V_l (analysis/plug.py); a solver that leaves a step short
+of its solution leaves a small shear in the nearly rigid plug, and the mean of that error over
+the steps is the bias of the time-averaged profile.
+
+So: from a developed flow (``--run``: a finished run's frame ``--frame``, ``--settle`` steps on
+with the run's own solver to rebuild the contact impulses and bonds a frame does not hold), the
+run's solver advances ``--states`` × ``--stride`` steps and keeps a state every ``--stride``
+steps. From each state one step is solved by every setting and by a converged reference (NNCG,
+Quad < 1e-10, overlap guard 1e-10 d, up to 200 000 sweeps). For each setting:
+
+* δV_l = V_l − V_l,ref per layer (layers of d from the tops of the glued grains, as the
+  analysis cuts them; √(g d)), and δ(ΔV/V)_l, both averaged over the states (their standard
+  errors from the states' scatter);
+* ``max_dDV_over_cutoff``: the largest |mean δ(ΔV/V)_l| over the layers below the surface
+  layer, divided by the finest cutoff (0.005): the size of the solver's error against the
+  threshold that decides H_c (1 would move the plug's base by about a layer where (ΔV/V)
+  crosses the cutoff over a layer);
+* the rms over the free grains of |v − v_ref| (√(g d), as step_accuracy.py; per layer in the
+  layers' table: the random part of the error, which a flow average does not remove but
+  feels as an agitation), sweeps per step, and ms per step (one core; machine and load as they
+  are).
+
+    python benchmarks/plug_step_error.py --run results/deep_steady/runs/theta26.0_bog30_e0.00 \\
+        --settings nncg nncg_tol5e-05 nncg_tol2e-05
+
+Writes results/benchmarks/plug_step_error_<run>.csv (one row per setting) and
+plug_step_error_<run>_layers.csv (one row per setting and layer), and prints the first.
+"""
+from __future__ import annotations
+
+import argparse
+import copy
+import json
+import math
+import os
+import sys
+import time
+
+import h5py
+import numpy as np
+import pandas as pd
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+from engine_then_and_now import SETTING, setting_keys  # noqa: E402
+
+from chuteflow.analysis.plug import DEFAULT_CUTOFFS  # noqa: E402
+
+CONVERGED = dict(method="nncg", tol=1e-10, overlap_tol_d=1e-10, max_iterations=200000)
+
+
+def grain_layers(scene, d: float) -> np.ndarray:
+    """The layer of each free grain: layers of thickness d (m) from y₀ = the mean top (y + r)
+    of the glued grains; grains below y₀ count in layer 0 (analysis/profiles.py cuts the
+    layers so)."""
+    nf = scene.n_free
+    y0 = float(np.mean(scene.y[nf:] + scene.radius[nf:]))
+    return np.maximum(np.floor((scene.y[:nf] - y0) / d).astype(int), 0)
+
+
+def layer_mean(layer: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """The mean of ``values`` over the grains of each layer (NaN for an empty one)."""
+    n = np.bincount(layer)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.bincount(layer, weights=values, minlength=len(n)) / n
+
+
+def layer_velocity(scene, d: float) -> np.ndarray:
+    """V_l (m/s): mean vx of the free grains whose centres lie in layer l (:func:`grain_layers`)."""
+    return layer_mean(grain_layers(scene, d), scene.vx[:scene.n_free])
+
+
+def relative_steps(V: np.ndarray) -> np.ndarray:
+    """(ΔV/V)_l = (V_(l+1) − V_l)/V_l (eq. 14 of the paper), l = 0 … len(V) − 2."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return (V[1:] - V[:-1]) / V[:-1]
+
+
+def relative_step_change(V: np.ndarray, dV: np.ndarray) -> np.ndarray:
+    """The change of (ΔV/V)_l of the mean profile V (m/s, (n,)) when it moves by dV ((k, n), one
+    row per state), to first order:
+    δ(ΔV/V)_l = (δV_(l+1) − δV_l)/V_l − (V_(l+1) − V_l) δV_l / V_l². Linear in dV, so the mean
+    over the rows is the change of the time-averaged profile's (ΔV/V)_l, the quantity the plug
+    rule reads, and the rows' scatter its standard error. Returns (k, n − 1)."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return ((dV[:, 1:] - dV[:, :-1]) / V[:-1]
+                - (V[1:] - V[:-1]) * dV[:, :-1] / V[:-1] ** 2)
+
+
+class RunEngines:
+    """Engines on one run's packing and configuration, differing in the solver only."""
+
+    def __init__(self, run_dir: str):
+        from chuteflow.config import run_from_dict
+        from chuteflow.engine.packing import read_packing
+        from chuteflow.config import geometry_from_dict
+
+        self.source = os.path.join(run_dir, "run.h5")
+        with h5py.File(self.source, "r") as f:
+            full = json.loads(f.attrs["config_json"])
+        packing_path = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(run_dir))),
+                                    "packings", "main.h5")
+        self.packing = read_packing(packing_path, expect=geometry_from_dict(full["geometry"]))
+        self.cfg = run_from_dict(copy.deepcopy(full["run"]))
+        geom = self.packing.geometry
+        self.d = geom.d_mean
+        self.v_unit = math.sqrt(geom.g * geom.d_mean)
+
+    def engine(self, solver_keys: dict | None = None):
+        """A ContactDynamics with the run's settings, its solver updated by ``solver_keys``."""
+        from chuteflow.config import SolverConfig
+        from chuteflow.engine import ContactDynamics
+
+        geom = self.packing.geometry
+        th = math.radians(self.cfg.theta_deg)
+        solver = self.cfg.solver
+        if solver_keys:
+            kw = dict(solver.__dict__)
+            kw.update(solver_keys)
+            solver = SolverConfig(**kw)
+        return ContactDynamics(self.packing.scene(), (geom.g * math.sin(th), -geom.g * math.cos(th)),
+                               self.cfg.dt, self.cfg.contact, solver, d_ref=geom.d_mean,
+                               g_abs=geom.g)
+
+    def states(self, frame: int, settle: int, n_states: int, stride: int) -> list[dict]:
+        """The run's solver from frame ``frame``: ``settle`` steps, then a state every ``stride``
+        steps, ``n_states`` of them."""
+        from chuteflow.engine.run import read_start_state
+
+        arrays, _ = read_start_state(self.source, self.packing, frame)
+        eng = self.engine()
+        st = eng.get_state()
+        nf = eng.scene.n_free
+        for k, v in arrays.items():
+            st[k][:nf] = v
+        for k in ("c_key", "c_pn", "c_pt", "c_bonded"):
+            st[k] = st[k][:0]
+        eng.set_state(st)
+        eng.step(settle)
+        out = []
+        for _ in range(n_states):
+            eng.step(stride)
+            out.append(eng.get_state())
+        return out
+
+
+def compare(engines: RunEngines, states: list[dict], settings: dict) -> tuple[pd.DataFrame,
+                                                                              pd.DataFrame]:
+    """Every setting's one-step error from each state (module docstring). Returns (summary,
+    layers)."""
+    cutoff = min(DEFAULT_CUTOFFS)
+    res = {name: dict(dV=[], rms=[], layer_ms=[], sweeps=[], ms=[], capped=[])
+           for name in settings}
+    ref_V = []
+    for st in states:
+        ref = engines.engine(CONVERGED)
+        ref.set_state(st)
+        ref.step(1)
+        s = ref.scene
+        nf = s.n_free
+        v_ref = np.c_[s.vx[:nf], s.vy[:nf], s.omega[:nf] * s.radius[:nf]]
+        layers = grain_layers(s, engines.d)
+        V_ref = layer_mean(layers, s.vx[:nf])
+        ref_V.append(V_ref)
+        for name, keys in settings.items():
+            eng = engines.engine(keys)
+            eng.set_state(st)
+            eng.step(1)  # compile / warm
+            eng.set_state(st)
+            t0 = time.perf_counter()
+            dg = eng.step(1)[0]
+            wall = time.perf_counter() - t0
+            s = eng.scene
+            V = layer_velocity(s, engines.d)
+            n = min(len(V), len(V_ref))
+            r = res[name]
+            r["dV"].append(V[:n] - V_ref[:n])
+            v = np.c_[s.vx[:nf], s.vy[:nf], s.omega[:nf] * s.radius[:nf]]
+            e2 = np.sum((v - v_ref) ** 2, axis=1) / engines.v_unit ** 2
+            r["rms"].append(float(np.sqrt(np.mean(e2))))
+            r["layer_ms"].append(layer_mean(layers, e2)[:n])
+            r["sweeps"].append(dg[0])
+            r["ms"].append(1e3 * wall)
+            r["capped"].append(dg[0] >= eng.solver.max_iterations)
+    n_layers = min(len(v) for v in ref_V)
+    V_ref_mean = np.mean([v[:n_layers] for v in ref_V], axis=0)
+    R_ref_mean = relative_steps(V_ref_mean)
+    # the layers below the surface layer: the analysis drops the top one (sparse), and the
+    # differences use layers l and l + 1 below it
+    n_diff = n_layers - 2
+    rows, layer_rows = [], []
+    k = len(states)
+    for name, r in res.items():
+        dV = np.array([a[:n_layers] for a in r["dV"]])
+        dR = relative_step_change(V_ref_mean, dV)
+        dV = dV / engines.v_unit
+        dV_mean, dV_err = dV.mean(0), dV.std(0, ddof=1) / math.sqrt(k)
+        layer_rms = np.sqrt(np.mean([a[:n_layers] for a in r["layer_ms"]], axis=0))
+        dR_mean, dR_err = dR.mean(0), dR.std(0, ddof=1) / math.sqrt(k)
+        worst = int(np.nanargmax(np.abs(dR_mean[:n_diff])))
+        rows.append(dict(setting=name, states=k, mean_sweeps=float(np.mean(r["sweeps"])),
+                         capped_steps=int(np.sum(r["capped"])),
+                         ms_per_step=float(np.mean(r["ms"])),
+                         rms_velocity_error_star=float(np.mean(r["rms"])),
+                         max_dDV=float(dR_mean[worst]), max_dDV_err=float(dR_err[worst]),
+                         max_dDV_layer=worst,
+                         max_dDV_over_cutoff=float(abs(dR_mean[worst]) / cutoff),
+                         max_dV_star=float(np.nanmax(np.abs(dV_mean[:n_layers - 1]))),
+                         mean_dV_star=float(np.nanmean(dV_mean[:n_layers - 1]))))
+        for l in range(n_layers):
+            layer_rows.append(dict(setting=name, layer=l, V_ref_star=V_ref_mean[l] / engines.v_unit,
+                                   dV_star=dV_mean[l], dV_star_err=dV_err[l],
+                                   rms_velocity_error_star=layer_rms[l],
+                                   DV_ref=R_ref_mean[l] if l < n_layers - 1 else np.nan,
+                                   dDV=dR_mean[l] if l < n_layers - 1 else np.nan,
+                                   dDV_err=dR_err[l] if l < n_layers - 1 else np.nan))
+    return pd.DataFrame(rows), pd.DataFrame(layer_rows)
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--run", required=True, help="a finished run's folder (run.h5 in it)")
+    p.add_argument("--frame", type=int, default=-1)
+    p.add_argument("--settle", type=int, default=500)
+    p.add_argument("--states", type=int, default=20)
+    p.add_argument("--stride", type=int, default=50)
+    p.add_argument("--settings", nargs="+", default=["nncg"],
+                   help="<method>[_skip<k>][_tol<x>][_cap<n>] (engine_then_and_now.py's names)")
+    p.add_argument("--out", default=os.path.join("results", "benchmarks"))
+    a = p.parse_args(argv)
+    for name in a.settings:
+        if not SETTING.match(name):
+            p.error(f"--settings: unknown setting {name!r} (<method>[_skip<k>][_tol<x>][_cap<n>])")
+    if a.states < 2 or a.stride < 1 or a.settle < 0:
+        p.error("--states must be >= 2, --stride >= 1, --settle >= 0")
+    engines = RunEngines(a.run)
+    states = engines.states(a.frame, a.settle, a.states, a.stride)
+    summary, layers = compare(engines, states, {n: setting_keys(n) for n in a.settings})
+    tag = os.path.basename(os.path.abspath(a.run))
+    os.makedirs(a.out, exist_ok=True)
+    summary.to_csv(os.path.join(a.out, f"plug_step_error_{tag}.csv"), index=False)
+    layers.to_csv(os.path.join(a.out, f"plug_step_error_{tag}_layers.csv"), index=False)
+    with pd.option_context("display.width", 220, "display.max_columns", 20):
+        print(summary.to_string(index=False))
+
+
+if __name__ == "__main__":
+    main()
