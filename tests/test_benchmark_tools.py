@@ -403,3 +403,40 @@ def test_the_plug_error_is_the_change_of_the_layer_steps_of_the_mean_profile():
     # a uniform shift of the whole profile changes ΔV/V by −(ΔV/V) δ/V, not by zero
     shift = pse.relative_step_change(V, np.full((1, 4), 1e-6))[0]
     assert np.allclose(shift, -pse.relative_steps(V) * 1e-6 / V[:-1])
+
+
+def test_the_delassus_operator_of_two_disks_is_the_solver_s_diagonal():
+    """factorisation_cost.py: W = H M⁻¹ Hᵀ of one contact is diag(W_nn, W_tt) (engine/solver.py:
+    W_nn = 1/m_i + 1/m_j, W_tt = W_nn + r_i²/I_i + r_j²/I_j); a glued grain adds nothing; two
+    contacts on one grain couple through it, across the periodic boundary too."""
+    import numpy as np
+    import factorisation_cost as fc
+    r = np.array([0.5e-3, 0.6e-3, 0.55e-3])
+    m = 2500.0 * np.pi * r**2
+    inv_m, inv_i = 1.0 / m, 1.0 / (0.5 * m * r**2)
+    # grain 1 touches grain 0 from above-right (n at 30°) and grain 2 (glued) across x = 0/L
+    L = 0.01
+    x = np.array([0.0, 1.1e-3 * np.cos(np.pi / 6), L - 1.05e-3])
+    y = np.array([0.0, 1.1e-3 * np.sin(np.pi / 6), 0.0])
+    key = np.array([1 * 3 + 0, 0 * 3 + 2])
+    for n_free, active in ((2, np.array([True, False])), (2, np.array([False, True]))):
+        W, H = fc.delassus(x, y, r, np.where(np.arange(3) < n_free, inv_m, 0.0),
+                           np.where(np.arange(3) < n_free, inv_i, 0.0), n_free, L, key, active)
+        W = W.toarray()
+        if active[0]:
+            wnn = inv_m[1] + inv_m[0]
+            assert np.allclose(W, np.diag([wnn, wnn + r[1] ** 2 * inv_i[1] + r[0] ** 2 * inv_i[0]]))
+            # n points from j = 0 to i = 1: a unit vx of grain 1 opens the contact by cos 30°
+            v = np.zeros(6)
+            v[3] = 1.0
+            assert np.allclose(H @ v, [np.cos(np.pi / 6), -np.sin(np.pi / 6)])
+        else:  # grain 2 is glued: only grain 0's terms; n points from 2 to 0 across the boundary
+            assert np.allclose(W, np.diag([inv_m[0], inv_m[0] + r[0] ** 2 * inv_i[0]]))
+            v = np.zeros(6)
+            v[0] = 1.0
+            assert np.allclose(H @ v, [1.0, 0.0])
+    W, _ = fc.delassus(x, y, r, np.where(np.arange(3) < 2, inv_m, 0.0),
+                       np.where(np.arange(3) < 2, inv_i, 0.0), 2, L, key, np.array([True, True]))
+    W = W.toarray()
+    assert np.allclose(W, W.T) and np.all(np.linalg.eigvalsh(W) > 0)
+    assert abs(W[0, 2]) > 0  # both normals move grain 0
