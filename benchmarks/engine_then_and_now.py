@@ -15,8 +15,9 @@ This benchmark times both engines here, from the same state:
   (the VM's speed drifts);
 * the earlier engine runs its default solver (solver "default" in the table: NLGS at d6b7418,
   the only one it has); today's runs each of ``--settings`` (``nlgs``, ``nncg``, the default;
-  ``<method>[_skip<k>][_tol<x>][_cap<n>]``: that method with ``solver.skip_open_every: k``,
-  ``solver.tol: x`` and ``solver.max_iterations: n``).
+  ``<method>[_skip<k>][_tol<x>][_cap<n>][_slabs<s>[_every<m>]]``: that method with
+  ``solver.skip_open_every: k``, ``solver.tol: x``, ``solver.max_iterations: n`` and
+  ``solver.coarse_slab_d: s``, ``coarse_every: m``).
   Every other solver and contact setting is the default of both, which are the same keys and
   values (θ_MJ = 1, tolerance 1.666e-4, 1000 sweeps);
 * each subprocess also prints a SHA-256 digest of the final state (positions, angles,
@@ -116,18 +117,22 @@ def make_state(path, run=None, state_file=None, tile=1, warmup=200):
         write_state(path, run, tile, warmup)
 
 
+#: the form of a setting's name (:func:`setting_keys`)
+SETTING_FORM = "<method>[_skip<k>][_tol<x>][_cap<n>][_slabs<s>[_every<m>]]"
 SETTING = re.compile(r"^(nlgs|nncg)(?:_skip([1-9][0-9]*))?"
-                     r"(?:_tol([0-9]+(?:\.[0-9]+)?e-[0-9]+))?(?:_cap([1-9][0-9]*))?$")
+                     r"(?:_tol([0-9]+(?:\.[0-9]+)?e-[0-9]+))?(?:_cap([1-9][0-9]*))?"
+                     r"(?:_slabs([0-9]+(?:\.[0-9]+)?)(?:_every([1-9][0-9]*))?)?$")
 
 
 def setting_keys(name):
-    """The solver keys of a ``--settings`` name: ``<method>[_skip<k>][_tol<x>][_cap<n>]``, the
-    method ``nncg`` or ``nlgs``, optionally with solver.skip_open_every: k, solver.tol: x
-    (written as 1e-04, 1.666e-04) and solver.max_iterations: n (the sweep cap)."""
+    """The solver keys of a ``--settings`` name:
+    ``<method>[_skip<k>][_tol<x>][_cap<n>][_slabs<s>[_every<m>]]``, the method ``nncg`` or
+    ``nlgs``, optionally with solver.skip_open_every: k, solver.tol: x (written as 1e-04,
+    1.666e-04), solver.max_iterations: n (the sweep cap) and the slab correction
+    (solver.coarse_slab_d: s, in d; solver.coarse_every: m)."""
     m = SETTING.match(name)
     if not m:
-        raise ValueError(f"unknown setting {name!r}: <method>[_skip<k>][_tol<x>][_cap<n>], "
-                         "method nlgs or nncg")
+        raise ValueError(f"unknown setting {name!r}: {SETTING_FORM}, method nlgs or nncg")
     keys = {"method": m.group(1)}
     if m.group(2):
         keys["skip_open_every"] = int(m.group(2))
@@ -135,6 +140,10 @@ def setting_keys(name):
         keys["tol"] = float(m.group(3))
     if m.group(4):
         keys["max_iterations"] = int(m.group(4))
+    if m.group(5):
+        keys["coarse_slab_d"] = float(m.group(5))
+    if m.group(6):
+        keys["coarse_every"] = int(m.group(6))
     return keys
 
 
@@ -201,7 +210,7 @@ def main(argv=None):
     p.add_argument("--then", help="src folder of a checkout of the earlier commit")
     p.add_argument("--then-label", default="then", help="its name in the table (a commit)")
     p.add_argument("--settings", nargs="+", default=["nlgs", "nncg"],
-                   help="today's solvers to time: nlgs, nncg, <method>[_skip<k>][_tol<x>][_cap<n>]")
+                   help=f"today's solvers to time: nlgs, nncg, {SETTING_FORM}")
     p.add_argument("--out", default=os.path.join("results", "benchmarks",
                                                  "engine_then_and_now.csv"))
     p.add_argument("--worker", help=argparse.SUPPRESS)
@@ -216,7 +225,7 @@ def main(argv=None):
         p.error(f"--then {a.then!r} is not a chuteflow src folder (no chuteflow/engine/solver.py)")
     for name in a.settings:
         if not SETTING.match(name):
-            p.error(f"--settings: unknown setting {name!r} (<method>[_skip<k>][_tol<x>][_cap<n>])")
+            p.error(f"--settings: unknown setting {name!r} ({SETTING_FORM})")
     if a.tile < 1 or a.steps < 1 or a.warmup < 0 or a.repeats < 1:
         p.error("--tile, --steps and --repeats must be >= 1, --warmup >= 0")
     engines = [(a.then_label, "default", os.path.abspath(a.then))]

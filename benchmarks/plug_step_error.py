@@ -31,7 +31,10 @@ Quad < 1e-10, overlap guard 1e-10 d, up to 200 000 sweeps). For each setting:
         --settings nncg nncg_tol5e-05 nncg_tol2e-05
 
 Writes results/benchmarks/plug_step_error_<run>.csv (one row per setting) and
-plug_step_error_<run>_layers.csv (one row per setting and layer), and prints the first.
+plug_step_error_<run>_layers.csv (one row per setting and layer), rows of other settings kept
+(give the same --frame, --settle, --states and --stride to compare them), and prints the
+first. The states are the same for every call with the same options: the trajectory is
+deterministic.
 """
 from __future__ import annotations
 
@@ -49,7 +52,7 @@ import pandas as pd
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
-from engine_then_and_now import SETTING, setting_keys  # noqa: E402
+from engine_then_and_now import SETTING, SETTING_FORM, setting_keys  # noqa: E402
 
 from chuteflow.analysis.plug import DEFAULT_CUTOFFS  # noqa: E402
 
@@ -232,12 +235,12 @@ def main(argv=None):
     p.add_argument("--states", type=int, default=20)
     p.add_argument("--stride", type=int, default=50)
     p.add_argument("--settings", nargs="+", default=["nncg"],
-                   help="<method>[_skip<k>][_tol<x>][_cap<n>] (engine_then_and_now.py's names)")
+                   help=f"{SETTING_FORM} (engine_then_and_now.py's names)")
     p.add_argument("--out", default=os.path.join("results", "benchmarks"))
     a = p.parse_args(argv)
     for name in a.settings:
         if not SETTING.match(name):
-            p.error(f"--settings: unknown setting {name!r} (<method>[_skip<k>][_tol<x>][_cap<n>])")
+            p.error(f"--settings: unknown setting {name!r} ({SETTING_FORM})")
     if a.states < 2 or a.stride < 1 or a.settle < 0:
         p.error("--states must be >= 2, --stride >= 1, --settle >= 0")
     engines = RunEngines(a.run)
@@ -245,8 +248,14 @@ def main(argv=None):
     summary, layers = compare(engines, states, {n: setting_keys(n) for n in a.settings})
     tag = os.path.basename(os.path.abspath(a.run))
     os.makedirs(a.out, exist_ok=True)
-    summary.to_csv(os.path.join(a.out, f"plug_step_error_{tag}.csv"), index=False)
-    layers.to_csv(os.path.join(a.out, f"plug_step_error_{tag}_layers.csv"), index=False)
+    for table, name in ((summary, f"plug_step_error_{tag}.csv"),
+                        (layers, f"plug_step_error_{tag}_layers.csv")):
+        path = os.path.join(a.out, name)
+        if os.path.exists(path):  # rows of other settings kept (same run, states as given)
+            old = pd.read_csv(path)
+            table = pd.concat([old[~old["setting"].isin(table["setting"])], table],
+                              ignore_index=True)
+        table.to_csv(path, index=False)
     with pd.option_context("display.width", 220, "display.max_columns", 20):
         print(summary.to_string(index=False))
 

@@ -4,8 +4,8 @@ The quick layer's flow test (runtime_vs_error.py) runs 330 grains on 16 d. A set
 the paper's depth is compared here on it: for each finished run given (``--runs``, e.g. the
 ``deep_steady`` runs: 1320 grains, L = 20 d, H ≈ 64 d, developed after ~300 √(H/g)), every
 setting (``--settings``, the names of engine_then_and_now.py: ``nncg``, ``nlgs``,
-``<method>[_skip<k>][_tol<x>][_cap<n>]``) runs ``--steps`` steps from the run's last frame (``start_from``)
-with the run's own configuration otherwise (no early stop, no precision stop), and is analysed
+``<method>[_skip<k>][_tol<x>]`` and more, its SETTING_FORM) runs ``--steps`` steps from the
+run's last frame (``start_from``) with the run's own configuration otherwise (no early stop, no precision stop), and is analysed
 by chuteflow.analysis.RunAnalysis from ``--skip-star`` √(H/g) after its start on. The first
 setting is the reference of the comparison: for each quantity, the difference of every other
 setting from it in units of σ = √(err² + err_ref²) (the runs' block-bootstrap errors), and
@@ -41,7 +41,7 @@ import pandas as pd
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
-from engine_then_and_now import SETTING, setting_keys  # noqa: E402
+from engine_then_and_now import SETTING, SETTING_FORM, setting_keys  # noqa: E402
 from flow_states import analysed_scalars, sweeps_and_visits  # noqa: E402
 
 QUANTITIES = ["u_max_star", "u_slip_star", "gdot_b_star", "phi_bulk", "I_mid", "Z", "Zc",
@@ -155,7 +155,7 @@ def main(argv=None):
         p.error("--settings: a reference and at least one setting to compare")
     for name in a.settings:
         if not SETTING.match(name):
-            p.error(f"--settings: unknown setting {name!r} (<method>[_skip<k>][_tol<x>][_cap<n>])")
+            p.error(f"--settings: unknown setting {name!r} ({SETTING_FORM})")
     for run_dir in a.runs:
         if not os.path.isfile(os.path.join(run_dir, "run.h5")):
             p.error(f"--runs: {run_dir} has no run.h5")

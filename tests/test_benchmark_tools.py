@@ -147,8 +147,12 @@ def test_a_setting_name_gives_its_solver_keys():
     assert ttn.setting_keys("nncg_tol1e-06_cap20000") == {"method": "nncg", "tol": 1e-6,
                                                           "max_iterations": 20000}
     assert ttn.setting_keys("nncg_cap200") == {"method": "nncg", "max_iterations": 200}
+    assert ttn.setting_keys("nncg_slabs2") == {"method": "nncg", "coarse_slab_d": 2.0}
+    assert ttn.setting_keys("nncg_tol5e-05_slabs0.5_every10") == {
+        "method": "nncg", "tol": 5e-5, "coarse_slab_d": 0.5, "coarse_every": 10}
     for bad in ("nncg_skip0", "nncg_skip", "pgs", "nncg_skip4x", "nncg_tol", "nncg_tol1e4",
-                "nncg_tol1e-04_skip4", "nncg_cap0", "nncg_cap20000_tol1e-06", "nncg_cap"):
+                "nncg_tol1e-04_skip4", "nncg_cap0", "nncg_cap20000_tol1e-06", "nncg_cap",
+                "nncg_every10", "nncg_slabs2_tol1e-04", "nncg_slabs"):
         with pytest.raises(ValueError, match="unknown setting"):
             ttn.setting_keys(bad)
 
