@@ -24,8 +24,14 @@ Quad < 1e-10, overlap guard 1e-10 d, up to 200 000 sweeps). For each setting:
   crosses the cutoff over a layer);
 * the rms over the free grains of |v − v_ref| (√(g d), as step_accuracy.py; per layer in the
   layers' table: the random part of the error, which a flow average does not remove but
-  feels as an agitation), sweeps per step, and ms per step (one core; machine and load as they
-  are).
+  feels as an agitation), and over two zones: the plug (the ``--plug-layers`` top layers) and
+  the base (the layers below twice as deep);
+* how smooth the error is in each zone: the rms of its mean over cells of ``--cell-d`` d ×
+  ``--cell-d`` layers, beside what independent grain errors would leave after that averaging
+  (the grains' rms over √(grains per cell)); a smooth error (pieces of the layer moving against
+  each other) keeps its rms, grain-scale noise loses it;
+* sweeps per step, and ms per step (one core; machine and load as they are); the reference's
+  largest Quad and sweeps, to show it converged.
 
     python benchmarks/plug_step_error.py --run results/deep_steady/runs/theta26.0_bog30_e0.00 \\
         --settings nncg nncg_tol5e-05 nncg_tol2e-05
@@ -86,6 +92,24 @@ def relative_steps(V: np.ndarray) -> np.ndarray:
         return (V[1:] - V[:-1]) / V[:-1]
 
 
+def cell_mean_rms(x: np.ndarray, layer: np.ndarray, err: np.ndarray, box_length: float,
+                  d: float, cell_d: float) -> tuple[float, float]:
+    """How smooth an error field is: the grains (positions x (m), layers ``layer``) are grouped
+    into cells of ``cell_d`` d along x by ``cell_d`` layers; returns (the rms over the cells of
+    the cell's mean error vector, what that rms would be if the grains' errors were independent,
+    √(⟨|e|²⟩ / ⟨grains per cell⟩)). ``err``: (n, k) error vectors. A smooth field keeps its
+    rms under averaging; independent errors fall by √(grains per cell)."""
+    cx = np.floor(np.mod(x, box_length) / (cell_d * d)).astype(np.int64)
+    cy = layer.astype(np.int64) // max(int(round(cell_d)), 1)
+    _, cell, count = np.unique(cx * (int(cy.max()) + 1) + cy, return_inverse=True,
+                               return_counts=True)
+    means = np.stack([np.bincount(cell, weights=err[:, k]) / count
+                      for k in range(err.shape[1])], axis=1)
+    rms_cells = float(np.sqrt(np.mean(np.sum(means ** 2, axis=1))))
+    independent = float(np.sqrt(np.mean(np.sum(err ** 2, axis=1)) / np.mean(count)))
+    return rms_cells, independent
+
+
 def relative_step_change(V: np.ndarray, dV: np.ndarray) -> np.ndarray:
     """The change of (ΔV/V)_l of the mean profile V (m/s, (n,)) when it moves by dV ((k, n), one
     row per state), to first order:
@@ -95,6 +119,19 @@ def relative_step_change(V: np.ndarray, dV: np.ndarray) -> np.ndarray:
     with np.errstate(invalid="ignore", divide="ignore"):
         return ((dV[:, 1:] - dV[:, :-1]) / V[:-1]
                 - (V[1:] - V[:-1]) * dV[:, :-1] / V[:-1] ** 2)
+
+
+def zone_columns(zones: list[dict], cell_d: float) -> dict:
+    """The summary's zone columns from each state's zone statistics: rms over the states (of
+    the grains' error, of the cell means, and of what independent errors would leave)."""
+    out = {}
+    for zone in ("plug", "base"):
+        out[f"{zone}_rms_velocity_error_star"] = math.sqrt(np.mean([z[f"{zone}_ms"] for z in zones]))
+        out[f"{zone}_cell{cell_d:g}d_rms_star"] = math.sqrt(np.mean([z[f"{zone}_cell"] ** 2
+                                                                    for z in zones]))
+        out[f"{zone}_cell{cell_d:g}d_rms_if_independent_star"] = math.sqrt(
+            np.mean([z[f"{zone}_indep"] ** 2 for z in zones]))
+    return out
 
 
 class RunEngines:
@@ -154,24 +191,30 @@ class RunEngines:
         return out
 
 
-def compare(engines: RunEngines, states: list[dict], settings: dict) -> tuple[pd.DataFrame,
-                                                                              pd.DataFrame]:
-    """Every setting's one-step error from each state (module docstring). Returns (summary,
-    layers)."""
+def compare(engines: RunEngines, states: list[dict], settings: dict, plug_layers: int = 20,
+            cell_d: float = 10.0) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Every setting's one-step error from each state (module docstring). The "plug" zone is
+    the ``plug_layers`` layers below the top layer holding grains, the "base" the layers below
+    twice as deep (layers < top − 2 ``plug_layers``); their cells of ``cell_d`` d say how smooth
+    the error is (:func:`cell_mean_rms`). Returns (summary, layers)."""
+    from chuteflow.engine.solver import DIAGNOSTICS
+
     cutoff = min(DEFAULT_CUTOFFS)
-    res = {name: dict(dV=[], rms=[], layer_ms=[], sweeps=[], ms=[], capped=[])
+    res = {name: dict(dV=[], rms=[], layer_ms=[], sweeps=[], ms=[], capped=[], zones=[])
            for name in settings}
-    ref_V = []
+    ref_V, ref_diag = [], []
     for st in states:
         ref = engines.engine(CONVERGED)
         ref.set_state(st)
-        ref.step(1)
+        ref_diag.append(ref.step(1)[0])
         s = ref.scene
         nf = s.n_free
         v_ref = np.c_[s.vx[:nf], s.vy[:nf], s.omega[:nf] * s.radius[:nf]]
         layers = grain_layers(s, engines.d)
         V_ref = layer_mean(layers, s.vx[:nf])
         ref_V.append(V_ref)
+        top = int(layers.max())
+        zones = {"plug": layers > top - plug_layers, "base": layers < top - 2 * plug_layers}
         for name, keys in settings.items():
             eng = engines.engine(keys)
             eng.set_state(st)
@@ -186,8 +229,15 @@ def compare(engines: RunEngines, states: list[dict], settings: dict) -> tuple[pd
             r = res[name]
             r["dV"].append(V[:n] - V_ref[:n])
             v = np.c_[s.vx[:nf], s.vy[:nf], s.omega[:nf] * s.radius[:nf]]
-            e2 = np.sum((v - v_ref) ** 2, axis=1) / engines.v_unit ** 2
+            err = (v - v_ref) / engines.v_unit
+            e2 = np.sum(err ** 2, axis=1)
             r["rms"].append(float(np.sqrt(np.mean(e2))))
+            z = {}
+            for zone, sel in zones.items():
+                z[f"{zone}_ms"] = float(np.mean(e2[sel]))
+                z[f"{zone}_cell"], z[f"{zone}_indep"] = cell_mean_rms(
+                    s.x[:nf][sel], layers[sel], err[sel], s.box_length, engines.d, cell_d)
+            r["zones"].append(z)
             r["layer_ms"].append(layer_mean(layers, e2)[:n])
             r["sweeps"].append(dg[0])
             r["ms"].append(1e3 * wall)
@@ -198,6 +248,9 @@ def compare(engines: RunEngines, states: list[dict], settings: dict) -> tuple[pd
     # the layers below the surface layer: the analysis drops the top one (sparse), and the
     # differences use layers l and l + 1 below it
     n_diff = n_layers - 2
+    # how converged the reference is: its largest Quad and sweeps over the states
+    ref_quad_max = float(max(r[DIAGNOSTICS.index("quad")] for r in ref_diag))
+    ref_sweeps_max = float(max(r[DIAGNOSTICS.index("iterations")] for r in ref_diag))
     rows, layer_rows = [], []
     k = len(states)
     for name, r in res.items():
@@ -216,7 +269,9 @@ def compare(engines: RunEngines, states: list[dict], settings: dict) -> tuple[pd
                          max_dDV_layer=worst,
                          max_dDV_over_cutoff=float(abs(dR_mean[worst]) / cutoff),
                          max_dV_star=float(np.nanmax(np.abs(dV_mean[:n_layers - 1]))),
-                         mean_dV_star=float(np.nanmean(dV_mean[:n_layers - 1]))))
+                         mean_dV_star=float(np.nanmean(dV_mean[:n_layers - 1])),
+                         **zone_columns(r["zones"], cell_d),
+                         reference_quad_max=ref_quad_max, reference_sweeps_max=ref_sweeps_max))
         for l in range(n_layers):
             layer_rows.append(dict(setting=name, layer=l, V_ref_star=V_ref_mean[l] / engines.v_unit,
                                    dV_star=dV_mean[l], dV_star_err=dV_err[l],
@@ -236,6 +291,10 @@ def main(argv=None):
     p.add_argument("--stride", type=int, default=50)
     p.add_argument("--settings", nargs="+", default=["nncg"],
                    help=f"{SETTING_FORM} (engine_then_and_now.py's names)")
+    p.add_argument("--plug-layers", type=int, default=20,
+                   help="the top layers counted as the plug zone (default %(default)s)")
+    p.add_argument("--cell-d", type=float, default=10.0,
+                   help="cell size (d) of the smoothness test (default %(default)s)")
     p.add_argument("--out", default=os.path.join("results", "benchmarks"))
     a = p.parse_args(argv)
     for name in a.settings:
@@ -245,7 +304,8 @@ def main(argv=None):
         p.error("--states must be >= 2, --stride >= 1, --settle >= 0")
     engines = RunEngines(a.run)
     states = engines.states(a.frame, a.settle, a.states, a.stride)
-    summary, layers = compare(engines, states, {n: setting_keys(n) for n in a.settings})
+    summary, layers = compare(engines, states, {n: setting_keys(n) for n in a.settings},
+                              a.plug_layers, a.cell_d)
     tag = os.path.basename(os.path.abspath(a.run))
     os.makedirs(a.out, exist_ok=True)
     for table, name in ((summary, f"plug_step_error_{tag}.csv"),

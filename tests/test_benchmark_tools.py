@@ -444,3 +444,27 @@ def test_the_delassus_operator_of_two_disks_is_the_solver_s_diagonal():
     W = W.toarray()
     assert np.allclose(W, W.T) and np.all(np.linalg.eigvalsh(W) > 0)
     assert abs(W[0, 2]) > 0  # both normals move grain 0
+
+
+def test_the_smoothness_test_tells_a_smooth_error_from_independent_ones():
+    """plug_step_error.cell_mean_rms: a field constant over each cell keeps its rms under cell
+    averaging; alternating signs within a cell average to zero; the independent expectation is
+    the grains' rms over √(grains per cell)."""
+    import numpy as np
+    import plug_step_error as pse
+    d, L = 1.0, 20.0
+    # 4 cells of 10 d × 10 layers, 4 grains each (x in two columns, layers 0-9 and 10-19)
+    x = np.tile(np.repeat([2.0, 12.0], 4), 2)
+    layer = np.repeat([3, 14], 8)
+    cell = (x >= 10).astype(int) + 2 * (layer >= 10)
+    smooth = np.c_[np.array([1.0, -2.0, 0.5, 3.0])[cell], np.zeros(16)]
+    rms, indep = pse.cell_mean_rms(x, layer, smooth, L, d, 10.0)
+    assert rms == pytest.approx(np.sqrt(np.mean([1.0, 4.0, 0.25, 9.0])))
+    assert indep == pytest.approx(np.sqrt(np.mean(smooth[:, 0] ** 2) / 4))
+    noise = np.c_[np.tile([1.0, -1.0], 8), np.tile([0.5, -0.5], 8)]
+    rms, indep = pse.cell_mean_rms(x, layer, noise, L, d, 10.0)
+    assert rms == pytest.approx(0.0, abs=1e-15)
+    assert indep == pytest.approx(np.sqrt(1.25 / 4))
+    # positions beyond the box are folded back (periodic in x): the same cells
+    assert pse.cell_mean_rms(x + L, layer, smooth, L, d, 10.0)[0] == pytest.approx(
+        pse.cell_mean_rms(x, layer, smooth, L, d, 10.0)[0])
