@@ -31,7 +31,8 @@ Quad < 1e-10, overlap guard 1e-10 d, up to 200 000 sweeps). For each setting:
   (the grains' rms over √(grains per cell)); a smooth error (pieces of the layer moving against
   each other) keeps its rms, grain-scale noise loses it;
 * sweeps per step, and ms per step (one core; machine and load as they are); the reference's
-  largest Quad and sweeps, to show it converged.
+  largest Quad and sweeps, and on how many states it reached its cap (where it did, the
+  tightest settings' errors are partly the reference's own).
 
     python benchmarks/plug_step_error.py --run results/deep_steady/runs/theta26.0_bog30_e0.00 \\
         --settings nncg nncg_tol5e-05 nncg_tol2e-05
@@ -248,9 +249,12 @@ def compare(engines: RunEngines, states: list[dict], settings: dict, plug_layers
     # the layers below the surface layer: the analysis drops the top one (sparse), and the
     # differences use layers l and l + 1 below it
     n_diff = n_layers - 2
-    # how converged the reference is: its largest Quad and sweeps over the states
+    # how converged the reference is: its largest Quad and sweeps over the states, and how
+    # often it stopped at its cap
     ref_quad_max = float(max(r[DIAGNOSTICS.index("quad")] for r in ref_diag))
     ref_sweeps_max = float(max(r[DIAGNOSTICS.index("iterations")] for r in ref_diag))
+    ref_capped = int(sum(r[DIAGNOSTICS.index("iterations")] >= CONVERGED["max_iterations"]
+                         for r in ref_diag))
     rows, layer_rows = [], []
     k = len(states)
     for name, r in res.items():
@@ -271,7 +275,8 @@ def compare(engines: RunEngines, states: list[dict], settings: dict, plug_layers
                          max_dV_star=float(np.nanmax(np.abs(dV_mean[:n_layers - 1]))),
                          mean_dV_star=float(np.nanmean(dV_mean[:n_layers - 1])),
                          **zone_columns(r["zones"], cell_d),
-                         reference_quad_max=ref_quad_max, reference_sweeps_max=ref_sweeps_max))
+                         reference_quad_max=ref_quad_max, reference_sweeps_max=ref_sweeps_max,
+                         reference_capped_states=ref_capped))
         for l in range(n_layers):
             layer_rows.append(dict(setting=name, layer=l, V_ref_star=V_ref_mean[l] / engines.v_unit,
                                    dV_star=dV_mean[l], dV_star_err=dV_err[l],
