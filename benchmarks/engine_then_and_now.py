@@ -147,12 +147,12 @@ def setting_keys(name):
     return keys
 
 
-def worker(state_path, steps, method):
-    """Time ``steps`` steps of the chuteflow on sys.path from the state; print one JSON line."""
-    import chuteflow
-    from chuteflow.config import ContactLawConfig, SolverConfig
+def engine_of_state(state_path, solver):
+    """A ContactDynamics on the scene of a benchmark state (.npz of :func:`make_state`) with
+    ``solver`` (a SolverConfig of the chuteflow on sys.path). Returns (engine, the state's
+    engine arrays, the .npz)."""
+    from chuteflow.config import ContactLawConfig
     from chuteflow.engine import ContactDynamics, Scene
-    from chuteflow.engine.solver import DIAGNOSTICS
 
     z = np.load(state_path, allow_pickle=False)
     st = {k: z[k] for k in STATE_KEYS}
@@ -160,11 +160,23 @@ def worker(state_path, steps, method):
                   float(z["box_length"]), rho=float(z["rho"]))
     contact = ContactLawConfig(mu=float(z["mu"]), bog=float(z["bog"]), k_r=float(z["k_r"]),
                                e_n=float(z["e_n"]), e_t=float(z["e_t"]))
-    solver = SolverConfig() if method == "default" else SolverConfig(**setting_keys(method))
     th = math.radians(float(z["theta_deg"]))
     g = float(z["g"])
     eng = ContactDynamics(scene, (g * math.sin(th), -g * math.cos(th)), float(z["dt"]), contact,
                           solver, d_ref=float(z["d"]), g_abs=g)
+    return eng, st, z
+
+
+def worker(state_path, steps, method):
+    """Time ``steps`` steps of the chuteflow on sys.path from the state; print one JSON line."""
+    import chuteflow
+    from chuteflow.config import SolverConfig
+    from chuteflow.engine.solver import DIAGNOSTICS
+
+    solver = SolverConfig() if method == "default" else SolverConfig(**setting_keys(method))
+    eng, st, z = engine_of_state(state_path, solver)
+    scene = eng.scene
+    g = float(z["g"])
     diag, wall = timed_steps(eng, st, steps)
     it = diag[:, DIAGNOSTICS.index("iterations")]
     nc = diag[:, DIAGNOSTICS.index("n_solver_contacts")]

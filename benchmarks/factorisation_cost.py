@@ -23,8 +23,8 @@ own benchmarks use, beside the cost of the step with the default solver:
   ``--pardiso``, also Intel MKL PARDISO through pypardiso (not in the lock file; pip install
   pypardiso, one MKL thread: MKL_NUM_THREADS=1), symmetric positive definite and general.
 
-    python benchmarks/factorisation_cost.py --run results/deep_steady/runs/theta26.0_bog30_e0.00/run.h5 \\
-        --tiles 1 4
+    python benchmarks/factorisation_cost.py \\
+        --run results/deep_steady/runs/theta26.0_bog30_e0.00/run.h5 --tiles 1 4
 
 Writes results/benchmarks/factorisation_cost.csv (one row per state and factoriser; rows of
 other runs kept) and prints it. One core; the machine's load as it is.
@@ -45,7 +45,8 @@ import scipy.sparse.linalg as spla
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
-from engine_then_and_now import STATE_KEYS, make_state  # noqa: E402
+from engine_then_and_now import engine_of_state, make_state  # noqa: E402
+from timing import timed_steps  # noqa: E402
 
 
 def delassus(x, y, radius, inv_mass, inv_inertia, n_free, box_length, key, active):
@@ -115,26 +116,13 @@ def factorisers(pardiso: bool):
 
 
 def measure(state_path: str, repeats: int, pardiso: bool) -> list[dict]:
-    from chuteflow.config import ContactLawConfig, SolverConfig
-    from chuteflow.engine import ContactDynamics, Scene
+    from chuteflow.config import SolverConfig
     from chuteflow.engine.solver import DIAGNOSTICS
 
-    z = np.load(state_path, allow_pickle=False)
-    st = {k: z[k] for k in STATE_KEYS}
-    scene = Scene(st["x"].copy(), st["y"].copy(), z["radius"], int(z["n_free"]),
-                  float(z["box_length"]), rho=float(z["rho"]))
-    contact = ContactLawConfig(mu=float(z["mu"]), bog=float(z["bog"]), k_r=float(z["k_r"]),
-                               e_n=float(z["e_n"]), e_t=float(z["e_t"]))
-    th = math.radians(float(z["theta_deg"]))
-    g = float(z["g"])
-    eng = ContactDynamics(scene, (g * math.sin(th), -g * math.cos(th)), float(z["dt"]), contact,
-                          SolverConfig(), d_ref=float(z["d"]), g_abs=g)
-    eng.set_state(st)
-    eng.step(1)  # compile
-    eng.set_state(st)
-    t0 = time.perf_counter()
-    diag = eng.step(1)[0]
-    step_s = time.perf_counter() - t0
+    eng, st, z = engine_of_state(state_path, SolverConfig())
+    scene = eng.scene
+    diag, step_s = timed_steps(eng, st, 1)
+    diag = diag[0]
     cs = eng.contacts
     active = (cs.pn != 0.0) | (cs.pt != 0.0)
     W, _ = delassus(scene.x, scene.y, scene.radius, scene.inv_mass, scene.inv_inertia,

@@ -51,7 +51,6 @@ import json
 import math
 import os
 import sys
-import time
 
 import h5py
 import numpy as np
@@ -60,6 +59,7 @@ import pandas as pd
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 from engine_then_and_now import SETTING, SETTING_FORM, setting_keys  # noqa: E402
+from timing import timed_steps  # noqa: E402
 
 from chuteflow.analysis.plug import DEFAULT_CUTOFFS  # noqa: E402
 
@@ -127,7 +127,8 @@ def zone_columns(zones: list[dict], cell_d: float) -> dict:
     the grains' error, of the cell means, and of what independent errors would leave)."""
     out = {}
     for zone in ("plug", "base"):
-        out[f"{zone}_rms_velocity_error_star"] = math.sqrt(np.mean([z[f"{zone}_ms"] for z in zones]))
+        out[f"{zone}_rms_velocity_error_star"] = math.sqrt(
+            np.mean([z[f"{zone}_ms"] for z in zones]))
         out[f"{zone}_cell{cell_d:g}d_rms_star"] = math.sqrt(np.mean([z[f"{zone}_cell"] ** 2
                                                                     for z in zones]))
         out[f"{zone}_cell{cell_d:g}d_rms_if_independent_star"] = math.sqrt(
@@ -166,9 +167,9 @@ class RunEngines:
             kw = dict(solver.__dict__)
             kw.update(solver_keys)
             solver = SolverConfig(**kw)
-        return ContactDynamics(self.packing.scene(), (geom.g * math.sin(th), -geom.g * math.cos(th)),
-                               self.cfg.dt, self.cfg.contact, solver, d_ref=geom.d_mean,
-                               g_abs=geom.g)
+        return ContactDynamics(self.packing.scene(),
+                               (geom.g * math.sin(th), -geom.g * math.cos(th)), self.cfg.dt,
+                               self.cfg.contact, solver, d_ref=geom.d_mean, g_abs=geom.g)
 
     def states(self, frame: int, settle: int, n_states: int, stride: int) -> list[dict]:
         """The run's solver from frame ``frame``: ``settle`` steps, then a state every ``stride``
@@ -218,12 +219,8 @@ def compare(engines: RunEngines, states: list[dict], settings: dict, plug_layers
         zones = {"plug": layers > top - plug_layers, "base": layers < top - 2 * plug_layers}
         for name, keys in settings.items():
             eng = engines.engine(keys)
-            eng.set_state(st)
-            eng.step(1)  # compile / warm
-            eng.set_state(st)
-            t0 = time.perf_counter()
-            dg = eng.step(1)[0]
-            wall = time.perf_counter() - t0
+            diag, wall = timed_steps(eng, st, 1)
+            dg = diag[0]
             s = eng.scene
             V = layer_velocity(s, engines.d)
             n = min(len(V), len(V_ref))

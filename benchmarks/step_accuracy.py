@@ -23,7 +23,6 @@ import argparse
 import math
 import os
 import sys
-import time
 
 import numpy as np
 import pandas as pd
@@ -32,6 +31,7 @@ from chuteflow.config import SolverConfig
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from flow_states import flowing_state, make_engine, packing_for  # noqa: E402
+from timing import timed_steps  # noqa: E402
 
 SETTINGS = {
     "nlgs_tol1.666e-04": dict(method="nlgs", tol=1.666e-4),
@@ -94,12 +94,8 @@ def main(argv=None):
         v_ref = _velocities(ref)
         for name, kw in settings.items():
             eng = make_engine(packing, theta, bog, SolverConfig(**kw))
-            eng.set_state(st)
-            eng.step(1)  # compile / warm
-            eng.set_state(st)
-            t0 = time.perf_counter()
-            dg = eng.step(1)[0]
-            wall = time.perf_counter() - t0
+            diag, wall = timed_steps(eng, st, 1)
+            dg = diag[0]
             v = _velocities(eng)
             err = np.linalg.norm(v - v_ref, axis=1) / v_unit
             results[name].append(dict(rms=float(np.sqrt(np.mean(err**2))), max=float(err.max()),
