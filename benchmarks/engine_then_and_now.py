@@ -118,18 +118,22 @@ def make_state(path, run=None, state_file=None, tile=1, warmup=200):
 
 
 #: the form of a setting's name (:func:`setting_keys`)
-SETTING_FORM = "<method>[_skip<k>][_tol<x>][_cap<n>][_slabs<s>[_every<m>]]"
+SETTING_FORM = ("<method>[_skip<k>][_tol<x>][_cap<n>][_slabs<s>[_every<m>]]"
+                "[_polish<h>_<x>[_max<m>]]")
 SETTING = re.compile(r"^(nlgs|nncg)(?:_skip([1-9][0-9]*))?"
                      r"(?:_tol([0-9]+(?:\.[0-9]+)?e-[0-9]+))?(?:_cap([1-9][0-9]*))?"
-                     r"(?:_slabs([0-9]+(?:\.[0-9]+)?)(?:_every([1-9][0-9]*))?)?$")
+                     r"(?:_slabs([0-9]+(?:\.[0-9]+)?)(?:_every([1-9][0-9]*))?)?"
+                     r"(?:_polish([0-9]+(?:\.[0-9]+)?)_([0-9]+(?:\.[0-9]+)?e-[0-9]+)"
+                     r"(?:_max([1-9][0-9]*))?)?$")
 
 
 def setting_keys(name):
     """The solver keys of a ``--settings`` name:
-    ``<method>[_skip<k>][_tol<x>][_cap<n>][_slabs<s>[_every<m>]]``, the method ``nncg`` or
+    :data:`SETTING_FORM`, the method ``nncg`` or
     ``nlgs``, optionally with solver.skip_open_every: k, solver.tol: x (written as 1e-04,
-    1.666e-04), solver.max_iterations: n (the sweep cap) and the slab correction
-    (solver.coarse_slab_d: s, in d; solver.coarse_every: m)."""
+    1.666e-04), solver.max_iterations: n (the sweep cap), the slab correction
+    (solver.coarse_slab_d: s, in d; solver.coarse_every: m) and the top zone's polish
+    (solver.polish_top_d: h, in d; solver.polish_tol: x; solver.polish_max_iterations: m)."""
     m = SETTING.match(name)
     if not m:
         raise ValueError(f"unknown setting {name!r}: {SETTING_FORM}, method nlgs or nncg")
@@ -144,6 +148,11 @@ def setting_keys(name):
         keys["coarse_slab_d"] = float(m.group(5))
     if m.group(6):
         keys["coarse_every"] = int(m.group(6))
+    if m.group(7):
+        keys["polish_top_d"] = float(m.group(7))
+        keys["polish_tol"] = float(m.group(8))
+    if m.group(9):
+        keys["polish_max_iterations"] = int(m.group(9))
     return keys
 
 

@@ -30,7 +30,9 @@ Quad < 1e-10, overlap guard 1e-10 d, up to 200 000 sweeps). For each setting:
   ``--cell-d`` layers, beside what independent grain errors would leave after that averaging
   (the grains' rms over √(grains per cell)); a smooth error (pieces of the layer moving against
   each other) keeps its rms, grain-scale noise loses it;
-* sweeps per step, and ms per step (one core; machine and load as they are); the reference's
+* sweeps per step, full-sweep equivalents per step (contact visits over the solver's
+  contacts: a sweep of the polished zone counts its share), and ms per step (one core;
+  machine and load as they are); the reference's
   largest Quad and sweeps, and on how many states it reached its cap (where it did, the
   tightest settings' errors are partly the reference's own).
 
@@ -202,7 +204,8 @@ def compare(engines: RunEngines, states: list[dict], settings: dict, plug_layers
     from chuteflow.engine.solver import DIAGNOSTICS
 
     cutoff = min(DEFAULT_CUTOFFS)
-    res = {name: dict(dV=[], rms=[], layer_ms=[], sweeps=[], ms=[], capped=[], zones=[])
+    res = {name: dict(dV=[], rms=[], layer_ms=[], sweeps=[], visits=[], ms=[], capped=[],
+                      zones=[])
            for name in settings}
     ref_V, ref_diag = [], []
     for st in states:
@@ -238,6 +241,8 @@ def compare(engines: RunEngines, states: list[dict], settings: dict, plug_layers
             r["zones"].append(z)
             r["layer_ms"].append(layer_mean(layers, e2)[:n])
             r["sweeps"].append(dg[0])
+            r["visits"].append(dg[DIAGNOSTICS.index("contact_visits")]
+                               / dg[DIAGNOSTICS.index("n_solver_contacts")])
             r["ms"].append(1e3 * wall)
             r["capped"].append(dg[0] >= eng.solver.max_iterations)
     n_layers = min(len(v) for v in ref_V)
@@ -263,6 +268,7 @@ def compare(engines: RunEngines, states: list[dict], settings: dict, plug_layers
         dR_mean, dR_err = dR.mean(0), dR.std(0, ddof=1) / math.sqrt(k)
         worst = int(np.nanargmax(np.abs(dR_mean[:n_diff])))
         rows.append(dict(setting=name, states=k, mean_sweeps=float(np.mean(r["sweeps"])),
+                         mean_full_sweep_equivalents=float(np.mean(r["visits"])),
                          capped_steps=int(np.sum(r["capped"])),
                          ms_per_step=float(np.mean(r["ms"])),
                          rms_velocity_error_star=float(np.mean(r["rms"])),

@@ -145,8 +145,10 @@ def test_merge_config_merges_sections_at_every_depth_and_copies():
 def test_inert_solver_keys_are_dropped_only_while_inert():
     from chuteflow.config import drop_inert_solver_keys
     off = {"threads": 2, "coarse_slab_d": 0.0, "coarse_every": 25, "skip_open_every": 0,
-           "tol": 1e-4}
+           "polish_top_d": 0.0, "polish_tol": 1e-5, "polish_max_iterations": 500, "tol": 1e-4}
     assert drop_inert_solver_keys(off) == {"tol": 1e-4}
-    on = {"threads": 2, "coarse_slab_d": 2.0, "coarse_every": 25, "skip_open_every": 4}
+    on = {"threads": 2, "coarse_slab_d": 2.0, "coarse_every": 25, "skip_open_every": 4,
+          "polish_top_d": 20.0, "polish_tol": 1e-5, "polish_max_iterations": 50}
     assert drop_inert_solver_keys(on) == {"coarse_slab_d": 2.0, "coarse_every": 25,
-                                          "skip_open_every": 4}
+                                          "skip_open_every": 4, "polish_top_d": 20.0,
+                                          "polish_tol": 1e-5, "polish_max_iterations": 50}

@@ -19,13 +19,15 @@ _METHOD = {"name": "nlgs"}
 
 SLABS = "nncg_slabs"  # NNCG with the slab correction at every iteration, slabs of 1 d
 SKIP = "nncg_skip_open"  # NNCG leaving the open contacts out of every other iteration
+POLISH = "nncg_polish"  # NNCG polishing the top 2 d after each converged step
 
 
-@pytest.fixture(autouse=True, params=[*SOLVER_METHODS, SLABS, SKIP])
+@pytest.fixture(autouse=True, params=[*SOLVER_METHODS, SLABS, SKIP, POLISH])
 def solver_method(request):
     """Every analytic scene is solved by each contact solver (issue 9: the new solver passes
     every analytic test as the reference NLGS does), by NNCG with the slab correction, and by
-    NNCG skipping open contacts (solver.skip_open_every = 1)."""
+    NNCG skipping open contacts (solver.skip_open_every = 1), and by NNCG polishing the top
+    2 d of each scene after every converged step (solver.polish_top_d = 2)."""
     _METHOD["name"] = request.param
     yield request.param
     _METHOD["name"] = "nlgs"
@@ -39,6 +41,11 @@ def engine(scene, gravity=(0.0, -G), contact=None, solver=TIGHT, dt=DT):
         solver = dataclasses.replace(solver, method="nncg", coarse_slab_d=slab, coarse_every=1)
     elif _METHOD["name"] == SKIP:
         solver = dataclasses.replace(solver, method="nncg", skip_open_every=1)
+    elif _METHOD["name"] == POLISH:
+        # (the polish needs the top-down order; a scene in another order runs without it)
+        top_down = solver.sweep_order == "top_down"
+        solver = dataclasses.replace(solver, method="nncg", polish_top_d=2.0 if top_down else 0.0,
+                                     polish_tol=solver.tol)
     else:
         solver = dataclasses.replace(solver, method=_METHOD["name"])
     return ContactDynamics(scene, gravity, dt, contact, solver, d_ref=2 * R, g_abs=G)

@@ -585,3 +585,64 @@ def test_order_by_height_sorts_as_a_stable_argsort():
         up = _order_by_height(h, False)
         np.testing.assert_array_equal(up, np.argsort(h, kind="stable"))
         np.testing.assert_array_equal(_order_by_height(h, True), up[::-1])
+
+
+@pytest.mark.parametrize("bog", [0.0, 3.0])
+def test_polishing_the_top_zone_keeps_every_grain_in_balance_and_every_impulse_admissible(
+        tiny_packing, bog):
+    """The top zone's polish (solver.polish_top_d) stopped at its cap mid-iteration (after a
+    momentum step over the zone alone) and closed by the iteration over every contact: each
+    grain still satisfies m Δv = m g Δt + Σ H P (to rounding), every impulse lies in the shifted
+    Coulomb cone, and the zone's sweeps visit fewer contacts than full sweeps would."""
+    state, _, gravity, d = _flowing(tiny_packing, bog)
+    sc = tiny_packing.scene()
+    eng = ContactDynamics(sc, gravity, 2e-4, ContactLawConfig(bog=bog),
+                          SolverConfig(tol=1e-2, polish_top_d=2.0, polish_tol=1e-30,
+                                       polish_max_iterations=3), d_ref=d, g_abs=9.8)
+    eng.set_state(state)
+    for _ in range(5):
+        v_before = (sc.vx.copy(), sc.vy.copy(), sc.omega.copy())
+        diag = eng.step(1)[0]
+        assert diag[VISITS] < diag[SWEEPS] * diag[PAIRS]
+        _assert_in_balance_and_admissible(sc, eng, v_before, gravity, d, bog)
+
+
+@pytest.mark.parametrize("bog", [0.0, 3.0])
+def test_polishing_the_top_zone_changes_the_path_not_the_problem(tiny_packing, bog):
+    """From one flowing state, one step at a loose tolerance (Quad < 1e-2) whose polished zone
+    holds the whole layer, polished to Quad < 1e-13, ends on the converged step (Quad < 1e-12):
+    the same velocities to 1e-8 √(gd) and impulses to 1e-7 of the largest (the polish solves
+    the step's own problem); off, its keys leave the step that of the solver without the
+    option, bit for bit."""
+    state, _, gravity, d = _flowing(tiny_packing, bog)
+    out = {}
+    for name, kw in (("converged", dict(tol=1e-12, max_iterations=100000, overlap_tol_d=1e-12)),
+                     ("loose", dict(tol=1e-2)),
+                     ("loose_off", dict(tol=1e-2, polish_tol=1e-10, polish_max_iterations=7)),
+                     ("polished", dict(tol=1e-2, overlap_tol_d=1e-12, polish_top_d=1000.0,
+                                       polish_tol=1e-13, polish_max_iterations=100000))):
+        sc = tiny_packing.scene()
+        eng = ContactDynamics(sc, gravity, 2e-4, ContactLawConfig(bog=bog), SolverConfig(**kw),
+                              d_ref=d, g_abs=9.8)
+        eng.set_state(state)
+        diag = eng.step(1)[0]
+        out[name] = (np.c_[sc.vx, sc.vy, sc.omega * sc.radius], eng.contacts.pn.copy(), diag)
+    v_ref, pn_ref, _ = out["converged"]
+    v, pn, diag = out["polished"]
+    assert diag[2] < 1e-12  # the closing full iteration's Quad
+    np.testing.assert_allclose(v, v_ref, rtol=0, atol=1e-8 * math.sqrt(9.8 * d))
+    np.testing.assert_allclose(pn, pn_ref, rtol=0, atol=1e-7 * np.abs(pn_ref).max())
+    assert np.abs(out["loose"][0] - v_ref).max() > 1e-6 * math.sqrt(9.8 * d)  # loose is not
+    np.testing.assert_array_equal(out["loose_off"][0], out["loose"][0])
+    np.testing.assert_array_equal(out["loose_off"][1], out["loose"][1])
+
+
+def test_polishing_the_top_zone_is_refused_where_it_does_not_apply():
+    for kw in (dict(method="nlgs"), dict(strips=2), dict(sweep_order="bottom_up")):
+        with pytest.raises(ValueError, match="polish_top_d"):
+            SolverConfig(polish_top_d=5.0, **kw).validate()
+    for bad, key in ((dict(polish_top_d=-1.0), "polish_top_d"), (dict(polish_tol=0.0), "polish_tol"),
+                     (dict(polish_max_iterations=0), "polish_max_iterations"),
+                     (dict(polish_max_iterations=2.5), "polish_max_iterations")):
+        with pytest.raises(ValueError, match=key):
+            SolverConfig(**bad).validate()

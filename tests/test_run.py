@@ -816,6 +816,8 @@ def test_the_slab_correction_enters_the_hashes_only_when_on(tiny_packing_file, t
     for k in ("threads", "coarse_slab_d", "coarse_every"):
         legacy["run"]["solver"].pop(k)
     legacy["run"]["solver"].pop("skip_open_every")  # a later key, inert at 0
+    for k in ("polish_top_d", "polish_tol", "polish_max_iterations"):  # later keys, inert at 0
+        legacy["run"]["solver"].pop(k)
     legacy["run"]["regime"].pop("end_star")  # a later key, inert at 0
     assert config_hash(legacy) == off[0]
 
@@ -839,8 +841,24 @@ def test_skipping_open_contacts_enters_the_hashes_only_when_on(tiny_packing_file
     if not legacy["run"]["solver"]["coarse_slab_d"]:
         legacy["run"]["solver"].pop("coarse_slab_d")
         legacy["run"]["solver"].pop("coarse_every")
+    for k in ("polish_top_d", "polish_tol", "polish_max_iterations"):  # later keys, inert at 0
+        legacy["run"]["solver"].pop(k)
     legacy["run"]["regime"].pop("end_star")
     assert config_hash(legacy) == off[0]
+
+
+def test_polishing_the_top_zone_enters_the_hashes_only_when_on(tiny_packing_file, tmp_path):
+    """Off (polish_top_d = 0, the default) a run keeps the hashes of the solver without the
+    option, whatever its tolerance and cap; on, both hashes change, and with them the zone's
+    tolerance does."""
+    def hashes(solver, name):
+        return _run_hashes(tiny_packing_file, tmp_path / f"{name}.h5", solver)
+
+    off = hashes({}, "off")
+    assert hashes({"polish_tol": 1e-7, "polish_max_iterations": 9}, "off_keys") == off
+    on = hashes({"polish_top_d": 5.0}, "on")
+    assert on[0] != off[0] and on[1] != off[1]
+    assert hashes({"polish_top_d": 5.0, "polish_tol": 1e-7}, "on_tol") != on
 
 
 def test_a_segment_written_before_a_diagnostics_column_gets_nan_in_it():

@@ -263,6 +263,14 @@ class SolverConfig:
                     iterations; a step converges only on an iteration over every contact, so
                     the stopping test is the same. 0 (default): off, every sweep visits every
                     contact. It changes the path of the iteration, not the problem
+    polish_top_d    polishing the top zone (engine.solver, "Polishing the top zone"): after a
+                    converged step, nncg iterations over the contacts within this depth (in
+                    d_mean) of the highest contact alone, until their own Quad < polish_tol or
+                    polish_max_iterations, then one iteration over every contact. 0 (default):
+                    off. Needs nncg, strips 1 and the top-down order. It changes the path of the
+                    iteration (and the point it stops at), not the problem
+    polish_tol      the zone's Quad tolerance
+    polish_max_iterations  zone iterations (two sweeps each) at most
     method          the contact solver: "nncg" (default; the nonsmooth nonlinear conjugate
                     gradient of Silcowitz, Niebe & Erleben 2010 over symmetric Gauss–Seidel
                     sweeps) or "nlgs" (nonlinear Gauss–Seidel, LMGC90's, the reference); both
@@ -287,6 +295,9 @@ class SolverConfig:
     coarse_slab_d: float = 0.0
     coarse_every: int = 25
     skip_open_every: int = 0
+    polish_top_d: float = 0.0
+    polish_tol: float = 1.0e-5
+    polish_max_iterations: int = 500
 
     def validate(self) -> None:
         _check(0.5 <= self.theta_mj <= 1.0, "theta_mj",
@@ -309,6 +320,16 @@ class SolverConfig:
         _check(isinstance(self.skip_open_every, int) and not isinstance(self.skip_open_every, bool)
                and self.skip_open_every >= 0, "skip_open_every",
                f"must be an integer >= 0 (0: off), got {self.skip_open_every!r}")
+        _check(self.polish_top_d >= 0, "polish_top_d",
+               f"must be >= 0 (0: off), got {self.polish_top_d}")
+        _check(self.polish_tol > 0, "polish_tol", f"must be > 0, got {self.polish_tol}")
+        _check(isinstance(self.polish_max_iterations, int)
+               and not isinstance(self.polish_max_iterations, bool)
+               and self.polish_max_iterations >= 1, "polish_max_iterations",
+               f"must be an integer >= 1, got {self.polish_max_iterations!r}")
+        _check(self.polish_top_d == 0 or (self.method == "nncg" and self.strips == 1
+                                          and self.sweep_order == "top_down"), "polish_top_d",
+               "polishing the top zone needs method nncg, strips 1 and sweep_order top_down")
         _check(self.open_contact_bound in OPEN_CONTACT_BOUNDS, "open_contact_bound",
                f"must be one of {', '.join(OPEN_CONTACT_BOUNDS)}, got "
                f"{self.open_contact_bound!r}")
@@ -435,6 +456,10 @@ def drop_inert_solver_keys(solver: dict) -> dict:
         solver.pop("coarse_every", None)
     if not solver.get("skip_open_every", 0):
         solver.pop("skip_open_every", None)
+    if not solver.get("polish_top_d", 0.0):
+        solver.pop("polish_top_d", None)
+        solver.pop("polish_tol", None)
+        solver.pop("polish_max_iterations", None)
     return solver
 
 

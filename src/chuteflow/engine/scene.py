@@ -172,6 +172,7 @@ class ContactDynamics:
             c.adhesion_onset == "wet_thickness", v.open_contact_bound == "next_prediction",
             v.strips, self.parallel_min_contacts * v.strips if v.threads > 1 else 2 ** 62,
             v.coarse_slab_d * self.d_ref, v.coarse_every, v.skip_open_every,
+            v.polish_top_d * self.d_ref, v.polish_tol, v.polish_max_iterations,
             self.contacts.key, self.contacts.pn, self.contacts.pt, self.contacts.bonded,
             self._nb_i, self._nb_j, self._ref_x, self._ref_y, self._nb_extra,
             self._ref_u, self._prof_u, self._prof_par,

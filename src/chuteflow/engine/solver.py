@@ -111,6 +111,20 @@ changes. A skipped contact keeps ΔP = 0; with ``nncg`` its share of the conjuga
 still moves its impulse in the momentum step, so v = v_free + M⁻¹ H P holds throughout.
 The diagnostics' ``contact_visits`` counts the contacts the sweeps visited.
 
+Polishing the top zone (``solver.polish_top_d`` = h > 0, with ``nncg``)
+-------------------------------------------------------------------------
+In a cohesive flow at depth the error a converged step leaves sits in the plug at the top of
+the layer, as a smooth motion of pieces of it against each other, which the Quad norm, a mean
+over every contact, hardly sees (benchmarks/plug_step_error.py). After a step has converged,
+the contacts whose contact point lies within h of the highest one (the first ones of the
+top-down order) are iterated alone: nncg iterations over them, the conjugate direction
+restarted and every other contact's ΔP kept 0, until their own Quad (the same norm over the
+zone's contacts) is below ``polish_tol`` and the guard holds, or ``polish_max_iterations``;
+then one more iteration over every contact, so that the step ends on a sweep's impulses
+(admissible) and v = v_free + M⁻¹ H P holds throughout. The problem is unchanged; the step stops
+nearer its solution in the zone, at the cost of the zone's sweeps (``contact_visits`` counts
+them).
+
 The overlap guard is the max-norm check that catches the known failure of mean norms (a newly
 formed contact left unresolved while the average has converged).
 """
@@ -535,7 +549,8 @@ def _kept_contacts(s_p, s_f, dp, bounds):
 @njit(cache=True)
 def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_iterations,
            min_iterations, viol_tol, method, bounds, parallel, coarse_every, slab, n_slabs, lo,
-           n_slots, inv_m, inv_i, skip_open_every):
+           n_slots, inv_m, inv_i, skip_open_every, polish_idx, polish_bounds, polish_tol,
+           polish_max):
     """Solve one step's contact problem by Gauss–Seidel sweeps (see the module docstring).
 
     method 0 (``nlgs``): one sweep per iteration, the direction alternating (symmetric GS).
@@ -555,6 +570,10 @@ def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_i
     their open bound are left out of the next ``skip_open_every`` iterations ("Skipping open
     contacts" in the module docstring); the step converges only on an iteration over every
     contact. 0: none.
+    polish_idx (uint32, increasing; empty: off), polish_bounds: the top zone's contacts and
+    their strip bounds ("Polishing the top zone" in the module docstring): after a converged
+    step, nncg iterations over these contacts alone until their own Quad < polish_tol (at most
+    polish_max), then one iteration over every contact.
     viol_tol: the overlap guard as a velocity (m/s). Returns (sweeps, quad, residual,
     max violation (m/s), contact visits); an nncg iteration counts as two sweeps, and the
     contact visits are the contacts the sweeps visited, summed over the sweeps (sweeps × nc
@@ -581,6 +600,7 @@ def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_i
     idx = np.zeros(0, dtype=np.uint32)
     sub_bounds = bounds
     since_full = 0
+    converged = False
     while it < max_iterations and nc > 0:
         if coarse_every > 0 and n_iter > 0 and n_iter % coarse_every == 0:
             _slab_correction(vel, s_i, s_j, s_f, s_p, mu, slab, n_slabs, lo, inv_m, inv_i, V)
@@ -620,6 +640,7 @@ def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_i
             residual = np.inf
         passed = it >= min_iterations and quad < tol and max_viol < viol_tol
         if passed and not use_idx:
+            converged = True
             break
         if skip_open_every > 0:
             if not use_idx:  # after an iteration over every contact: leave the open ones out
@@ -636,8 +657,72 @@ def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_i
             if beta > 1.0:
                 beta = 0.0
             _momentum(vel, vel_start, s_p, dp, dir_p, dir_v, beta)  # (and vel_start = vel)
+    n_zone = polish_idx.shape[0]
+    if converged and nncg and n_zone > 0:
+        # polishing the top zone: the conjugate direction restarts, and the contacts outside
+        # the zone keep ΔP = 0 (so the momentum step leaves them alone)
+        dp[:, :] = 0.0
+        dir_p[:, :] = 0.0
+        dir_v[:, :] = 0.0
+        vel_start[:, :] = vel
+        prev_dv2 = 0.0
+        for _ in range(polish_max):
+            _sweep_all(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, True,
+                       False, False, polish_bounds, part, parallel, polish_idx, True)
+            zd2, zw2, zmax, zviol = _sweep_all(
+                vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, False, True, True,
+                polish_bounds, part, parallel, polish_idx, True)
+            it += 2
+            visits += 2 * n_zone
+            if zw2 == 0.0 or (math.sqrt(zd2 / zw2) < polish_tol and zviol < viol_tol):
+                break
+            beta = zd2 / prev_dv2 if prev_dv2 > 0.0 else 0.0
+            prev_dv2 = zd2
+            if beta > 1.0:
+                beta = 0.0
+            _momentum(vel, vel_start, s_p, dp, dir_p, dir_v, beta)
+        # the step ends on an iteration over every contact (its impulses a sweep's)
+        _sweep_all(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, True, False,
+                   False, bounds, part, parallel, idx, False)
+        sum_dv2, sum_wr2, max_dv, max_viol = _sweep_all(
+            vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, False, True, True,
+            bounds, part, parallel, idx, False)
+        it += 2
+        visits += 2 * nc
+        if sum_wr2 > 0.0:
+            quad = math.sqrt(sum_dv2 / sum_wr2)
+            residual = math.sqrt(max_dv) / math.sqrt(sum_wr2 / nc)
     return it, quad, residual, max_viol, visits
 
+
+
+@njit(cache=True)
+def _top_zone(order, bounds, height, depth):
+    """The contacts (indices into the packed sweep order, increasing, uint32) whose contact
+    point lies within ``depth`` (m) of the highest one, and their bounds in the form of
+    ``bounds`` (one strip, then the contacts across the periodic boundary): the zone polished
+    after a converged step ("Polishing the top zone"). Empty when depth is 0. Needs the
+    top-down order and one strip (config.SolverConfig.validate)."""
+    nc = order.shape[0]
+    if depth <= 0.0 or nc == 0:
+        return np.zeros(0, dtype=np.uint32), bounds
+    h_top = -np.inf
+    for kk in range(nc):
+        h_top = max(h_top, height[order[kk]])
+    idx = np.empty(nc, dtype=np.uint32)
+    n = 0
+    n_strip = 0
+    for kk in range(nc):
+        if height[order[kk]] >= h_top - depth:
+            idx[n] = kk
+            n += 1
+            if kk < bounds[1]:
+                n_strip += 1
+    zb = np.empty(3, dtype=bounds.dtype)
+    zb[0] = 0
+    zb[1] = n_strip
+    zb[2] = n
+    return idx[:n].copy(), zb
 
 
 @njit(cache=True)
@@ -749,6 +834,7 @@ def advance(
     n_strips, parallel_from,             # solver.strips; strips in parallel from this many contacts
     coarse_slab, coarse_every,           # slab correction: thickness (m; 0: off), every k iterations
     skip_open_every,                     # skipping open contacts: k iterations between full ones (0: off)
+    polish_depth, polish_tol, polish_max,  # polishing the top zone: its depth (m; 0: off), Quad, cap
     c_key, c_pn, c_pt, c_bond,           # persistent contact state, sorted by key
     nb_i, nb_j, ref_x, ref_y, nb_extra,  # Verlet list, the positions it was built at, its reach
     ref_u, prof_u, prof_par,             # its streaming profile (partition module docstring)
@@ -981,11 +1067,12 @@ def advance(
                 inv_i_s[slot[a]] = inv_inertia[a]
         else:
             slab, n_slabs, lo, n_slots = np.zeros(0, dtype=np.int64), 1, np.zeros(0, dtype=np.int64), 1
+        polish_idx, polish_bounds = _top_zone(order, bounds, height, polish_depth)
         it, quad, residual, max_viol, visits = _solve(
             vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_iterations,
             min_iterations, overlap_tol / (theta * dt), method, bounds,
             n_strips > 1 and nc >= parallel_from, every, slab, n_slabs, lo, n_slots, inv_m_s,
-            inv_i_s, skip_open_every)
+            inv_i_s, skip_open_every, polish_idx, polish_bounds, polish_tol, polish_max)
         for kk in range(nc):
             c = order[kk]
             pn[c] = s_p[kk, 0]
