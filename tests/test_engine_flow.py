@@ -469,6 +469,23 @@ def _assert_in_balance_and_admissible(sc, eng, v_before, gravity, d, bog, dt=2e-
     assert np.all(np.abs(ct["ft"]) <= mu * (ct["fn"] + fc) * (1 + 1e-9) + 1e-15)
 
 
+def _assert_steps_in_balance(tiny_packing, bog, solver, fewer_visits=False):
+    """Five steps of ``solver`` from the flowing state: after each, every grain in balance and
+    every impulse admissible (:func:`_assert_in_balance_and_admissible`); with
+    ``fewer_visits``, the sweeps visited fewer contacts than sweeps × pairs."""
+    state, _, gravity, d = _flowing(tiny_packing, bog)
+    sc = tiny_packing.scene()
+    eng = ContactDynamics(sc, gravity, 2e-4, ContactLawConfig(bog=bog), solver, d_ref=d,
+                          g_abs=9.8)
+    eng.set_state(state)
+    for _ in range(5):
+        v_before = (sc.vx.copy(), sc.vy.copy(), sc.omega.copy())
+        diag = eng.step(1)[0]
+        if fewer_visits:
+            assert diag[VISITS] < diag[SWEEPS] * diag[PAIRS]
+        _assert_in_balance_and_admissible(sc, eng, v_before, gravity, d, bog)
+
+
 @pytest.mark.parametrize("bog", [0.0, 3.0])
 def test_slab_correction_keeps_every_grain_in_balance_and_every_impulse_admissible(
         tiny_packing, bog):
@@ -476,16 +493,9 @@ def test_slab_correction_keeps_every_grain_in_balance_and_every_impulse_admissib
     M⁻¹ Hᵀ ΔP: stopped after a few sweeps (mid-iteration, corrected at every iteration), each
     grain still satisfies m Δv = m g Δt + Σ H P (to rounding) and every impulse lies in the
     shifted Coulomb cone with P_n ≥ −A."""
-    state, _, gravity, d = _flowing(tiny_packing, bog)
-    sc = tiny_packing.scene()
-    eng = ContactDynamics(sc, gravity, 2e-4, ContactLawConfig(bog=bog),
-                          SolverConfig(coarse_slab_d=1.0, coarse_every=1, max_iterations=6,
-                                       min_iterations=6, tol=1e-30), d_ref=d, g_abs=9.8)
-    eng.set_state(state)
-    for _ in range(5):
-        v_before = (sc.vx.copy(), sc.vy.copy(), sc.omega.copy())
-        eng.step(1)
-        _assert_in_balance_and_admissible(sc, eng, v_before, gravity, d, bog)
+    _assert_steps_in_balance(tiny_packing, bog,
+                             SolverConfig(coarse_slab_d=1.0, coarse_every=1, max_iterations=6,
+                                          min_iterations=6, tol=1e-30))
 
 
 @pytest.mark.parametrize("method", SOLVER_METHODS)
@@ -548,18 +558,9 @@ def test_skipping_open_contacts_keeps_every_grain_in_balance_and_every_impulse_a
     each grain still satisfies m Δv = m g Δt + Σ H P (to rounding): a skipped contact's
     impulse and its share of the velocities move together. The step's last iteration, at the
     cap, visits every contact, so every impulse lies in the shifted Coulomb cone."""
-    bog = 3.0
-    state, _, gravity, d = _flowing(tiny_packing, bog)
-    sc = tiny_packing.scene()
-    eng = ContactDynamics(sc, gravity, 2e-4, ContactLawConfig(bog=bog),
-                          SolverConfig(method=method, skip_open_every=1, max_iterations=9,
-                                       min_iterations=9, tol=1e-30), d_ref=d, g_abs=9.8)
-    eng.set_state(state)
-    for _ in range(5):
-        v_before = (sc.vx.copy(), sc.vy.copy(), sc.omega.copy())
-        diag = eng.step(1)[0]
-        assert diag[VISITS] < diag[SWEEPS] * diag[PAIRS]
-        _assert_in_balance_and_admissible(sc, eng, v_before, gravity, d, bog)
+    _assert_steps_in_balance(tiny_packing, 3.0,
+                             SolverConfig(method=method, skip_open_every=1, max_iterations=9,
+                                          min_iterations=9, tol=1e-30), fewer_visits=True)
 
 
 def test_skip_open_every_must_be_a_nonnegative_integer():
@@ -594,17 +595,9 @@ def test_polishing_the_top_zone_keeps_every_grain_in_balance_and_every_impulse_a
     momentum step over the zone alone) and closed by the iteration over every contact: each
     grain still satisfies m Δv = m g Δt + Σ H P (to rounding), every impulse lies in the shifted
     Coulomb cone, and the zone's sweeps visit fewer contacts than full sweeps would."""
-    state, _, gravity, d = _flowing(tiny_packing, bog)
-    sc = tiny_packing.scene()
-    eng = ContactDynamics(sc, gravity, 2e-4, ContactLawConfig(bog=bog),
-                          SolverConfig(tol=1e-2, polish_top_d=2.0, polish_tol=1e-30,
-                                       polish_max_iterations=3), d_ref=d, g_abs=9.8)
-    eng.set_state(state)
-    for _ in range(5):
-        v_before = (sc.vx.copy(), sc.vy.copy(), sc.omega.copy())
-        diag = eng.step(1)[0]
-        assert diag[VISITS] < diag[SWEEPS] * diag[PAIRS]
-        _assert_in_balance_and_admissible(sc, eng, v_before, gravity, d, bog)
+    _assert_steps_in_balance(tiny_packing, bog,
+                             SolverConfig(tol=1e-2, polish_top_d=2.0, polish_tol=1e-30,
+                                          polish_max_iterations=3), fewer_visits=True)
 
 
 @pytest.mark.parametrize("bog", [0.0, 3.0])
