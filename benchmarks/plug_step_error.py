@@ -244,7 +244,10 @@ def compare(engines: RunEngines, states: list[dict], settings: dict, plug_layers
             r["visits"].append(dg[DIAGNOSTICS.index("contact_visits")]
                                / dg[DIAGNOSTICS.index("n_solver_contacts")])
             r["ms"].append(1e3 * wall)
-            r["capped"].append(dg[0] >= eng.solver.max_iterations)
+            # a step at the sweep cap: with the top zone's polish the sweeps also count the
+            # zone's, and a capped step is one that stopped at the cap unpolished
+            cap = eng.solver.max_iterations
+            r["capped"].append(dg[0] == cap if eng.solver.polish_top_d else dg[0] >= cap)
     n_layers = min(len(v) for v in ref_V)
     V_ref_mean = np.mean([v[:n_layers] for v in ref_V], axis=0)
     R_ref_mean = relative_steps(V_ref_mean)
