@@ -588,25 +588,29 @@ def test_order_by_height_sorts_as_a_stable_argsort():
         np.testing.assert_array_equal(_order_by_height(h, True), up[::-1])
 
 
+@pytest.mark.parametrize("strips", [1, 2])
 @pytest.mark.parametrize("bog", [0.0, 3.0])
 def test_polishing_the_top_zone_keeps_every_grain_in_balance_and_every_impulse_admissible(
-        tiny_packing, bog):
+        tiny_packing, bog, strips):
     """The top zone's polish (solver.polish_top_d) stopped at its cap mid-iteration (after a
     momentum step over the zone alone) and closed by the iteration over every contact: each
     grain still satisfies m Δv = m g Δt + Σ H P (to rounding), every impulse lies in the shifted
-    Coulomb cone, and the zone's sweeps visit fewer contacts than full sweeps would."""
+    Coulomb cone, and the zone's sweeps visit fewer contacts than full sweeps would; on one
+    strip and on two (the zone swept strip by strip)."""
     _assert_steps_in_balance(tiny_packing, bog,
                              SolverConfig(tol=1e-2, polish_top_d=2.0, polish_tol=1e-30,
-                                          polish_max_iterations=3), fewer_visits=True)
+                                          polish_max_iterations=3, strips=strips),
+                             fewer_visits=True)
 
 
+@pytest.mark.parametrize("strips", [1, 2])
 @pytest.mark.parametrize("bog", [0.0, 3.0])
-def test_polishing_the_top_zone_changes_the_path_not_the_problem(tiny_packing, bog):
+def test_polishing_the_top_zone_changes_the_path_not_the_problem(tiny_packing, bog, strips):
     """From one flowing state, one step at a loose tolerance (Quad < 1e-2) whose polished zone
     holds the whole layer, polished to Quad < 1e-13, ends on the converged step (Quad < 1e-12):
     the same velocities to 1e-8 √(gd) and impulses to 1e-7 of the largest (the polish solves
     the step's own problem); off, its keys leave the step that of the solver without the
-    option, bit for bit."""
+    option, bit for bit. On one strip and on two."""
     state, _, gravity, d = _flowing(tiny_packing, bog)
     out = {}
     for name, kw in (("converged", dict(tol=1e-12, max_iterations=100000, overlap_tol_d=1e-12)),
@@ -615,8 +619,8 @@ def test_polishing_the_top_zone_changes_the_path_not_the_problem(tiny_packing, b
                      ("polished", dict(tol=1e-2, overlap_tol_d=1e-12, polish_top_d=1000.0,
                                        polish_tol=1e-13, polish_max_iterations=100000))):
         sc = tiny_packing.scene()
-        eng = ContactDynamics(sc, gravity, 2e-4, ContactLawConfig(bog=bog), SolverConfig(**kw),
-                              d_ref=d, g_abs=9.8)
+        eng = ContactDynamics(sc, gravity, 2e-4, ContactLawConfig(bog=bog),
+                              SolverConfig(strips=strips, **kw), d_ref=d, g_abs=9.8)
         eng.set_state(state)
         diag = eng.step(1)[0]
         out[name] = (np.c_[sc.vx, sc.vy, sc.omega * sc.radius], eng.contacts.pn.copy(), diag)
@@ -631,7 +635,7 @@ def test_polishing_the_top_zone_changes_the_path_not_the_problem(tiny_packing, b
 
 
 def test_polishing_the_top_zone_is_refused_where_it_does_not_apply():
-    for kw in (dict(method="nlgs"), dict(strips=2), dict(sweep_order="bottom_up")):
+    for kw in (dict(method="nlgs"), dict(sweep_order="bottom_up"), dict(sweep_order="key")):
         with pytest.raises(ValueError, match="polish_top_d"):
             SolverConfig(polish_top_d=5.0, **kw).validate()
     for bad, key in ((dict(polish_top_d=-1.0), "polish_top_d"), (dict(polish_tol=0.0), "polish_tol"),
@@ -639,3 +643,36 @@ def test_polishing_the_top_zone_is_refused_where_it_does_not_apply():
                      (dict(polish_max_iterations=2.5), "polish_max_iterations")):
         with pytest.raises(ValueError, match=key):
             SolverConfig(**bad).validate()
+
+
+def test_polishing_the_top_zone_on_strips_in_parallel_gives_the_serial_result_bit_for_bit(
+        tiny_packing):
+    """With two strips the zone is swept strip by strip; two threads sweeping them at once make
+    the same 30 polished steps as one, bit for bit."""
+    state, _, gravity, d = _flowing(tiny_packing, 3.0)
+    runs = []
+    for threads in (1, 2):
+        sc, eng = _strip_engine(tiny_packing, state, gravity, d, strips=2, threads=threads,
+                                polish_top_d=2.0, polish_tol=1e-8, polish_max_iterations=5)
+        diag = eng.step(30)
+        runs.append((np.c_[sc.x, sc.y, sc.vx, sc.vy, sc.omega], eng.contacts.pn, diag))
+    for a, b in zip(runs[0], runs[1]):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_top_zone_keeps_each_strips_contacts_in_sweep_order():
+    """Known input: 7 contacts in two strips and the crossing group, heights 0..1 m; the zone
+    within 0.35 m of the top (1.0 m) holds the contacts at heights >= 0.65 m, strip by strip,
+    with their bounds into the zone's index; one strip gives the same contacts."""
+    from chuteflow.engine.solver import _top_zone
+    height = np.array([1.0, 0.2, 0.7, 0.9, 0.1, 0.65, 0.3])
+    order = np.array([0, 2, 1, 3, 4, 5, 6])            # strip 0: 0 2 1 | strip 1: 3 4 | 5 6
+    bounds = np.array([0, 3, 5, 7])
+    idx, zb = _top_zone(order, bounds, height, 0.35)
+    np.testing.assert_array_equal(idx, [0, 1, 3, 5])  # heights 1.0 0.7 | 0.9 | 0.65
+    np.testing.assert_array_equal(zb, [0, 2, 3, 4])
+    idx1, zb1 = _top_zone(order, np.array([0, 7, 7]), height, 0.35)
+    np.testing.assert_array_equal(idx1, [0, 1, 3, 5])
+    np.testing.assert_array_equal(zb1, [0, 4, 4])
+    idx0, zb0 = _top_zone(order, bounds, height, 0.0)
+    assert idx0.size == 0 and zb0 is bounds

@@ -267,8 +267,9 @@ class SolverConfig:
                     converged step, nncg iterations over the contacts within this depth (in
                     d_mean) of the highest contact alone, until their own Quad < polish_tol or
                     polish_max_iterations, then one iteration over every contact. 0 (default):
-                    off. Needs nncg, strips 1 and the top-down order. It changes the path of the
-                    iteration (and the point it stops at), not the problem
+                    off. Needs nncg and the top-down order; with strips, the zone is swept strip
+                    by strip like the step. It changes the path of the iteration (and the point
+                    it stops at), not the problem
     polish_tol      the zone's Quad tolerance
     polish_max_iterations  zone iterations (two sweeps each) at most
     method          the contact solver: "nncg" (default; the nonsmooth nonlinear conjugate
@@ -327,9 +328,9 @@ class SolverConfig:
                and not isinstance(self.polish_max_iterations, bool)
                and self.polish_max_iterations >= 1, "polish_max_iterations",
                f"must be an integer >= 1, got {self.polish_max_iterations!r}")
-        _check(self.polish_top_d == 0 or (self.method == "nncg" and self.strips == 1
+        _check(self.polish_top_d == 0 or (self.method == "nncg"
                                           and self.sweep_order == "top_down"), "polish_top_d",
-               "polishing the top zone needs method nncg, strips 1 and sweep_order top_down")
+               "polishing the top zone needs method nncg and sweep_order top_down")
         _check(self.open_contact_bound in OPEN_CONTACT_BOUNDS, "open_contact_bound",
                f"must be one of {', '.join(OPEN_CONTACT_BOUNDS)}, got "
                f"{self.open_contact_bound!r}")

@@ -699,10 +699,11 @@ def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_i
 @njit(cache=True)
 def _top_zone(order, bounds, height, depth):
     """The contacts (indices into the packed sweep order, increasing, uint32) whose contact
-    point lies within ``depth`` (m) of the highest one, and their bounds in the form of
-    ``bounds`` (one strip, then the contacts across the periodic boundary): the zone polished
-    after a converged step ("Polishing the top zone"). Empty when depth is 0. Needs the
-    top-down order and one strip (config.SolverConfig.validate)."""
+    point lies within ``depth`` (m) of the highest one, and their bounds into that index in the
+    form of ``bounds`` (the strips, then the contacts across strip boundaries): the zone
+    polished after a converged step ("Polishing the top zone"), swept strip by strip like the
+    step itself. Empty when depth is 0. Needs the top-down order
+    (config.SolverConfig.validate), so that the zone's contacts come first in each strip."""
     nc = order.shape[0]
     if depth <= 0.0 or nc == 0:
         return np.zeros(0, dtype=np.uint32), bounds
@@ -710,18 +711,14 @@ def _top_zone(order, bounds, height, depth):
     for kk in range(nc):
         h_top = max(h_top, height[order[kk]])
     idx = np.empty(nc, dtype=np.uint32)
+    zb = np.zeros(bounds.shape[0], dtype=bounds.dtype)
     n = 0
-    n_strip = 0
-    for kk in range(nc):
-        if height[order[kk]] >= h_top - depth:
-            idx[n] = kk
-            n += 1
-            if kk < bounds[1]:
-                n_strip += 1
-    zb = np.empty(3, dtype=bounds.dtype)
-    zb[0] = 0
-    zb[1] = n_strip
-    zb[2] = n
+    for g in range(bounds.shape[0] - 1):
+        for kk in range(bounds[g], bounds[g + 1]):
+            if height[order[kk]] >= h_top - depth:
+                idx[n] = kk
+                n += 1
+        zb[g + 1] = n
     return idx[:n].copy(), zb
 
 
