@@ -30,6 +30,11 @@ Quad < 1e-10, overlap guard 1e-10 d, up to 200 000 sweeps). For each setting:
   ``--cell-d`` layers, beside what independent grain errors would leave after that averaging
   (the grains' rms over √(grains per cell)); a smooth error (pieces of the layer moving against
   each other) keeps its rms, grain-scale noise loses it;
+* the coordination Z and Z_c of the step's contacts, counted as the analysis counts a frame
+  (analysis/contacts.py: contacts carrying an impulse or a bond; Z_c the tensile ones), as the
+  mean relative difference from the reference's, with its standard error over the states: a
+  solver that biases Z_c per step biases the flow's (the contact impulses of a rigid packing
+  are not unique, so Z_c depends on the path by which a solver reaches a step's solution);
 * sweeps per step, full-sweep equivalents per step (contact visits over the solver's
   contacts: a sweep of the polished zone counts its share), and ms per step (one core;
   machine and load as they are); the reference's
@@ -124,6 +129,19 @@ def relative_step_change(V: np.ndarray, dV: np.ndarray) -> np.ndarray:
                 - (V[1:] - V[:-1]) * dV[:, :-1] / V[:-1] ** 2)
 
 
+def step_coordination(contacts, n_free: int, n_grains: int) -> tuple[float, float]:
+    """(Z, Z_c) of one step's contacts as the analysis counts a recorded frame
+    (analysis/contacts.py, its defaults): the contacts carrying an impulse or a bond, a
+    free–free one counted for both grains and a free–glued one for its free grain, per free
+    grain; Z_c the same over the tensile ones (P_n < 0). ``contacts``: the engine's
+    ContactState (key i·N + j with i < j, N = ``n_grains``; glued grains from ``n_free``)."""
+    j = contacts.key % n_grains
+    weight = np.where(j >= n_free, 1.0, 2.0)
+    carrying = (contacts.pn != 0.0) | (contacts.pt != 0.0) | (contacts.bonded != 0)
+    return (float(np.sum(weight[carrying])) / n_free,
+            float(np.sum(weight[carrying & (contacts.pn < 0.0)])) / n_free)
+
+
 def zone_columns(zones: list[dict], cell_d: float) -> dict:
     """The summary's zone columns from each state's zone statistics: rms over the states (of
     the grains' error, of the cell means, and of what independent errors would leave)."""
@@ -205,9 +223,9 @@ def compare(engines: RunEngines, states: list[dict], settings: dict, plug_layers
 
     cutoff = min(DEFAULT_CUTOFFS)
     res = {name: dict(dV=[], rms=[], layer_ms=[], sweeps=[], visits=[], ms=[], capped=[],
-                      zones=[])
+                      zones=[], dZ=[], dZc=[])
            for name in settings}
-    ref_V, ref_diag = [], []
+    ref_V, ref_diag, ref_Z = [], [], []
     for st in states:
         ref = engines.engine(CONVERGED)
         ref.set_state(st)
@@ -218,6 +236,8 @@ def compare(engines: RunEngines, states: list[dict], settings: dict, plug_layers
         layers = grain_layers(s, engines.d)
         V_ref = layer_mean(layers, s.vx[:nf])
         ref_V.append(V_ref)
+        Z_ref, Zc_ref = step_coordination(ref.contacts, nf, s.n)
+        ref_Z.append((Z_ref, Zc_ref))
         top = int(layers.max())
         zones = {"plug": layers > top - plug_layers, "base": layers < top - 2 * plug_layers}
         for name, keys in settings.items():
@@ -240,6 +260,9 @@ def compare(engines: RunEngines, states: list[dict], settings: dict, plug_layers
                     s.x[:nf][sel], layers[sel], err[sel], s.box_length, engines.d, cell_d)
             r["zones"].append(z)
             r["layer_ms"].append(layer_mean(layers, e2)[:n])
+            Z, Zc = step_coordination(eng.contacts, nf, s.n)
+            r["dZ"].append(Z - Z_ref)
+            r["dZc"].append(Zc - Zc_ref)
             r["sweeps"].append(dg[0])
             r["visits"].append(dg[DIAGNOSTICS.index("contact_visits")]
                                / dg[DIAGNOSTICS.index("n_solver_contacts")])
@@ -260,6 +283,7 @@ def compare(engines: RunEngines, states: list[dict], settings: dict, plug_layers
     ref_sweeps_max = float(max(r[DIAGNOSTICS.index("iterations")] for r in ref_diag))
     ref_capped = int(sum(r[DIAGNOSTICS.index("iterations")] >= CONVERGED["max_iterations"]
                          for r in ref_diag))
+    Z_ref_mean, Zc_ref_mean = (float(v) for v in np.mean(ref_Z, axis=0))
     rows, layer_rows = [], []
     k = len(states)
     for name, r in res.items():
@@ -281,6 +305,11 @@ def compare(engines: RunEngines, states: list[dict], settings: dict, plug_layers
                          max_dV_star=float(np.nanmax(np.abs(dV_mean[:n_layers - 1]))),
                          mean_dV_star=float(np.nanmean(dV_mean[:n_layers - 1])),
                          **zone_columns(r["zones"], cell_d),
+                         Z_ref=Z_ref_mean, dZ_rel=float(np.mean(r["dZ"]) / Z_ref_mean),
+                         dZ_rel_err=float(np.std(r["dZ"], ddof=1) / math.sqrt(k) / Z_ref_mean),
+                         Zc_ref=Zc_ref_mean, dZc_rel=float(np.mean(r["dZc"]) / Zc_ref_mean),
+                         dZc_rel_err=float(np.std(r["dZc"], ddof=1) / math.sqrt(k)
+                                           / Zc_ref_mean),
                          reference_quad_max=ref_quad_max, reference_sweeps_max=ref_sweeps_max,
                          reference_capped_states=ref_capped))
         for l in range(n_layers):

@@ -473,3 +473,23 @@ def test_the_smoothness_test_tells_a_smooth_error_from_independent_ones():
     # positions beyond the box are folded back (periodic in x): the same cells
     assert pse.cell_mean_rms(x + L, layer, smooth, L, d, 10.0)[0] == pytest.approx(
         pse.cell_mean_rms(x, layer, smooth, L, d, 10.0)[0])
+
+
+def test_plug_step_error_counts_a_steps_coordination_as_the_analysis_counts_a_frame():
+    """plug_step_error.step_coordination on known contacts: 4 free grains, 2 glued (N = 6);
+    free–free contacts count twice, free–glued once, contacts without impulse or bond not at
+    all; Z_c counts the tensile ones (P_n < 0): Z = (2·4 + 1·2)/4, Z_c = (2·1 + 1·1)/4."""
+    import numpy as np
+    import plug_step_error as pse
+    from chuteflow.engine.scene import ContactState
+
+    N = 6
+    pairs = [(0, 1), (0, 2), (1, 3), (2, 3), (2, 4), (3, 5), (1, 5)]
+    pn = np.array([1.0, -0.5, 0.0, 0.0, -0.2, 0.3, 0.0])
+    pt = np.array([0.1, 0.0, 0.0, 0.2, 0.0, 0.0, 0.0])
+    bonded = np.array([0, 1, 1, 0, 1, 0, 0], dtype=np.uint8)
+    c = ContactState(key=np.array([i * N + j for i, j in pairs]), pn=pn, pt=pt, bonded=bonded)
+    # carrying: (0,1) (0,2) (1,3: bond) (2,3: pt) free-free = 4 -> 8; (2,4) (3,5) free-glued -> 2
+    Z, Zc = pse.step_coordination(c, 4, N)
+    assert Z == pytest.approx(10 / 4)
+    assert Zc == pytest.approx((2 * 1 + 1 * 1) / 4)
