@@ -877,3 +877,54 @@ def test_a_segment_written_before_a_diagnostics_column_gets_nan_in_it():
     np.testing.assert_array_equal(_diagnostics_columns(now), now)
     assert _diagnostics_columns(np.zeros((0, n - 1))).shape == (0, n)
     assert np.concatenate([got, now]).shape == (5, n)
+
+
+def _polish_from(tiny_packing_file, tmp_path, step):
+    """RUN with the top zone's polish from the time of step ``step`` on (solver.polish_from_star)."""
+    sim = Simulation(tiny_packing_file, run_from_dict(RUN), tmp_path / "probe.h5")
+    star = step * RUN["dt"] / sim.t_unit
+    return run_from_dict(dict(RUN, solver=dict(polish_top_d=2.0, polish_tol=1e-9,
+                                               polish_max_iterations=5, polish_from_star=star)))
+
+
+def test_the_polish_begins_at_polish_from_star_and_a_run_resumes_across_it(
+        reference_run, tiny_packing_file, tmp_path):
+    """solver.polish_from_star at the time of step 275 (mid-chunk: frames every 50 steps): the
+    first 275 steps are those of the run without the polish, bit for bit (diagnostics and
+    frames), and from the 276th on the steps visit more contacts than the unpolished run's
+    (the zone's sweeps) and move the grains elsewhere; killed before the switch (at 250, its
+    checkpoint at 200) or after it (at 400), the run resumes to the same file."""
+    cfg = _polish_from(tiny_packing_file, tmp_path, 275)
+    out = tmp_path / "polished.h5"
+    sim = Simulation(tiny_packing_file, cfg, out)
+    assert sim._polish_from_step == 275
+    sim.run()
+    ref, got = _read_all(reference_run[0]), _read_all(out)
+    for k in ("iterations", "contact_visits", "quad"):
+        np.testing.assert_array_equal(got[f"diagnostics/{k}"][:275],
+                                      ref[f"diagnostics/{k}"][:275], err_msg=k)
+    assert got["diagnostics/contact_visits"][275] > ref["diagnostics/contact_visits"][275]
+    np.testing.assert_array_equal(got["frames/x"][:6], ref["frames/x"][:6])  # steps 0..250
+    assert np.any(got["frames/x"][6:] != ref["frames/x"][6:])
+    for kill in (250, 400):
+        part = tmp_path / f"killed{kill}.h5"
+        assert Simulation(tiny_packing_file, cfg, part).run(stop_after_steps=kill) is None
+        Simulation(tiny_packing_file, cfg, part).run()
+        again = _read_all(part)
+        for k, v in got.items():
+            if k != "attrs":
+                np.testing.assert_array_equal(again[k], v, err_msg=f"{k} (killed at {kill})")
+
+
+def test_polish_from_star_enters_the_hashes_only_when_the_polish_is_on_and_it_is_not_0(
+        tiny_packing_file, tmp_path):
+    def hashes(solver, name):
+        return _run_hashes(tiny_packing_file, tmp_path / f"{name}.h5", solver)
+
+    assert hashes({"polish_from_star": 3.0}, "off_from") == hashes({}, "off")
+    on = hashes({"polish_top_d": 5.0}, "on")
+    assert hashes({"polish_top_d": 5.0, "polish_from_star": 0.0}, "on_from0") == on
+    later = hashes({"polish_top_d": 5.0, "polish_from_star": 3.0}, "on_from3")
+    assert later[0] != on[0] and later[1] != on[1]
+    with pytest.raises(ValueError, match="polish_from_star"):
+        run_from_dict(dict(RUN, solver=dict(polish_top_d=5.0, polish_from_star=-1.0)))

@@ -272,6 +272,12 @@ class SolverConfig:
                     it stops at), not the problem
     polish_tol      the zone's Quad tolerance
     polish_max_iterations  zone iterations (two sweeps each) at most
+    polish_from_star  a run polishes from this time on, in √(H/g) of its packing (the regime's
+                    times), and not before: a steady run's flow is measured from
+                    steady_window_start_star, and a flow adjusts to its solver within a few
+                    √(H/g) (docs/results.md, "Where the solver's error sits"), so the steps
+                    before need not pay for the polish. 0 (default): every step. Applied by the
+                    run (engine.run.Simulation); an engine stepped on its own polishes every step
     method          the contact solver: "nncg" (default; the nonsmooth nonlinear conjugate
                     gradient of Silcowitz, Niebe & Erleben 2010 over symmetric Gauss–Seidel
                     sweeps) or "nlgs" (nonlinear Gauss–Seidel, LMGC90's, the reference); both
@@ -299,6 +305,7 @@ class SolverConfig:
     polish_top_d: float = 0.0
     polish_tol: float = 1.0e-5
     polish_max_iterations: int = 500
+    polish_from_star: float = 0.0
 
     def validate(self) -> None:
         _check(0.5 <= self.theta_mj <= 1.0, "theta_mj",
@@ -324,6 +331,8 @@ class SolverConfig:
         _check(self.polish_top_d >= 0, "polish_top_d",
                f"must be >= 0 (0: off), got {self.polish_top_d}")
         _check(self.polish_tol > 0, "polish_tol", f"must be > 0, got {self.polish_tol}")
+        _check(self.polish_from_star >= 0, "polish_from_star",
+               f"must be >= 0 (0: from the start), got {self.polish_from_star}")
         _check(isinstance(self.polish_max_iterations, int)
                and not isinstance(self.polish_max_iterations, bool)
                and self.polish_max_iterations >= 1, "polish_max_iterations",
@@ -450,7 +459,8 @@ def drop_inert_solver_keys(solver: dict) -> dict:
     """Remove, in place, the solver keys that do not change a run's steps: ``threads`` (the
     result does not depend on it), the slab correction's keys while it is off, and
     ``skip_open_every`` while it is 0 (off: the steps of the solver without the option, so runs
-    made before a key existed keep their hash and their tracked parameters). Returns it."""
+    made before a key existed keep their hash and their tracked parameters), the polish's keys
+    while it is off, and ``polish_from_star`` while it is 0 (every step polished). Returns it."""
     solver.pop("threads", None)
     if not solver.get("coarse_slab_d", 0.0):
         solver.pop("coarse_slab_d", None)
@@ -461,6 +471,9 @@ def drop_inert_solver_keys(solver: dict) -> dict:
         solver.pop("polish_top_d", None)
         solver.pop("polish_tol", None)
         solver.pop("polish_max_iterations", None)
+        solver.pop("polish_from_star", None)
+    if not solver.get("polish_from_star", 0.0):  # from the start: the steps before the key
+        solver.pop("polish_from_star", None)
     return solver
 
 
