@@ -56,6 +56,12 @@ SETTINGS = {
     # tighter tolerances: what a setting closer to the converged step costs in developed flow
     "nncg_tol5e-05": dict(method="nncg", tol=5e-5),
     "nncg_tol1e-06": dict(method="nncg", tol=1e-6, max_iterations=20000),
+    # the top zone's polish (25 d, 100 zone iterations), on one strip and as the paper preset
+    # runs it (two strips), on one thread
+    "nncg_polish25": dict(method="nncg", polish_top_d=25.0, polish_tol=1e-6,
+                          polish_max_iterations=100),
+    "nncg_polish25_strips2x1": dict(method="nncg", polish_top_d=25.0, polish_tol=1e-6,
+                                    polish_max_iterations=100, strips=2, threads=1),
 }
 
 
@@ -142,7 +148,16 @@ def main(argv=None):
                 "ms_per_step": 1e3 * wall / a.steps, "wall_s_per_simulated_s": wall / (a.steps * dt),
                 "ns_per_contact_sweep": 1e9 * wall / max(float(np.sum(it * ncs)), 1.0),
                 "mean_sweeps": float(it.mean()), "max_sweeps": int(it.max()),
-                "fraction_capped": float(np.mean(it >= SolverConfig().max_iterations)),
+                # contact visits over the solver's contacts: a sweep of the polished zone
+                # counts its share (the sweeps above count it whole)
+                "mean_full_sweep_equivalents": float(np.mean(
+                    diag[:, COL["contact_visits"]] / np.maximum(ncs, 1.0))),
+                "ns_per_contact_visit": 1e9 * wall / max(float(np.sum(
+                    diag[:, COL["contact_visits"]])), 1.0),
+                # (a polished step stops at the cap unpolished: its sweeps are the cap's)
+                "fraction_capped": float(np.mean(
+                    it == eng.solver.max_iterations if eng.solver.polish_top_d
+                    else it >= eng.solver.max_iterations)),
                 "median_quad": float(np.median(diag[:, COL["quad"]])),
                 "max_violation_over_d": float(diag[:, COL["max_violation"]].max() / d),
                 "machine": f"{_cpu_model()}, {os.cpu_count()} cores",
