@@ -332,16 +332,33 @@ presets:
       # the precision stop as in deep_steady: a steady run ends once V and the contact count over
       # the steady window are known to 2 % (no drift), from ~295 sqrt(H/g) on
       regime: {window_star: 20.0, min_time_star: 200.0, target_rel_error: 0.02}
+    # The cohesive runs polish the plug (solver.polish_top_d: the top 25 d, 100 zone iterations
+    # after each converged step) from 20 sqrt(H/g) before their analysed window on. At the
+    # paper's depth, (26, 30), against a 1000-sweep solve, seven realisations: the default
+    # leaves H_c at the finest cutoff 4.1 +- 1.3 % thin (1.7x one run's statistical error, the
+    # one quantity it misses); polished, -1.5 +- 2.3 %, and +1.4 +- 1.3 % over the default in 14;
+    # per step the polish is nearer the converged step in every quantity measured. Z_c comes out
+    # -2.7 +- 1.2 % polished (-1.1 +- 0.9 % default; polish - default -1.3 +- 0.8 % in 14), not
+    # resolved against the default and not made within a step (docs/results.md, "Where the
+    # solver's error sits"). 1.8x the default's time per step while on (25.3 ms at 5280 grains).
+    # A flow adjusts to its solver within 5 sqrt(H/g) (the realisations started so), so the
+    # steps before need not pay. The non-cohesive runs have no plug and no such error.
     campaign:
       - {geometry: main, bog: [0], e: [0.0],
          theta_deg: [12.0, 14.0, 16.0, 18.0, 20.0, 22.0, 24.0, 26.0, 28.0]}
       - {geometry: main, bog: [5, 15, 20, 25], e: [0.0],
-         theta_deg: [14.0, 16.0, 18.0, 20.0, 22.0, 24.0, 26.0, 28.0]}
+         theta_deg: [14.0, 16.0, 18.0, 20.0, 22.0, 24.0, 26.0, 28.0],
+         run: {solver: {polish_top_d: 25.0, polish_tol: 1.0e-6, polish_max_iterations: 100,
+                        polish_from_star: 235.0}}}
       - {geometry: main, bog: [30, 35, 45, 50], e: [0.0],
-         theta_deg: [16.0, 18.0, 20.0, 22.0, 24.0, 26.0, 28.0]}
+         theta_deg: [16.0, 18.0, 20.0, 22.0, 24.0, 26.0, 28.0],
+         run: {solver: {polish_top_d: 25.0, polish_tol: 1.0e-6, polish_max_iterations: 100,
+                        polish_from_star: 235.0}}}
       # the appendix's runs end at 120 sqrt(H/g), the end of its window (regime.end_star)
       - {geometry: restitution, study: restitution, theta_deg: [24.5], bog: [30],
-         e: [0.0, 0.05, 0.1, 0.2, 0.5, 0.8], window_star: [100.0, 120.0]}
+         e: [0.0, 0.05, 0.1, 0.2, 0.5, 0.8], window_star: [100.0, 120.0],
+         run: {solver: {polish_top_d: 25.0, polish_tol: 1.0e-6, polish_max_iterations: 100,
+                        polish_from_star: 80.0}}}
     steady_window_start_star: 255.0
     analysis:
       regimes: [steady]

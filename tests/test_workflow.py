@@ -313,6 +313,23 @@ def _set_n_steps(smoke):
     smoke["run"]["n_steps"] = -5
 
 
+def test_the_paper_presets_cohesive_runs_polish_the_plug_from_before_their_window():
+    """The paper preset polishes the plug (solver.polish_top_d) in every cohesive block and in
+    no non-cohesive one, from 20 sqrt(H/g) before the block's analysed window on (docs/results.md,
+    "Where the solver's error sits")."""
+    paper = yaml.safe_load((REPO / "config.yaml").read_text())["presets"]["paper"]
+    assert not paper["run"]["solver"].get("polish_top_d")
+    for block in paper["campaign"]:
+        solver = block.get("run", {}).get("solver", {})
+        start = (block["window_star"][0] if "window_star" in block
+                 else paper["steady_window_start_star"])
+        if all(b == 0 for b in block["bog"]):
+            assert not solver.get("polish_top_d"), block
+        else:
+            assert solver["polish_top_d"] == 25.0 and solver["polish_max_iterations"] == 100
+            assert solver["polish_from_star"] == start - 20.0, block
+
+
 def _points(preset):
     return {(float(t), float(b), float(e)) for block in preset["campaign"]
             if block.get("study", "campaign") == "campaign"
@@ -377,8 +394,13 @@ def _set_blocks_too_long_for_the_precision_stop(smoke):
     smoke["analysis"]["block_factor"] = 5.0   # 3 blocks x 5 tau_int x 2 = 30 > 20
 
 
+def _set_polish_after_the_window(smoke):
+    smoke["campaign"][0]["run"] = {"solver": {"polish_top_d": 2.0, "polish_from_star": 1e6}}
+
+
 @pytest.mark.parametrize("change, expect", [
     (_set_n_steps, "presets.smoke.run.n_steps"),
+    (_set_polish_after_the_window, "presets.smoke.campaign.0.run.solver.polish_from_star"),
     (_set_plug_height, "presets.smoke.analysis.plug.height"),
     (_set_rumpf_fit, "presets.smoke.fits.rumpf_fit"),
     (_set_blocks_too_long_for_the_precision_stop, "presets.smoke.analysis.block_factor"),

@@ -164,6 +164,15 @@ def _expand_campaign():
                         # a window with an end is the last moments of the flow (the paper's
                         # appendix: [100, 120]): the run ends there
                         cfg.setdefault("regime", {})["end_star"] = window[1]
+                    polish_from = cfg.get("solver", {}).get("polish_from_star", 0.0)
+                    if cfg.get("solver", {}).get("polish_top_d", 0.0) and polish_from > window[0]:
+                        key = (f"{where}.run" if "polish_from_star" in
+                               block.get("run", {}).get("solver", {})
+                               else f"presets.{PRESET}.run")
+                        raise WorkflowError(
+                            f"invalid config value at '{key}.solver.polish_from_star': "
+                            f"{polish_from:g} is after the start of run {rid}'s analysed window "
+                            f"({window[0]:g} sqrt(H/g)), whose first steps would be unpolished")
                     if cfg.get("regime", {}).get("target_rel_error", 0) > 0:
                         # the precision stop averages where the analysis does (one source)
                         cfg["regime"]["average_from_star"] = window[0]
