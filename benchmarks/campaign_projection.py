@@ -34,6 +34,11 @@ not an expectation. This script projects what the campaign would cost, from meas
   busy, as in a campaign running two at once; AMD EPYC, 2026-12-17), plus ``--ns-per-grain``
   per grain and step outside the solver (0.10 ms per step at 330 grains, engine_benchmark.py),
   which is what a pile at rest costs.
+* **The plug's polish.** A flowing run of a block that polishes (solver.polish_top_d, as the
+  paper preset's cohesive blocks do) pays ``--polish-factor`` times its developed work per step
+  (the contact visits of a polished step over the default's, measured at 5280 grains) from its
+  solver.polish_from_star on; a pile at rest stops (200 √(H/g)) before the polish begins. The
+  ``*_polished_steps`` columns say how many steps each run polishes.
 
     python benchmarks/campaign_projection.py            # results/benchmarks/campaign_projection.csv
 
@@ -87,8 +92,29 @@ def paper_grid(config_path: str, preset: str) -> list[dict]:
                 for e in block["e"]:
                     runs.append(dict(theta_deg=float(th), bog=float(b), e=float(e),
                                      study=block.get("study", "campaign"),
-                                     geometry=block["geometry"]))
+                                     geometry=block["geometry"],
+                                     polish_from_star=polish_from_star(p, block)))
     return runs, p
+
+
+def polish_from_star(preset: dict, block: dict) -> float | None:
+    """When a run of ``block`` begins to polish the plug (solver.polish_from_star, in √(H/g);
+    0: from the start), or None if it does not polish (solver.polish_top_d 0): the block's run
+    section over the preset's."""
+    solver = dict(preset.get("run", {}).get("solver", {}))
+    solver.update(block.get("run", {}).get("solver", {}))
+    if not solver.get("polish_top_d", 0.0):
+        return None
+    return float(solver.get("polish_from_star", 0.0))
+
+
+def polished_extra_work(steps: int, from_step: int, work_per_step: float,
+                        factor: float) -> float:
+    """The contact-sweeps the plug's polish adds to a run of ``steps`` steps polishing from
+    step ``from_step`` on: (factor − 1) × the developed work per step over the polished steps
+    (``factor``: the polished step's contact visits over the default's, measured in developed
+    flow)."""
+    return max(steps - from_step, 0) * work_per_step * (factor - 1.0)
 
 
 def measured_runs(runs_dir: str) -> pd.DataFrame:
@@ -259,11 +285,17 @@ def project(grid, preset, measured, a) -> pd.DataFrame:
             if beyond != beyond:
                 beyond = src["contact_sweeps_per_step_last_fifth"]
             work = own * src["contact_sweeps_per_step"] + (steps - own) * beyond
+            polished = 0
+            if flowing and r["polish_from_star"] is not None:
+                from_step = int(math.ceil(r["polish_from_star"] * src["t_unit"] / src["dt"]))
+                polished = max(steps - from_step, 0)
+                work += polished_extra_work(steps, from_step, beyond, a.polish_factor)
             n_free = a.box_factor * src["n_free"]
             seconds = (a.box_factor * work * a.ns_per_contact_sweep
                        + steps * n_free * a.ns_per_grain) * 1e-9
             out.update({f"{case}_flows": flowing, f"{case}_like": src["run"],
                         f"{case}_steps": steps, f"{case}_t_end_star": length,
+                        f"{case}_polished_steps": polished,
                         f"{case}_core_hours": seconds / 3600.0})
         rows.append(out)
     return pd.DataFrame(rows)
@@ -287,13 +319,19 @@ def main(argv=None):
                    help="more onset_probe.py CSV files (the appendix's are not read: e = 0 only)")
     p.add_argument("--extended", nargs="*", default=[],
                    help="extend_to_precision.py CSV files: capped runs continued to their stop")
+    p.add_argument("--polish-factor", type=float, default=1.82,
+                   help="a polished step's contact visits over the default's in developed flow "
+                        "(the preset's polish, 25 d x 100: 1.82 at (26°, 30), 5280 grains; "
+                        "developed_flow.py); the runs that polish pay it from their "
+                        "solver.polish_from_star on")
     p.add_argument("--cores", type=int, default=2)
     p.add_argument("--out", default=os.path.join("results", "benchmarks",
                                                  "campaign_projection.csv"))
     a = p.parse_args(argv)
-    if a.box_factor <= 0 or a.ns_per_contact_sweep <= 0 or a.ns_per_grain < 0 or a.cores < 1:
+    if (a.box_factor <= 0 or a.ns_per_contact_sweep <= 0 or a.ns_per_grain < 0 or a.cores < 1
+            or a.polish_factor < 1):
         p.error("--box-factor and --ns-per-contact-sweep must be > 0, --ns-per-grain >= 0, "
-                "--cores >= 1")
+                "--cores >= 1, --polish-factor >= 1")
     grid, preset = paper_grid(a.config, a.preset)
     measured = measured_runs(a.measured)
     if measured.empty:

@@ -493,3 +493,24 @@ def test_plug_step_error_counts_a_steps_coordination_as_the_analysis_counts_a_fr
     Z, Zc = pse.step_coordination(c, 4, N)
     assert Z == pytest.approx(10 / 4)
     assert Zc == pytest.approx((2 * 1 + 1 * 1) / 4)
+
+
+def test_campaign_projection_charges_the_polish_from_its_start_to_the_runs_that_polish():
+    """A block's polish_from_star over the preset's run section; None where the block does not
+    polish; the extra work is (factor − 1) × the developed work over the polished steps only."""
+    import campaign_projection as cp
+    preset = {"run": {"solver": {"threads": 2}}}
+    assert cp.polish_from_star(preset, {"bog": [0]}) is None
+    block = {"run": {"solver": {"polish_top_d": 25.0, "polish_from_star": 235.0}}}
+    assert cp.polish_from_star(preset, block) == 235.0
+    assert cp.polish_from_star({"run": {"solver": {"polish_top_d": 25.0}}}, {}) == 0.0
+    assert cp.polish_from_star({"run": {"solver": {"polish_top_d": 25.0}}},
+                               {"run": {"solver": {"polish_top_d": 0.0}}}) is None
+    assert cp.polished_extra_work(1000, 400, 2.0e6, 1.82) == pytest.approx(600 * 2.0e6 * 0.82)
+    assert cp.polished_extra_work(300, 400, 2.0e6, 1.82) == 0.0   # stopped before the polish
+    # the paper preset as configured: the cohesive blocks polish, the non-cohesive one does not
+    grid, paper = cp.paper_grid(os.path.join(os.path.dirname(os.path.dirname(
+        os.path.abspath(__file__))), "config.yaml"), "paper")
+    for r in grid:
+        assert (r["polish_from_star"] is None) == (r["bog"] == 0.0), r
+    assert {r["polish_from_star"] for r in grid if r["study"] == "restitution"} == {80.0}
