@@ -816,7 +816,8 @@ def test_the_slab_correction_enters_the_hashes_only_when_on(tiny_packing_file, t
     for k in ("threads", "coarse_slab_d", "coarse_every"):
         legacy["run"]["solver"].pop(k)
     legacy["run"]["solver"].pop("skip_open_every")  # a later key, inert at 0
-    for k in ("polish_top_d", "polish_tol", "polish_max_iterations"):  # later keys, inert at 0
+    for k in ("polish_top_d", "polish_tol", "polish_max_iterations",
+              "polish_from_star"):  # later keys, inert at 0
         legacy["run"]["solver"].pop(k)
     legacy["run"]["regime"].pop("end_star")  # a later key, inert at 0
     assert config_hash(legacy) == off[0]
@@ -841,7 +842,8 @@ def test_skipping_open_contacts_enters_the_hashes_only_when_on(tiny_packing_file
     if not legacy["run"]["solver"]["coarse_slab_d"]:
         legacy["run"]["solver"].pop("coarse_slab_d")
         legacy["run"]["solver"].pop("coarse_every")
-    for k in ("polish_top_d", "polish_tol", "polish_max_iterations"):  # later keys, inert at 0
+    for k in ("polish_top_d", "polish_tol", "polish_max_iterations",
+              "polish_from_star"):  # later keys, inert at 0
         legacy["run"]["solver"].pop(k)
     legacy["run"]["regime"].pop("end_star")
     assert config_hash(legacy) == off[0]
