@@ -230,6 +230,9 @@ presets:
       record_every: 450
       checkpoint_every: 18000
       contact: {mu: 0.2, k_r: 5.0e-4}
+      # the default solver, as every run documented in docs/results.md was made; the paper
+      # preset polishes its cohesive runs' plug (solver.polish_top_d, polish_from_star; its
+      # comment), which moves H_c at the finest cutoff by +1.4 +- 1.3 % here at (26, 30)
       solver: {threads: 1}
       # precision stop (issue 9, sec. 4): a steady run ends once V and the contact count over
       # the steady window (from 255 sqrt(H/g)) are known to 2 %, without drift, so >= 295
