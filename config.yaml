@@ -230,9 +230,8 @@ presets:
       record_every: 450
       checkpoint_every: 18000
       contact: {mu: 0.2, k_r: 5.0e-4}
-      # the default solver, as every run documented in docs/results.md was made; the paper
-      # preset polishes its cohesive runs' plug (solver.polish_top_d, polish_from_star; its
-      # comment), which moves H_c at the finest cutoff by +1.4 +- 1.3 % here at (26, 30)
+      # the default solver, as in the paper preset (its comment: the plug's polish, measured
+      # on this preset's runs, is not taken)
       solver: {threads: 1}
       # precision stop (issue 9, sec. 4): a steady run ends once V and the contact count over
       # the steady window (from 255 sqrt(H/g)) are known to 2 %, without drift, so >= 295
@@ -335,33 +334,24 @@ presets:
       # the precision stop as in deep_steady: a steady run ends once V and the contact count over
       # the steady window are known to 2 % (no drift), from ~295 sqrt(H/g) on
       regime: {window_star: 20.0, min_time_star: 200.0, target_rel_error: 0.02}
-    # The cohesive runs polish the plug (solver.polish_top_d: the top 25 d, 100 zone iterations
-    # after each converged step) from 20 sqrt(H/g) before their analysed window on. At the
-    # paper's depth, (26, 30), against a 1000-sweep solve, seven realisations: the default
-    # leaves H_c at the finest cutoff 4.1 +- 1.3 % thin (1.7x one run's statistical error, the
-    # one quantity it misses); polished, -1.5 +- 2.3 %, and +1.4 +- 1.3 % over the default in 14;
-    # per step the polish is nearer the converged step in every quantity measured. Z_c comes out
-    # -2.7 +- 1.2 % polished (-1.1 +- 0.9 % default; polish - default -1.3 +- 0.8 % in 14), not
-    # resolved against the default and not made within a step (docs/results.md, "Where the
-    # solver's error sits"). 1.8x the default's time per step while on (25.3 ms at 5280 grains).
-    # A flow adjusts to its solver within 5 sqrt(H/g) (the realisations started so), so the
-    # steps before need not pay. The non-cohesive runs have no plug and no such error.
+    # Every run at the default solver. At the paper's depth the default leaves H_c at the
+    # finest cutoff 4.1 +- 1.3 % thin at (26, 30) against a 1000-sweep solve (seven
+    # realisations; 1.7x one run's statistical error, the one quantity it misses). Polishing the
+    # plug (solver.polish_top_d: 25, polish_max_iterations: 100, from polish_from_star on) was
+    # measured as the remedy and is not taken: against the default its effect on H_c(0.005) is
+    # not resolved (+1.4 +- 1.3 % in 14 realisations at (26, 30), -0.2 +- 1.8 % in 10 at
+    # (24, 20)), Z_c comes out lower (-1.3 +- 0.8, -0.8 +- 1.1 %), and it costs 1.8x per step
+    # while on (docs/results.md, "Where the solver's error sits").
     campaign:
       - {geometry: main, bog: [0], e: [0.0],
          theta_deg: [12.0, 14.0, 16.0, 18.0, 20.0, 22.0, 24.0, 26.0, 28.0]}
       - {geometry: main, bog: [5, 15, 20, 25], e: [0.0],
-         theta_deg: [14.0, 16.0, 18.0, 20.0, 22.0, 24.0, 26.0, 28.0],
-         run: {solver: {polish_top_d: 25.0, polish_tol: 1.0e-6, polish_max_iterations: 100,
-                        polish_from_star: 235.0}}}
+         theta_deg: [14.0, 16.0, 18.0, 20.0, 22.0, 24.0, 26.0, 28.0]}
       - {geometry: main, bog: [30, 35, 45, 50], e: [0.0],
-         theta_deg: [16.0, 18.0, 20.0, 22.0, 24.0, 26.0, 28.0],
-         run: {solver: {polish_top_d: 25.0, polish_tol: 1.0e-6, polish_max_iterations: 100,
-                        polish_from_star: 235.0}}}
+         theta_deg: [16.0, 18.0, 20.0, 22.0, 24.0, 26.0, 28.0]}
       # the appendix's runs end at 120 sqrt(H/g), the end of its window (regime.end_star)
       - {geometry: restitution, study: restitution, theta_deg: [24.5], bog: [30],
-         e: [0.0, 0.05, 0.1, 0.2, 0.5, 0.8], window_star: [100.0, 120.0],
-         run: {solver: {polish_top_d: 25.0, polish_tol: 1.0e-6, polish_max_iterations: 100,
-                        polish_from_star: 80.0}}}
+         e: [0.0, 0.05, 0.1, 0.2, 0.5, 0.8], window_star: [100.0, 120.0]}
     steady_window_start_star: 255.0
     analysis:
       regimes: [steady]

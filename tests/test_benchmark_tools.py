@@ -508,9 +508,17 @@ def test_campaign_projection_charges_the_polish_from_its_start_to_the_runs_that_
                                {"run": {"solver": {"polish_top_d": 0.0}}}) is None
     assert cp.polished_extra_work(1000, 400, 2.0e6, 1.82) == pytest.approx(600 * 2.0e6 * 0.82)
     assert cp.polished_extra_work(300, 400, 2.0e6, 1.82) == 0.0   # stopped before the polish
-    # the paper preset as configured: the cohesive blocks polish, the non-cohesive one does not
-    grid, paper = cp.paper_grid(os.path.join(os.path.dirname(os.path.dirname(
-        os.path.abspath(__file__))), "config.yaml"), "paper")
-    for r in grid:
-        assert (r["polish_from_star"] is None) == (r["bog"] == 0.0), r
-    assert {r["polish_from_star"] for r in grid if r["study"] == "restitution"} == {80.0}
+    # a preset whose cohesive blocks polish: the grid carries each run's start
+    cfg = {"presets": {"p": {"run": {"solver": {}}, "campaign": [
+        {"geometry": "main", "theta_deg": [20.0], "bog": [0], "e": [0.0]},
+        {"geometry": "main", "theta_deg": [20.0, 22.0], "bog": [30], "e": [0.0],
+         "run": {"solver": {"polish_top_d": 25.0, "polish_from_star": 235.0}}}]}}}
+    import tempfile
+    import yaml
+    with tempfile.NamedTemporaryFile("w", suffix=".yaml", delete=False) as f:
+        yaml.safe_dump(cfg, f)
+    try:
+        grid, _ = cp.paper_grid(f.name, "p")
+    finally:
+        os.unlink(f.name)
+    assert [r["polish_from_star"] for r in grid] == [None, 235.0, 235.0]

@@ -313,23 +313,6 @@ def _set_n_steps(smoke):
     smoke["run"]["n_steps"] = -5
 
 
-def test_the_paper_presets_cohesive_runs_polish_the_plug_from_before_their_window():
-    """The paper preset polishes the plug (solver.polish_top_d) in every cohesive block and in
-    no non-cohesive one, from 20 sqrt(H/g) before the block's analysed window on (docs/results.md,
-    "Where the solver's error sits")."""
-    paper = yaml.safe_load((REPO / "config.yaml").read_text())["presets"]["paper"]
-    assert not paper["run"]["solver"].get("polish_top_d")
-    for block in paper["campaign"]:
-        solver = block.get("run", {}).get("solver", {})
-        start = (block["window_star"][0] if "window_star" in block
-                 else paper["steady_window_start_star"])
-        if all(b == 0 for b in block["bog"]):
-            assert not solver.get("polish_top_d"), block
-        else:
-            assert solver["polish_top_d"] == 25.0 and solver["polish_max_iterations"] == 100
-            assert solver["polish_from_star"] == start - 20.0, block
-
-
 def _points(preset):
     return {(float(t), float(b), float(e)) for block in preset["campaign"]
             if block.get("study", "campaign") == "campaign"
