@@ -62,6 +62,7 @@ import yaml
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 sys.path.insert(0, os.path.join(ROOT, "src"))
+from chuteflow.config import merge_config  # noqa: E402
 from chuteflow.engine.regime import PRECISION_MIN_TAU  # noqa: E402
 from chuteflow.stats import mean_and_error  # noqa: E402
 
@@ -101,8 +102,7 @@ def polish_from_star(preset: dict, block: dict) -> float | None:
     """When a run of ``block`` begins to polish the plug (solver.polish_from_star, in √(H/g);
     0: from the start), or None if it does not polish (solver.polish_top_d 0): the block's run
     section over the preset's."""
-    solver = dict(preset.get("run", {}).get("solver", {}))
-    solver.update(block.get("run", {}).get("solver", {}))
+    solver = merge_config(preset.get("run", {}), block.get("run", {})).get("solver", {})
     if not solver.get("polish_top_d", 0.0):
         return None
     return float(solver.get("polish_from_star", 0.0))

@@ -527,23 +527,35 @@ def _slabs(s_i, s_j, order, height, n_grains, slab_thickness):
 
 
 @njit(cache=True)
+def _subset(keep, bounds):
+    """The contacts with ``keep`` set (bool, per packed contact), group by group: (idx, uint32,
+    increasing: the kept contacts in sweep order; sub_bounds, the groups' bounds into idx in
+    the form of ``bounds``)."""
+    nc = keep.shape[0]
+    idx = np.empty(nc, dtype=np.uint32)
+    sub_bounds = np.zeros(bounds.shape[0], dtype=bounds.dtype)
+    n = 0
+    for d in range(bounds.shape[0] - 1):
+        for c in range(bounds[d], bounds[d + 1]):
+            if keep[c]:
+                idx[n] = c
+                n += 1
+        sub_bounds[d + 1] = n
+    return idx[:n].copy(), sub_bounds
+
+
+@njit(cache=True)
 def _kept_contacts(s_p, s_f, dp, bounds):
     """The contacts a sweep keeps while the open ones are skipped ("Skipping open contacts" in
     the module docstring): every contact except those at their open bound (P_n = −A, P_t = 0)
     that did not move in the last iteration (dp = 0). Returns (idx, sub_bounds): idx (uint32)
     the kept contacts in sweep order, sub_bounds the strips' bounds into idx."""
     nc = s_p.shape[0]
-    keep = np.empty(nc, dtype=np.uint32)
-    sub_bounds = np.zeros(bounds.shape[0], dtype=np.int64)
-    n = 0
-    for d in range(bounds.shape[0] - 1):
-        for c in range(bounds[d], bounds[d + 1]):
-            if not (s_p[c, 0] == -s_f[c, F_A] and s_p[c, 1] == 0.0 and dp[c, 0] == 0.0
-                    and dp[c, 1] == 0.0):
-                keep[n] = c
-                n += 1
-        sub_bounds[d + 1] = n
-    return keep[:n].copy(), sub_bounds
+    keep = np.empty(nc, dtype=np.bool_)
+    for c in range(nc):
+        keep[c] = not (s_p[c, 0] == -s_f[c, F_A] and s_p[c, 1] == 0.0 and dp[c, 0] == 0.0
+                       and dp[c, 1] == 0.0)
+    return _subset(keep, bounds)
 
 
 @njit(cache=True)
@@ -710,16 +722,10 @@ def _top_zone(order, bounds, height, depth):
     h_top = -np.inf
     for kk in range(nc):
         h_top = max(h_top, height[order[kk]])
-    idx = np.empty(nc, dtype=np.uint32)
-    zb = np.zeros(bounds.shape[0], dtype=bounds.dtype)
-    n = 0
-    for g in range(bounds.shape[0] - 1):
-        for kk in range(bounds[g], bounds[g + 1]):
-            if height[order[kk]] >= h_top - depth:
-                idx[n] = kk
-                n += 1
-        zb[g + 1] = n
-    return idx[:n].copy(), zb
+    keep = np.empty(nc, dtype=np.bool_)
+    for kk in range(nc):
+        keep[kk] = height[order[kk]] >= h_top - depth
+    return _subset(keep, bounds)
 
 
 @njit(cache=True)
