@@ -35,6 +35,15 @@ Quad < 1e-10, overlap guard 1e-10 d, up to 200 000 sweeps). For each setting:
   mean relative difference from the reference's, with its standard error over the states: a
   solver that biases Z_c per step biases the flow's (the contact impulses of a rigid packing
   are not unique, so Z_c depends on the path by which a solver reaches a step's solution);
+* the contacts' status at the end of the step (open at the bound, sliding on the Coulomb
+  cone, sticking: :func:`contact_status`) against the converged step's, per zone: the
+  fraction that differs, and the fraction of the converged step's sliding contacts the setting
+  left sticking (a solver short of its solution in a nearly rigid plug may leave friction
+  unmobilised where the solution slides);
+* how much of the plug's error is pieces of it moving rigidly: the fraction of its
+  kinetic-energy norm that a rigid motion of each cell of ``--rigid-d`` d × ``--rigid-d``
+  layers holds (:func:`rigid_cell_fraction`); a coarse correction of the two-level kind
+  (rigid aggregates) can remove at most that share in one go;
 * sweeps per step, full-sweep equivalents per step (contact visits over the solver's
   contacts: a sweep of the polished zone counts its share), and ms per step (one core;
   machine and load as they are); the reference's
@@ -142,6 +151,71 @@ def step_coordination(contacts, n_free: int, n_grains: int) -> tuple[float, floa
             float(np.sum(weight[carrying & (contacts.pn < 0.0)])) / n_free)
 
 
+#: contact status codes of :func:`contact_status`
+OPEN, SLIDING, STICKING = 0, 1, 2
+
+
+def contact_status(contacts, mass: np.ndarray, bog: float, g_abs: float, dt: float,
+                   mu: float) -> np.ndarray:
+    """The status of each contact of one step, from its impulse (N·s/m) and its bond: OPEN at
+    its bound (P_n + A = 0, so P_t = 0), SLIDING on the Coulomb cone (|P_t| = μ (P_n + A)),
+    STICKING inside it; A = Bo_g m_ij g Δt for a bonded contact, 0 otherwise (the engine's
+    adhesive impulse, engine/solver.py; m_ij = 2 / (1/m_i + 1/m_j), masses in kg/m). The shifted
+    friction threshold (the default) is assumed. A relative 1e-9 decides "on the cone" and
+    1e-12 "at the bound", far below any solver tolerance (the engine clamps to both exactly).
+    ``contacts``: the engine's ContactState (key i·N + j, N = len(mass))."""
+    n = len(mass)
+    i = contacts.key // n
+    j = contacts.key % n
+    mij = 2.0 / (1.0 / mass[i] + 1.0 / mass[j])
+    A = np.where(contacts.bonded != 0, bog * mij * g_abs * dt, 0.0)
+    total = contacts.pn + A
+    scale = np.abs(contacts.pn) + A
+    status = np.full(len(total), STICKING, dtype=np.int64)
+    status[np.abs(contacts.pt) >= (1.0 - 1e-9) * mu * total] = SLIDING
+    status[total <= 1e-12 * scale] = OPEN
+    return status
+
+
+def rigid_cell_fraction(x: np.ndarray, layer: np.ndarray, r: np.ndarray, err: np.ndarray,
+                        weight: np.ndarray, box_length: float, d: float,
+                        cell_d: float) -> float:
+    """How much of an error field is a motion of rigid pieces: the grains (centres x, y in m via
+    x and ``layer``, radii r in m) are grouped into cells as :func:`cell_mean_rms` groups them;
+    in each cell the rigid motion (translation and rotation about the cell's centre of mass)
+    nearest the grains' errors ``err`` ((n, 3): δv_x, δv_y, r δω, any one velocity unit) in
+    the kinetic-energy norm (``weight`` (n, 3): m, m, I/r²) is fitted by weighted least squares.
+    Returns the fraction of the field's energy Σ w e² the fits hold: 1 for a field rigid on
+    every cell, about 3/(3 n_cell) for independent errors (n_cell grains a cell: the fit's
+    three degrees of freedom among 3 n_cell). Rotations about a cell's centre use the layer
+    as its vertical coordinate (layer + ½) d."""
+    cx = np.floor(np.mod(x, box_length) / (cell_d * d)).astype(np.int64)
+    cy = layer.astype(np.int64) // max(int(round(cell_d)), 1)
+    _, cell = np.unique(cx * (int(cy.max()) + 1) + cy, return_inverse=True)
+    y = (layer + 0.5) * d
+    total = float(np.sum(weight * err ** 2))
+    if total == 0.0:
+        return float("nan")
+    held = 0.0
+    for c in range(int(cell.max()) + 1):
+        k = cell == c
+        m = weight[k, 0]
+        dx = x[k] - np.average(x[k], weights=m)
+        dx -= box_length * np.round(dx / box_length)  # a cell never spans the periodic seam
+        dy = y[k] - np.average(y[k], weights=m)
+        n = int(k.sum())
+        B = np.zeros((3 * n, 3))
+        B[0::3, 0] = 1.0
+        B[1::3, 1] = 1.0
+        B[0::3, 2] = -dy
+        B[1::3, 2] = dx
+        B[2::3, 2] = r[k]
+        sw = np.sqrt(weight[k].reshape(-1))
+        coef, *_ = np.linalg.lstsq(B * sw[:, None], err[k].reshape(-1) * sw, rcond=None)
+        held += float(np.sum(weight[k].reshape(-1) * (B @ coef) ** 2))
+    return held / total
+
+
 def zone_columns(zones: list[dict], cell_d: float) -> dict:
     """The summary's zone columns from each state's zone statistics: rms over the states (of
     the grains' error, of the cell means, and of what independent errors would leave)."""
@@ -155,6 +229,23 @@ def zone_columns(zones: list[dict], cell_d: float) -> dict:
             np.mean([z[f"{zone}_indep"] ** 2 for z in zones]))
     return out
 
+
+
+def status_columns(status: list[dict], rigid_d: float) -> dict:
+    """The summary's status columns from each state's counts (:func:`compare`): per zone the
+    fraction of its contacts whose status (:func:`contact_status`) differs from the converged
+    step's, and the fraction of the converged step's sliding contacts the setting left
+    sticking (both over all the states' contacts); the plug's rigid-cell fraction, averaged
+    over the states."""
+    out = {}
+    for zone in ("plug", "base"):
+        n = sum(t[f"{zone}_n"] for t in status)
+        sliding = sum(t[f"{zone}_sliding"] for t in status)
+        out[f"{zone}_status_differs"] = sum(t[f"{zone}_differs"] for t in status) / max(n, 1)
+        out[f"{zone}_sliding_left_sticking"] = (sum(t[f"{zone}_sliding_left_sticking"]
+                                                    for t in status) / max(sliding, 1))
+    out[f"plug_rigid{rigid_d:g}d_fraction"] = float(np.mean([t["plug_rigid"] for t in status]))
+    return out
 
 class RunEngines:
     """Engines on one run's packing and configuration, differing in the solver only."""
@@ -214,16 +305,18 @@ class RunEngines:
 
 
 def compare(engines: RunEngines, states: list[dict], settings: dict, plug_layers: int = 20,
-            cell_d: float = 10.0) -> tuple[pd.DataFrame, pd.DataFrame]:
+            cell_d: float = 10.0, rigid_d: float = 5.0) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Every setting's one-step error from each state (module docstring). The "plug" zone is
     the ``plug_layers`` layers below the top layer holding grains, the "base" the layers below
     twice as deep (layers < top − 2 ``plug_layers``); their cells of ``cell_d`` d say how smooth
-    the error is (:func:`cell_mean_rms`). Returns (summary, layers)."""
+    the error is (:func:`cell_mean_rms`), and rigid cells of ``rigid_d`` d how much of the
+    plug's error is pieces moving rigidly (:func:`rigid_cell_fraction`). Returns (summary,
+    layers)."""
     from chuteflow.engine.solver import DIAGNOSTICS
 
     cutoff = min(DEFAULT_CUTOFFS)
     res = {name: dict(dV=[], rms=[], layer_ms=[], sweeps=[], visits=[], ms=[], capped=[],
-                      zones=[], dZ=[], dZc=[])
+                      zones=[], dZ=[], dZc=[], status=[])
            for name in settings}
     ref_V, ref_diag, ref_Z = [], [], []
     for st in states:
@@ -240,6 +333,13 @@ def compare(engines: RunEngines, states: list[dict], settings: dict, plug_layers
         ref_Z.append((Z_ref, Zc_ref))
         top = int(layers.max())
         zones = {"plug": layers > top - plug_layers, "base": layers < top - 2 * plug_layers}
+        # the contacts' zones, by the layer of their first grain (a free one: i < j, and the
+        # glued grains come last)
+        c_layer = layers[np.minimum(ref.contacts.key // s.n, nf - 1)]
+        c_zones = {"plug": c_layer > top - plug_layers, "base": c_layer < top - 2 * plug_layers}
+        status_ref = contact_status(ref.contacts, s.mass, ref.contact.bog, ref.g_abs, ref.dt,
+                                    ref.contact.mu)
+        weight = np.c_[s.mass[:nf], s.mass[:nf], 1.0 / (s.inv_inertia[:nf] * s.radius[:nf] ** 2)]
         for name, keys in settings.items():
             eng = engines.engine(keys)
             diag, wall = timed_steps(eng, st, 1)
@@ -260,6 +360,24 @@ def compare(engines: RunEngines, states: list[dict], settings: dict, plug_layers
                     s.x[:nf][sel], layers[sel], err[sel], s.box_length, engines.d, cell_d)
             r["zones"].append(z)
             r["layer_ms"].append(layer_mean(layers, e2)[:n])
+            # which contacts end the step in another status than the converged step's, and how
+            # much of the plug's error rigid cells of rigid_d hold
+            if not np.array_equal(eng.contacts.key, ref.contacts.key):
+                raise RuntimeError(f"{name}: the step's contacts are not the reference's")
+            status = contact_status(eng.contacts, s.mass, eng.contact.bog, eng.g_abs, eng.dt,
+                                    eng.contact.mu)
+            st = {}
+            for zone, sel in c_zones.items():
+                st[f"{zone}_n"] = int(sel.sum())
+                st[f"{zone}_differs"] = int(np.sum(sel & (status != status_ref)))
+                st[f"{zone}_sliding_left_sticking"] = int(np.sum(
+                    sel & (status_ref == SLIDING) & (status == STICKING)))
+                st[f"{zone}_sliding"] = int(np.sum(sel & (status_ref == SLIDING)))
+            plug = zones["plug"]
+            st["plug_rigid"] = rigid_cell_fraction(
+                s.x[:nf][plug], layers[plug], s.radius[:nf][plug], err[plug], weight[plug],
+                s.box_length, engines.d, rigid_d)
+            r["status"].append(st)
             Z, Zc = step_coordination(eng.contacts, nf, s.n)
             r["dZ"].append(Z - Z_ref)
             r["dZc"].append(Zc - Zc_ref)
@@ -305,6 +423,7 @@ def compare(engines: RunEngines, states: list[dict], settings: dict, plug_layers
                          max_dV_star=float(np.nanmax(np.abs(dV_mean[:n_layers - 1]))),
                          mean_dV_star=float(np.nanmean(dV_mean[:n_layers - 1])),
                          **zone_columns(r["zones"], cell_d),
+                         **status_columns(r["status"], rigid_d),
                          Z_ref=Z_ref_mean, dZ_rel=float(np.mean(r["dZ"]) / Z_ref_mean),
                          dZ_rel_err=float(np.std(r["dZ"], ddof=1) / math.sqrt(k) / Z_ref_mean),
                          Zc_ref=Zc_ref_mean, dZc_rel=float(np.mean(r["dZc"]) / Zc_ref_mean),
@@ -335,6 +454,8 @@ def main(argv=None):
                    help="the top layers counted as the plug zone (default %(default)s)")
     p.add_argument("--cell-d", type=float, default=10.0,
                    help="cell size (d) of the smoothness test (default %(default)s)")
+    p.add_argument("--rigid-d", type=float, default=5.0,
+                   help="cell size (d) of the rigid-piece fit (default %(default)s)")
     p.add_argument("--out", default=os.path.join("results", "benchmarks"))
     a = p.parse_args(argv)
     for name in a.settings:
@@ -345,7 +466,7 @@ def main(argv=None):
     engines = RunEngines(a.run)
     states = engines.states(a.frame, a.settle, a.states, a.stride)
     summary, layers = compare(engines, states, {n: setting_keys(n) for n in a.settings},
-                              a.plug_layers, a.cell_d)
+                              a.plug_layers, a.cell_d, a.rigid_d)
     tag = os.path.basename(os.path.abspath(a.run))
     os.makedirs(a.out, exist_ok=True)
     for table, name in ((summary, f"plug_step_error_{tag}.csv"),

@@ -3,6 +3,7 @@ import math
 import os
 import sys
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -522,3 +523,55 @@ def test_campaign_projection_charges_the_polish_from_its_start_to_the_runs_that_
     finally:
         os.unlink(f.name)
     assert [r["polish_from_star"] for r in grid] == [None, 235.0, 235.0]
+
+
+def test_a_steps_contact_status_is_read_from_its_impulses_and_bonds():
+    """plug_step_error.contact_status on known contacts: N = 4 grains of mass 2 (m_ij = 2),
+    Bo_g = 10, g = 10, Δt = 1e-3, so a bonded contact's A = 0.2; μ = 0.5."""
+    import plug_step_error as pse
+    from chuteflow.engine.scene import ContactState
+
+    n = 4
+    key = np.array([0 * n + 1, 0 * n + 2, 1 * n + 2, 1 * n + 3, 2 * n + 3, 0 * n + 3])
+    pn = np.array([-0.2, 0.0, 0.3, 0.1, -0.1, 0.2])
+    pt = np.array([0.0, 0.0, 0.25, 0.01, -0.05, -0.1])
+    bonded = np.array([1, 0, 1, 0, 1, 0], dtype=np.uint8)
+    c = ContactState(key, pn, pt, bonded, np.zeros(6), np.zeros(6), np.zeros(6))
+    status = pse.contact_status(c, np.full(n, 2.0), 10.0, 10.0, 1e-3, 0.5)
+    # at the bond's bound; unbonded, no impulse; on the cone 0.5·(0.3 + 0.2); inside
+    # 0.5·0.1; on the cone 0.5·(−0.1 + 0.2) with P_n < 0 (bonded, tensile); on the cone 0.5·0.2
+    assert status.tolist() == [pse.OPEN, pse.OPEN, pse.SLIDING, pse.STICKING, pse.SLIDING,
+                               pse.SLIDING]
+
+
+def test_the_rigid_cell_fit_holds_a_rigid_field_and_little_of_independent_errors():
+    """plug_step_error.rigid_cell_fraction: a field made of a translation and a rotation per
+    cell is held whole; independent errors about 3 / (3 n_cell) of theirs."""
+    import plug_step_error as pse
+
+    rng = np.random.default_rng(7)
+    d, L, cell = 1.0, 20.0, 5.0
+    n = 4000
+    x = rng.uniform(0, L, n)
+    layer = rng.integers(0, 20, n)
+    r = rng.uniform(0.4, 0.6, n)
+    m = r ** 2
+    weight = np.c_[m, m, 0.5 * m]  # disks: I / r² = m / 2
+    cx = np.floor(x / cell).astype(int)
+    cy = layer // 5
+    y = (layer + 0.5) * d
+    err = np.zeros((n, 3))
+    for key in set(zip(cx.tolist(), cy.tolist())):
+        k = (cx == key[0]) & (cy == key[1])
+        u, v, om = rng.normal(size=3)
+        xc = np.average(x[k], weights=m[k])
+        yc = np.average(y[k], weights=m[k])
+        err[k, 0] = u - om * (y[k] - yc)
+        err[k, 1] = v + om * (x[k] - xc)
+        err[k, 2] = om * r[k]
+    held = pse.rigid_cell_fraction(x, layer, r, err, weight, L, d, cell)
+    assert held == pytest.approx(1.0, abs=1e-12)
+    noise = rng.normal(size=(n, 3))
+    per_cell = n / (len(set(zip(cx.tolist(), cy.tolist()))))
+    held = pse.rigid_cell_fraction(x, layer, r, noise, weight, L, d, cell)
+    assert 0.5 / per_cell < held < 2.0 / per_cell
