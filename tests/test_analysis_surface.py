@@ -89,3 +89,27 @@ def test_correlation_length_interpolation():
     # K/K(1) = 0.2 at r=3, 0.05 at r=4 -> 0.1 at r = 3 + (0.2-0.1)/(0.15) = 3.667
     assert correlation_length(r, K) == pytest.approx(3 + 0.1 / 0.15)
     assert math.isnan(correlation_length(r, np.ones(6)))
+
+
+def test_a_roughness_drifting_across_the_window_is_flagged():
+    """RunAnalysis's sigma_drift_sigma: independent Gaussian-process surfaces (σ = 0.5 d, 400
+    columns, 200 frames) give a drift within noise; the same surfaces with their heights'
+    deviations scaled by a factor growing linearly from 1 to 1.2 across the window give a drift
+    far beyond it, and the relative change between the halves' mean rms heights is the
+    factor's, 1.15 / 1.05 − 1 = 0.095. (A faster growth makes the window too short to analyse:
+    the trend lengthens the roughness's autocorrelation time, the block length follows it.)"""
+    from chuteflow.analysis import RunAnalysis
+
+    n_cols, F = 400, 200
+    fk, _ = gp_surface_frames(n_cols=n_cols, F=F, sigma=0.5, ell=3.0)
+    steady = RunAnalysis(n_boot=20, contacts=False).compute(Frames(**fk)).scalars
+    assert abs(steady["sigma_drift_sigma"]) < 3.0
+    assert abs(steady["sigma_half_change"]) < 0.02
+    grow = np.linspace(1.0, 1.2, F)[:, None]
+    tops = fk["y"][:, :n_cols]  # the top grain of each column; the rows below follow it
+    shift = (tops - 20.0 * D) * (grow - 1.0)
+    drifting = dict(fk)
+    drifting["y"] = fk["y"] + np.tile(shift, (1, fk["y"].shape[1] // n_cols))
+    s = RunAnalysis(n_boot=20, contacts=False).compute(Frames(**drifting)).scalars
+    assert s["sigma_drift_sigma"] > 4.0
+    assert s["sigma_half_change"] == pytest.approx(1.15 / 1.05 - 1.0, abs=0.03)

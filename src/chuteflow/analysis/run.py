@@ -67,9 +67,14 @@ class RunAnalysis:
     """
 
     #: scalars without an error: the spread of Z and Z_c over frames, and the window's drift
-    #: (chuteflow.stats.half_drift of the mean velocity: relative change between the halves,
-    #: and the same in units of its standard error)
-    DIAGNOSTIC_SCALARS = ("Z_std", "Zc_std", "V_half_change", "V_drift_sigma")
+    #: (chuteflow.stats.half_drift of the mean velocity, and of the surface grains' rms η per
+    #: frame: relative change between the halves, and the same in units of its standard
+    #: error). A roughness that drifts across the window (|sigma_drift_sigma| > 2) has not
+    #: forgotten the window's start, and the bootstrap error of sigma_eta_star, which assumes a
+    #: stationary window, understates its uncertainty (docs/results.md, "The roughness of a
+    #: short window")
+    DIAGNOSTIC_SCALARS = ("Z_std", "Zc_std", "V_half_change", "V_drift_sigma",
+                          "sigma_half_change", "sigma_drift_sigma")
 
     @staticmethod
     def scalar_names(cutoffs=DEFAULT_CUTOFFS) -> list:
@@ -199,6 +204,12 @@ class RunAnalysis:
         with np.errstate(invalid="ignore", divide="ignore"):
             V_t = acc.svx.sum(axis=1) / acc.count.sum(axis=1) / u.velocity
         out["V_half_change"], out["V_drift_sigma"] = bs.half_drift(V_t)
+        if surf is not None:
+            with np.errstate(invalid="ignore"):
+                out["sigma_half_change"], out["sigma_drift_sigma"] = bs.half_drift(
+                    np.sqrt(surf.roughness_t))
+        else:
+            out["sigma_half_change"] = out["sigma_drift_sigma"] = float("nan")
         self.scalars = out
 
         # --- profiles (paper units) with per-layer bootstrap errors of V and phi

@@ -19,7 +19,8 @@ SCALAR_UNITS = {
     "H_star": "d", "phi_bulk": "1", "u_max_star": "sqrt(g d)", "u_slip_star": "sqrt(g d)",
     "gdot_b_star": "sqrt(g/d)", "lambda_slip_star": "d", "I_mid": "1", "sigma_eta_star": "d",
     "l_x_star": "d", "Z": "1", "Zc": "1", "Z_bonded": "1", "Z_std": "1", "Zc_std": "1",
-    "V_half_change": "1", "V_drift_sigma": "standard errors", "theta_deg": "deg", "Bo_g": "1",
+    "V_half_change": "1", "V_drift_sigma": "standard errors",
+    "sigma_half_change": "1", "sigma_drift_sigma": "standard errors", "theta_deg": "deg", "Bo_g": "1",
 }
 PROFILE_COLUMN_UNITS = {
     "y_star": "d (above the layer origin)", "y_over_H": "1", "n_samples": "count",
@@ -124,7 +125,11 @@ def write_run_tables(analysis, frames: Frames, out_prefix, extra: dict | None = 
                             "Z_std, Zc_std = time standard deviation; V_half_change, "
                             "V_drift_sigma = drift of the mean velocity between the halves of "
                             "the window, relative and in standard errors (chuteflow.stats."
-                            "half_drift; |V_drift_sigma| > 2: the flow is still changing)"}
+                            "half_drift; |V_drift_sigma| > 2: the flow is still changing); "
+                            "sigma_half_change, sigma_drift_sigma = the same for the surface "
+                            "grains' rms height per frame (|sigma_drift_sigma| > 2: the "
+                            "roughness is still changing and sigma_eta_star_err understates "
+                            "its uncertainty)"}
     Path(str(sc_csv) + ".json").write_text(json.dumps(_clean(meta), indent=2))
 
     cols = {k: np.asarray(v) for k, v in analysis.profiles.items() if np.ndim(v) == 1}
