@@ -366,18 +366,18 @@ def compare(engines: RunEngines, states: list[dict], settings: dict, plug_layers
                 raise RuntimeError(f"{name}: the step's contacts are not the reference's")
             status = contact_status(eng.contacts, s.mass, eng.contact.bog, eng.g_abs, eng.dt,
                                     eng.contact.mu)
-            st = {}
+            counts = {}
             for zone, sel in c_zones.items():
-                st[f"{zone}_n"] = int(sel.sum())
-                st[f"{zone}_differs"] = int(np.sum(sel & (status != status_ref)))
-                st[f"{zone}_sliding_left_sticking"] = int(np.sum(
+                counts[f"{zone}_n"] = int(sel.sum())
+                counts[f"{zone}_differs"] = int(np.sum(sel & (status != status_ref)))
+                counts[f"{zone}_sliding_left_sticking"] = int(np.sum(
                     sel & (status_ref == SLIDING) & (status == STICKING)))
-                st[f"{zone}_sliding"] = int(np.sum(sel & (status_ref == SLIDING)))
+                counts[f"{zone}_sliding"] = int(np.sum(sel & (status_ref == SLIDING)))
             plug = zones["plug"]
-            st["plug_rigid"] = rigid_cell_fraction(
+            counts["plug_rigid"] = rigid_cell_fraction(
                 s.x[:nf][plug], layers[plug], s.radius[:nf][plug], err[plug], weight[plug],
                 s.box_length, engines.d, rigid_d)
-            r["status"].append(st)
+            r["status"].append(counts)
             Z, Zc = step_coordination(eng.contacts, nf, s.n)
             r["dZ"].append(Z - Z_ref)
             r["dZc"].append(Zc - Zc_ref)
