@@ -177,22 +177,20 @@ def contact_status(contacts, mass: np.ndarray, bog: float, g_abs: float, dt: flo
     return status
 
 
-def rigid_cell_fraction(x: np.ndarray, layer: np.ndarray, r: np.ndarray, err: np.ndarray,
-                        weight: np.ndarray, box_length: float, d: float,
+def rigid_cell_fraction(x: np.ndarray, y: np.ndarray, layer: np.ndarray, r: np.ndarray,
+                        err: np.ndarray, weight: np.ndarray, box_length: float, d: float,
                         cell_d: float) -> float:
-    """How much of an error field is a motion of rigid pieces: the grains (centres x, y in m via
-    x and ``layer``, radii r in m) are grouped into cells as :func:`cell_mean_rms` groups them;
+    """How much of an error field is a motion of rigid pieces: the grains (centres x, y in m,
+    layers ``layer``, radii r in m) are grouped into cells as :func:`cell_mean_rms` groups them;
     in each cell the rigid motion (translation and rotation about the cell's centre of mass)
     nearest the grains' errors ``err`` ((n, 3): δv_x, δv_y, r δω, any one velocity unit) in
     the kinetic-energy norm (``weight`` (n, 3): m, m, I/r²) is fitted by weighted least squares.
     Returns the fraction of the field's energy Σ w e² the fits hold: 1 for a field rigid on
     every cell, about 3/(3 n_cell) for independent errors (n_cell grains a cell: the fit's
-    three degrees of freedom among 3 n_cell). Rotations about a cell's centre use the layer
-    as its vertical coordinate (layer + ½) d."""
+    three degrees of freedom among 3 n_cell)."""
     cx = np.floor(np.mod(x, box_length) / (cell_d * d)).astype(np.int64)
     cy = layer.astype(np.int64) // max(int(round(cell_d)), 1)
     _, cell = np.unique(cx * (int(cy.max()) + 1) + cy, return_inverse=True)
-    y = (layer + 0.5) * d
     total = float(np.sum(weight * err ** 2))
     if total == 0.0:
         return float("nan")
@@ -230,7 +228,6 @@ def zone_columns(zones: list[dict], cell_d: float) -> dict:
     return out
 
 
-
 def status_columns(status: list[dict], rigid_d: float) -> dict:
     """The summary's status columns from each state's counts (:func:`compare`): per zone the
     fraction of its contacts whose status (:func:`contact_status`) differs from the converged
@@ -246,6 +243,7 @@ def status_columns(status: list[dict], rigid_d: float) -> dict:
                                                     for t in status) / max(sliding, 1))
     out[f"plug_rigid{rigid_d:g}d_fraction"] = float(np.mean([t["plug_rigid"] for t in status]))
     return out
+
 
 class RunEngines:
     """Engines on one run's packing and configuration, differing in the solver only."""
@@ -375,7 +373,8 @@ def compare(engines: RunEngines, states: list[dict], settings: dict, plug_layers
                 counts[f"{zone}_sliding"] = int(np.sum(sel & (status_ref == SLIDING)))
             plug = zones["plug"]
             counts["plug_rigid"] = rigid_cell_fraction(
-                s.x[:nf][plug], layers[plug], s.radius[:nf][plug], err[plug], weight[plug],
+                s.x[:nf][plug], s.y[:nf][plug], layers[plug], s.radius[:nf][plug], err[plug],
+                weight[plug],
                 s.box_length, engines.d, rigid_d)
             r["status"].append(counts)
             Z, Zc = step_coordination(eng.contacts, nf, s.n)

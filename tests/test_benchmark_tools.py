@@ -559,7 +559,7 @@ def test_the_rigid_cell_fit_holds_a_rigid_field_and_little_of_independent_errors
     weight = np.c_[m, m, 0.5 * m]  # disks: I / r² = m / 2
     cx = np.floor(x / cell).astype(int)
     cy = layer // 5
-    y = (layer + 0.5) * d
+    y = (layer + rng.uniform(0, 1, n)) * d
     err = np.zeros((n, 3))
     for key in set(zip(cx.tolist(), cy.tolist())):
         k = (cx == key[0]) & (cy == key[1])
@@ -569,9 +569,9 @@ def test_the_rigid_cell_fit_holds_a_rigid_field_and_little_of_independent_errors
         err[k, 0] = u - om * (y[k] - yc)
         err[k, 1] = v + om * (x[k] - xc)
         err[k, 2] = om * r[k]
-    held = pse.rigid_cell_fraction(x, layer, r, err, weight, L, d, cell)
+    held = pse.rigid_cell_fraction(x, y, layer, r, err, weight, L, d, cell)
     assert held == pytest.approx(1.0, abs=1e-12)
     noise = rng.normal(size=(n, 3))
     per_cell = n / (len(set(zip(cx.tolist(), cy.tolist()))))
-    held = pse.rigid_cell_fraction(x, layer, r, noise, weight, L, d, cell)
+    held = pse.rigid_cell_fraction(x, y, layer, r, noise, weight, L, d, cell)
     assert 0.5 / per_cell < held < 2.0 / per_cell
