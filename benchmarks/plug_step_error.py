@@ -232,7 +232,8 @@ def status_columns(status: list[dict], rigid_d: float) -> dict:
     """The summary's status columns from each state's counts (:func:`compare`): per zone the
     fraction of its contacts whose status (:func:`contact_status`) differs from the converged
     step's, and the fraction of the converged step's sliding contacts the setting left
-    sticking (both over all the states' contacts); the plug's rigid-cell fraction, averaged
+    sticking (both over all the states' contacts), with the zone's contacts per state and the
+    share of them sliding in the converged step; the plug's rigid-cell fraction, averaged
     over the states."""
     out = {}
     for zone in ("plug", "base"):
@@ -241,6 +242,8 @@ def status_columns(status: list[dict], rigid_d: float) -> dict:
         out[f"{zone}_status_differs"] = sum(t[f"{zone}_differs"] for t in status) / max(n, 1)
         out[f"{zone}_sliding_left_sticking"] = (sum(t[f"{zone}_sliding_left_sticking"]
                                                     for t in status) / max(sliding, 1))
+        out[f"{zone}_contacts_per_state"] = n / max(len(status), 1)
+        out[f"{zone}_sliding_share"] = sliding / max(n, 1)
     out[f"plug_rigid{rigid_d:g}d_fraction"] = float(np.mean([t["plug_rigid"] for t in status]))
     return out
 
