@@ -575,3 +575,24 @@ def test_the_rigid_cell_fit_holds_a_rigid_field_and_little_of_independent_errors
     per_cell = n / (len(set(zip(cx.tolist(), cy.tolist()))))
     held = pse.rigid_cell_fraction(x, y, layer, r, noise, weight, L, d, cell)
     assert 0.5 / per_cell < held < 2.0 / per_cell
+
+
+def test_the_status_columns_pool_the_states_counts():
+    """plug_step_error.status_columns: fractions over all the states' contacts, not means of
+    per-state fractions; the rigid share is the states' mean."""
+    import plug_step_error as pse
+
+    states = [dict(plug_n=100, plug_differs=10, plug_sliding_left_sticking=6, plug_sliding=20,
+                   base_n=50, base_differs=0, base_sliding_left_sticking=0, base_sliding=10,
+                   plug_rigid=0.2),
+              dict(plug_n=300, plug_differs=10, plug_sliding_left_sticking=4, plug_sliding=60,
+                   base_n=50, base_differs=1, base_sliding_left_sticking=1, base_sliding=10,
+                   plug_rigid=0.4)]
+    c = pse.status_columns(states, 5.0)
+    assert c["plug_status_differs"] == pytest.approx(20 / 400)
+    assert c["plug_sliding_left_sticking"] == pytest.approx(10 / 80)
+    assert c["plug_contacts_per_state"] == pytest.approx(200.0)
+    assert c["plug_sliding_share"] == pytest.approx(80 / 400)
+    assert c["base_status_differs"] == pytest.approx(1 / 100)
+    assert c["base_sliding_left_sticking"] == pytest.approx(1 / 20)
+    assert c["plug_rigid5d_fraction"] == pytest.approx(0.3)
