@@ -155,10 +155,12 @@ def test_a_setting_name_gives_its_solver_keys():
                                                        "polish_tol": 3e-5}
     assert ttn.setting_keys("nncg_tol5e-05_slabs0.5_every10") == {
         "method": "nncg", "tol": 5e-5, "coarse_slab_d": 0.5, "coarse_every": 10}
+    assert ttn.setting_keys("nncg_tol1e-06_cap200_relax1.3") == {
+        "method": "nncg", "tol": 1e-6, "max_iterations": 200, "relaxation": 1.3}
     for bad in ("nncg_skip0", "nncg_skip", "pgs", "nncg_skip4x", "nncg_tol", "nncg_tol1e4",
                 "nncg_tol1e-04_skip4", "nncg_cap0", "nncg_cap20000_tol1e-06", "nncg_cap",
                 "nncg_every10", "nncg_slabs2_tol1e-04", "nncg_slabs", "nncg_polish25",
-                "nncg_polish25_1e-06_max0", "nncg_max50"):
+                "nncg_polish25_1e-06_max0", "nncg_max50", "nncg_relax", "nncg_relax1.3_tol1e-04"):
         with pytest.raises(ValueError, match="unknown setting"):
             ttn.setting_keys(bad)
 
