@@ -335,8 +335,8 @@ presets:
       # the steady window are known to 2 % (no drift), from ~295 sqrt(H/g) on
       regime: {window_star: 20.0, min_time_star: 200.0, target_rel_error: 0.02}
     # Every run at the default solver. At the paper's depth the default leaves H_c at the
-    # finest cutoff 4.1 +- 1.3 % thin at (26, 30) against a 1000-sweep solve (seven
-    # realisations; 1.7x one run's statistical error, the one quantity it misses); at (24, 20)
+    # finest cutoff 3.9 +- 1.1 % thin at (26, 30) against a 1000-sweep solve (nine
+    # realisations; 1.5x one run's statistical error, the one quantity it misses); at (24, 20)
     # every quantity is within (H_c(0.005) +2.1 +- 1.5 %, six realisations). Polishing the
     # plug (solver.polish_top_d: 25, polish_max_iterations: 100, from polish_from_star on) was
     # measured as the remedy and is not taken: against the default its effect on H_c(0.005) is
