@@ -20,7 +20,8 @@ SCALAR_UNITS = {
     "gdot_b_star": "sqrt(g/d)", "lambda_slip_star": "d", "I_mid": "1", "sigma_eta_star": "d",
     "l_x_star": "d", "Z": "1", "Zc": "1", "Z_bonded": "1", "Z_std": "1", "Zc_std": "1",
     "V_half_change": "1", "V_drift_sigma": "standard errors",
-    "sigma_half_change": "1", "sigma_drift_sigma": "standard errors", "theta_deg": "deg", "Bo_g": "1",
+    "sigma_half_change": "1", "sigma_drift_sigma": "standard errors",
+    "theta_deg": "deg", "Bo_g": "1",
 }
 PROFILE_COLUMN_UNITS = {
     "y_star": "d (above the layer origin)", "y_over_H": "1", "n_samples": "count",
