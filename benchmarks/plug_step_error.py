@@ -109,6 +109,17 @@ def relative_steps(V: np.ndarray) -> np.ndarray:
         return (V[1:] - V[:-1]) / V[:-1]
 
 
+def grain_cells(x: np.ndarray, layer: np.ndarray, box_length: float, d: float,
+                cell_d: float) -> tuple[np.ndarray, np.ndarray]:
+    """The cell of each grain (positions x (m), layers ``layer``): ``cell_d`` d along x by
+    ``cell_d`` layers, numbered 0 … n_cells − 1; returns (cell, grains per cell)."""
+    cx = np.floor(np.mod(x, box_length) / (cell_d * d)).astype(np.int64)
+    cy = layer.astype(np.int64) // max(int(round(cell_d)), 1)
+    _, cell, count = np.unique(cx * (int(cy.max()) + 1) + cy, return_inverse=True,
+                               return_counts=True)
+    return cell, count
+
+
 def cell_mean_rms(x: np.ndarray, layer: np.ndarray, err: np.ndarray, box_length: float,
                   d: float, cell_d: float) -> tuple[float, float]:
     """How smooth an error field is: the grains (positions x (m), layers ``layer``) are grouped
@@ -116,10 +127,7 @@ def cell_mean_rms(x: np.ndarray, layer: np.ndarray, err: np.ndarray, box_length:
     the cell's mean error vector, what that rms would be if the grains' errors were independent,
     √(⟨|e|²⟩ / ⟨grains per cell⟩)). ``err``: (n, k) error vectors. A smooth field keeps its
     rms under averaging; independent errors fall by √(grains per cell)."""
-    cx = np.floor(np.mod(x, box_length) / (cell_d * d)).astype(np.int64)
-    cy = layer.astype(np.int64) // max(int(round(cell_d)), 1)
-    _, cell, count = np.unique(cx * (int(cy.max()) + 1) + cy, return_inverse=True,
-                               return_counts=True)
+    cell, count = grain_cells(x, layer, box_length, d, cell_d)
     means = np.stack([np.bincount(cell, weights=err[:, k]) / count
                       for k in range(err.shape[1])], axis=1)
     rms_cells = float(np.sqrt(np.mean(np.sum(means ** 2, axis=1))))
@@ -188,9 +196,7 @@ def rigid_cell_fraction(x: np.ndarray, y: np.ndarray, layer: np.ndarray, r: np.n
     Returns the fraction of the field's energy Σ w e² the fits hold: 1 for a field rigid on
     every cell, about 3/(3 n_cell) for independent errors (n_cell grains a cell: the fit's
     three degrees of freedom among 3 n_cell)."""
-    cx = np.floor(np.mod(x, box_length) / (cell_d * d)).astype(np.int64)
-    cy = layer.astype(np.int64) // max(int(round(cell_d)), 1)
-    _, cell = np.unique(cx * (int(cy.max()) + 1) + cy, return_inverse=True)
+    cell, _ = grain_cells(x, layer, box_length, d, cell_d)
     total = float(np.sum(weight * err ** 2))
     if total == 0.0:
         return float("nan")
