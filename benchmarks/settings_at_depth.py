@@ -21,7 +21,8 @@ the trajectories themselves, which no run's bootstrap error sees.
     python benchmarks/settings_at_depth.py --runs results/deep_steady/runs/theta22.0_bog0_e0.00 \\
         --settings nncg nncg_skip4 --steps 54000
 
-Runs are cached under ``--runs-dir`` (default results/benchmarks/settings_at_depth/runs; a killed
+Runs are cached under ``--runs-dir`` (default results/benchmarks/settings_at_depth/runs; each
+checkpoints every ``--checkpoint-every`` steps and logs a progress line there to stderr; a killed
 run resumes from its checkpoint); writes results/benchmarks/settings_at_depth.csv (one row per
 run, setting, start frame and quantity; rows of other runs and settings kept) and prints it. The wall time of
 each run (one core) is kept beside it.
@@ -48,11 +49,31 @@ QUANTITIES = ["u_max_star", "u_slip_star", "gdot_b_star", "phi_bulk", "I_mid", "
               "Hc_star_0.01", "Hc_star_0.007", "Hc_star_0.005", "sigma_eta_star"]
 
 
+def setting_run_config(run_cfg: dict, setting: str, steps: int, checkpoint_every: int) -> dict:
+    """The run configuration (a dict of config.yaml's ``run`` form) of ``setting`` restarted
+    from a source run whose own is ``run_cfg``: ``steps`` steps, the setting's solver keys, no
+    early stop, no precision stop, and a checkpoint at most every ``checkpoint_every`` steps
+    (rounded down to a multiple of the recording interval, at least one recording), so that a
+    killed comparison run resumes instead of starting again; the checkpoint interval does not
+    change the steps (it is not in the trajectory's hash, engine/run.py). ``run_cfg`` is left
+    as it was."""
+    cfg = copy.deepcopy(run_cfg)
+    cfg["n_steps"] = steps
+    cfg["solver"].update(setting_keys(setting))
+    cfg["regime"].update(early_stop=False, target_rel_error=0.0, average_from_star=0.0)
+    cfg["regime"].pop("end_star", None)
+    record = int(cfg.get("record_every", 1))
+    every = min(int(cfg.get("checkpoint_every", checkpoint_every)), checkpoint_every)
+    cfg["checkpoint_every"] = max(record, every // record * record)
+    return cfg
+
+
 def run_setting(run_dir: str, setting: str, steps: int, runs_dir: str, packing: str | None,
-                frame: int = -1):
+                frame: int = -1, checkpoint_every: int = 5000):
     """The run of ``setting`` from frame ``frame`` (negative: from the end) of ``run_dir``'s
-    run.h5 (cached). Returns (path, wall seconds, mean sweeps per step, mean contact visits per
-    step)."""
+    run.h5 (cached; it checkpoints every ``checkpoint_every`` steps, resumes from its checkpoint
+    if killed, and logs a progress line at each to stderr). Returns (path, wall seconds, mean
+    sweeps per step, mean contact visits per step)."""
     from chuteflow.config import geometry_from_dict, run_from_dict
     from chuteflow.engine.run import Simulation
 
@@ -62,11 +83,7 @@ def run_setting(run_dir: str, setting: str, steps: int, runs_dir: str, packing: 
     geom = geometry_from_dict(full["geometry"])
     packing = packing or os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(run_dir))),
                                       "packings", "main.h5")
-    cfg = copy.deepcopy(full["run"])
-    cfg["n_steps"] = steps
-    cfg["solver"].update(setting_keys(setting))
-    cfg["regime"].update(early_stop=False, target_rel_error=0.0, average_from_star=0.0)
-    cfg["regime"].pop("end_star", None)
+    cfg = setting_run_config(full["run"], setting, steps, checkpoint_every)
     tag = "" if frame == -1 else f"_f{frame}"
     out = os.path.join(runs_dir, f"{os.path.basename(os.path.abspath(run_dir))}_{setting}"
                                  f"_n{steps}{tag}.h5")
@@ -74,7 +91,8 @@ def run_setting(run_dir: str, setting: str, steps: int, runs_dir: str, packing: 
     if not (os.path.exists(out) and os.path.exists(wall_file)):
         os.makedirs(runs_dir, exist_ok=True)
         summary = Simulation(packing, run_from_dict(cfg), out, expect_geometry=geom,
-                             start_from=source, start_frame=frame).run(resume=True)
+                             start_from=source, start_frame=frame).run(resume=True,
+                                                                       log=sys.stderr)
         with open(wall_file, "w") as f:
             json.dump({"wall_seconds": summary.wall_seconds}, f)
     with open(wall_file) as f:
@@ -88,7 +106,7 @@ def compare_from_frame(run_dir: str, frame: int, a) -> list[dict]:
     res = {}
     for name in a.settings:
         path, wall, sweeps, visits = run_setting(run_dir, name, a.steps, a.runs_dir, a.packing,
-                                                 frame)
+                                                 frame, a.checkpoint_every)
         with h5py.File(path, "r") as f:
             t0_star = float(f["frames/time"][0]) / math.sqrt(
                 float(f.attrs["height"]) / float(f.attrs["g"]))
@@ -145,6 +163,9 @@ def main(argv=None):
     p.add_argument("--frames", nargs="+", type=int, default=[-1],
                    help="start frames of the source run (index; negative from the end), one "
                         "realisation each, e.g. -1 -61 -121")
+    p.add_argument("--checkpoint-every", type=int, default=5000,
+                   help="steps between a comparison run's checkpoints (rounded down to its "
+                        "recording interval); a killed run resumes from the last")
     p.add_argument("--packing", help="the runs' packing file (default: <preset>/packings/main.h5)")
     p.add_argument("--runs-dir", default=os.path.join("results", "benchmarks",
                                                       "settings_at_depth", "runs"))
@@ -159,8 +180,8 @@ def main(argv=None):
     for run_dir in a.runs:
         if not os.path.isfile(os.path.join(run_dir, "run.h5")):
             p.error(f"--runs: {run_dir} has no run.h5")
-    if a.steps < 1 or a.skip_star < 0:
-        p.error("--steps must be >= 1 and --skip-star >= 0")
+    if a.steps < 1 or a.skip_star < 0 or a.checkpoint_every < 1:
+        p.error("--steps and --checkpoint-every must be >= 1 and --skip-star >= 0")
     rows = []
     for run_dir in a.runs:
         for frame in a.frames:

@@ -1,4 +1,5 @@
 """The comparison tool of benchmarks/ on known inputs (what a run's analysis table would hold)."""
+import json
 import math
 import os
 import sys
@@ -183,6 +184,32 @@ def test_realisations_are_summarised_by_their_paired_scatter():
     assert r["t"] == pytest.approx(0.02 / (0.01 / math.sqrt(3)))
     one = settings_at_depth.over_realisations(pd.DataFrame(rows[:2]))
     assert one.iloc[0]["realisations"] == 1 and math.isnan(one.iloc[0]["t"])
+
+
+def test_a_comparison_run_checkpoints_within_its_length_and_leaves_the_source_alone():
+    import settings_at_depth
+
+    source = {"n_steps": 500000, "record_every": 500, "checkpoint_every": 50000,
+              "solver": {"method": "nncg", "tol": 1.666e-4, "max_iterations": 1000},
+              "regime": {"early_stop": True, "target_rel_error": 0.02,
+                         "average_from_star": 255.0, "end_star": 0.0}}
+    kept = json.dumps(source, sort_keys=True)
+    cfg = settings_at_depth.setting_run_config(source, "nncg_tol1e-06", 18000, 5000)
+    assert json.dumps(source, sort_keys=True) == kept  # the source unchanged
+    assert cfg["n_steps"] == 18000
+    assert cfg["solver"] == {"method": "nncg", "tol": 1e-6, "max_iterations": 1000}
+    assert cfg["regime"] == {"early_stop": False, "target_rel_error": 0.0,
+                             "average_from_star": 0.0}
+    assert cfg["checkpoint_every"] == 5000  # the source's 50 000 would never be reached
+    # rounded down to the recording interval, never below one recording
+    assert settings_at_depth.setting_run_config(source, "nncg", 18000, 5200)[
+        "checkpoint_every"] == 5000
+    assert settings_at_depth.setting_run_config(source, "nncg", 18000, 100)[
+        "checkpoint_every"] == 500
+    # a source that checkpoints more often than asked keeps its interval
+    often = dict(source, checkpoint_every=1000)
+    assert settings_at_depth.setting_run_config(often, "nncg", 18000, 5000)[
+        "checkpoint_every"] == 1000
 
 
 def test_campaign_projection_decides_outcomes_by_monotonicity():
