@@ -338,9 +338,9 @@ presets:
     # finest cutoff 3.9 +- 1.1 % thin at (26, 30) against a 1000-sweep solve (nine
     # realisations; 1.5x one run's statistical error, the one quantity it misses); at (24, 20)
     # every quantity is within (H_c(0.005) +2.1 +- 1.5 %, six realisations), both on the 20 d
-    # box; on this preset's own box at (24, 30) every resolved difference is within
-    # (H_c(0.005) +1.9 +- 1.7 %; gamma_dot_b +5.3 +- 2.1 %, t 2.6, not resolved; four
-    # realisations; docs/results.md, "The issue's cohesive scene on the paper's box"). Polishing the
+    # box; on this preset's own box at (24, 30) every quantity is within (H_c(0.005) +1.8 +-
+    # 1.2 %, six realisations; docs/results.md, "The issue's cohesive scene on the paper's
+    # box"). Polishing the
     # plug (solver.polish_top_d: 25, polish_max_iterations: 100, from polish_from_star on) was
     # measured as the remedy and is not taken: against the default its effect on H_c(0.005) is
     # not resolved (+1.4 +- 1.3 % in 14 realisations at (26, 30), -0.2 +- 1.8 % in 10 at
