@@ -24,6 +24,11 @@ hydrostatic load of this layer is Σ P_n ≈ N (H/2d) m g Δt ≈ 4 N·s/m.
     python benchmarks/warm_start.py
     python benchmarks/warm_start.py --rules previous active_set --steps 120
     python benchmarks/warm_start.py --trace --steps 60
+    python benchmarks/warm_start.py --run results/deep_steady/runs/theta22.0_bog0_e0.00/run.h5 \
+        --rules previous active_set --out results/benchmarks/warm_start_developed.csv
+
+``--run``: the state is a developed flow instead, a finished run's last frame run ``--warmup``
+steps on with the default solver (benchmarks/developed_flow.py's state).
 
 Sweeps per step do not depend on the machine's load; the times do (they are printed, not kept).
 Writes results/benchmarks/warm_start.csv (one row per rule).
@@ -31,6 +36,7 @@ Writes results/benchmarks/warm_start.csv (one row per rule).
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 import time
@@ -43,7 +49,10 @@ import scipy.sparse.linalg as spl
 from chuteflow.config import SolverConfig
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from developed_flow import developed_state, packing_of  # noqa: E402
 from flow_states import flowing_state, make_engine, packing_for  # noqa: E402
+
+from chuteflow.engine import ContactDynamics  # noqa: E402
 
 RULES = ("previous", "extrapolated", "smaller", "cold", "active_set", "active_set_fixed_slide")
 
@@ -119,9 +128,10 @@ def active_set_prediction(eng, st: dict, key, nx, ny, slide_fixed=False):
     return pn, np.clip(pt, -mu * pn, mu * pn), seconds
 
 
-def run_rule(packing, state, theta_deg, bog, rule, steps, alpha, settle, trace):
-    """Sweeps per step of ``steps`` steps with warm start ``rule`` from ``state``."""
-    eng = make_engine(packing, theta_deg, bog, SolverConfig(method="nncg"))
+def run_rule(new_engine, state, rule, steps, alpha, settle, trace):
+    """Sweeps per step of ``steps`` steps with warm start ``rule`` from ``state``;
+    ``new_engine()``: a ContactDynamics of the scene with the default NNCG solver."""
+    eng = new_engine()
     eng.set_state(state)
     eng.step(settle)
     prev = eng.get_state()
@@ -173,6 +183,11 @@ def main(argv=None):
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--case", default="1320,20,20,0,5",
                    help="n_free,L/d,theta(deg),Bo_g,develop(sqrt(H/g)) of the flowing state")
+    p.add_argument("--run", default=None,
+                   help="instead of --case: a finished run (run.h5) whose last frame, run "
+                        "--warmup steps with the default solver, is the state (a developed flow)")
+    p.add_argument("--warmup", type=int, default=200,
+                   help="with --run: steps from the frame that rebuild the contact impulses")
     p.add_argument("--rules", nargs="+", default=list(RULES), choices=RULES)
     p.add_argument("--steps", type=int, default=60)
     p.add_argument("--alpha", type=float, default=0.5, help="extrapolation factor")
@@ -181,17 +196,42 @@ def main(argv=None):
     p.add_argument("--trace", action="store_true", help="print every step")
     p.add_argument("--out", default=os.path.join("results", "benchmarks", "warm_start.csv"))
     a = p.parse_args(argv)
-    n_free, length_d, theta_deg, bog, develop = (float(v) for v in a.case.split(","))
-    n_free = int(n_free)
-    packing = packing_for(n_free, length_d)
-    state = flowing_state(n_free, length_d, theta_deg, bog, develop)
+    active_set = any(r.startswith("active_set") for r in a.rules)
+    if not a.run and active_set and float(a.case.split(",")[3]) > 0:
+        p.error("the active-set rules leave adhesion out of their linear problem: Bo_g = 0 only")
+    if a.run:
+        scene, theta_deg, contact, g, d, _, dt = developed_state(a.run, packing_of(a.run))
+        bog = contact.bog
+        th = math.radians(theta_deg)
+        gravity = (g * math.sin(th), -g * math.cos(th))
+
+        def new_engine():
+            return ContactDynamics(scene, gravity, dt, contact, SolverConfig(method="nncg"),
+                                   d_ref=d, g_abs=g)
+
+        if active_set and bog > 0:
+            p.error("the active-set rules leave adhesion out of their linear problem: "
+                    f"Bo_g = 0 only (this run: Bo_g = {bog:g})")
+        warm = new_engine()
+        warm.step(a.warmup)
+        state = warm.get_state()
+        case = f"{a.run} (last frame, {a.warmup} steps on)"
+    else:
+        n_free, length_d, theta_deg, bog, develop = (float(v) for v in a.case.split(","))
+        n_free = int(n_free)
+        packing = packing_for(n_free, length_d)
+        state = flowing_state(n_free, length_d, theta_deg, bog, develop)
+        case = a.case
+
+        def new_engine():
+            return make_engine(packing, theta_deg, bog, SolverConfig(method="nncg"))
+
     rows = []
     for rule in a.rules:
-        rows.append(run_rule(packing, state, theta_deg, bog, rule, a.steps, a.alpha, a.settle,
-                             a.trace))
+        rows.append(run_rule(new_engine, state, rule, a.steps, a.alpha, a.settle, a.trace))
         print(pd.DataFrame(rows[-1:]).to_string(index=False, header=len(rows) == 1),
               flush=True)
-    df = pd.DataFrame(rows).assign(case=a.case)
+    df = pd.DataFrame(rows).assign(case=case)
     os.makedirs(os.path.dirname(a.out), exist_ok=True)
     df.to_csv(a.out, index=False)
 
