@@ -94,6 +94,18 @@ def developed_state(run_path: str, packing_path: str, tile: int = 1):
             packing.height, run.dt)
 
 
+def engine_factory(scene, theta_deg, contact, g, d, dt):
+    """``new(solver)``: a ContactDynamics on ``scene`` tilted to θ (deg) with ``contact``,
+    g (m/s²), d (m) and Δt (s), the values :func:`developed_state` returns."""
+    th = math.radians(theta_deg)
+    gravity = (g * math.sin(th), -g * math.cos(th))
+
+    def new(solver):
+        return ContactDynamics(scene, gravity, dt, contact, solver, d_ref=d, g_abs=g)
+
+    return new
+
+
 def add_state_arguments(p, tile=1, what="a finished run file (run.h5)"):
     """--run, --packing, --tile: the arguments of a state made by :func:`developed_state`."""
     p.add_argument("--run", required=True, help=what)
@@ -123,11 +135,7 @@ def main(argv=None):
         p.error("--tile and --steps must be >= 1, --warmup >= 0")
     packing_path = packing_of(a.run, a.packing)
     scene, theta, contact, g, d, height, dt = developed_state(a.run, packing_path, a.tile)
-    th = math.radians(theta)
-    gravity = (g * math.sin(th), -g * math.cos(th))
-
-    def engine(solver):
-        return ContactDynamics(scene, gravity, dt, contact, solver, d_ref=d, g_abs=g)
+    engine = engine_factory(scene, theta, contact, g, d, dt)
 
     warm = engine(SolverConfig())
     warm.step(a.warmup)

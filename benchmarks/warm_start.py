@@ -36,7 +36,6 @@ Writes results/benchmarks/warm_start.csv (one row per rule).
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import sys
 import time
@@ -49,10 +48,8 @@ import scipy.sparse.linalg as spl
 from chuteflow.config import SolverConfig
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from developed_flow import developed_state, packing_of  # noqa: E402
+from developed_flow import developed_state, engine_factory, packing_of  # noqa: E402
 from flow_states import flowing_state, make_engine, packing_for  # noqa: E402
-
-from chuteflow.engine import ContactDynamics  # noqa: E402
 
 RULES = ("previous", "extrapolated", "smaller", "cold", "active_set", "active_set_fixed_slide")
 
@@ -196,35 +193,33 @@ def main(argv=None):
     p.add_argument("--trace", action="store_true", help="print every step")
     p.add_argument("--out", default=os.path.join("results", "benchmarks", "warm_start.csv"))
     a = p.parse_args(argv)
-    active_set = any(r.startswith("active_set") for r in a.rules)
-    if not a.run and active_set and float(a.case.split(",")[3]) > 0:
-        p.error("the active-set rules leave adhesion out of their linear problem: Bo_g = 0 only")
     if a.run:
         scene, theta_deg, contact, g, d, _, dt = developed_state(a.run, packing_of(a.run))
         bog = contact.bog
-        th = math.radians(theta_deg)
-        gravity = (g * math.sin(th), -g * math.cos(th))
+    else:
+        n_free, length_d, theta_deg, bog, develop = (float(v) for v in a.case.split(","))
+        n_free = int(n_free)
+    if bog > 0 and any(r.startswith("active_set") for r in a.rules):
+        p.error("the active-set rules leave adhesion out of their linear problem: "
+                f"Bo_g = 0 only (this state: Bo_g = {bog:g})")
+    nncg = SolverConfig(method="nncg")
+    if a.run:
+        new_with = engine_factory(scene, theta_deg, contact, g, d, dt)
 
         def new_engine():
-            return ContactDynamics(scene, gravity, dt, contact, SolverConfig(method="nncg"),
-                                   d_ref=d, g_abs=g)
+            return new_with(nncg)
 
-        if active_set and bog > 0:
-            p.error("the active-set rules leave adhesion out of their linear problem: "
-                    f"Bo_g = 0 only (this run: Bo_g = {bog:g})")
         warm = new_engine()
         warm.step(a.warmup)
         state = warm.get_state()
         case = f"{a.run} (last frame, {a.warmup} steps on)"
     else:
-        n_free, length_d, theta_deg, bog, develop = (float(v) for v in a.case.split(","))
-        n_free = int(n_free)
         packing = packing_for(n_free, length_d)
         state = flowing_state(n_free, length_d, theta_deg, bog, develop)
         case = a.case
 
         def new_engine():
-            return make_engine(packing, theta_deg, bog, SolverConfig(method="nncg"))
+            return make_engine(packing, theta_deg, bog, nncg)
 
     rows = []
     for rule in a.rules:
