@@ -625,3 +625,117 @@ def test_the_status_columns_pool_the_states_counts():
     assert c["base_status_differs"] == pytest.approx(1 / 100)
     assert c["base_sliding_left_sticking"] == pytest.approx(1 / 20)
     assert c["plug_rigid5d_fraction"] == pytest.approx(0.3)
+
+
+def _disk_on_flat_surface(theta_deg, mu, bog=0.0):
+    """One free disk (r = 0.5 mm) resting on a glued disk so large that its top is locally flat,
+    gravity tilted by θ; the engine (converged solve), its state before the step and after."""
+    from chuteflow.config import ContactLawConfig, SolverConfig
+    from chuteflow.engine import ContactDynamics, Scene
+    r, g, dt = 0.5e-3, 9.81, 2e-4
+    big = 1e5 * r
+    sc = Scene([5 * big, 5 * big], [r, -big], [r, big], n_free=1, box_length=10 * big)
+    th = math.radians(theta_deg)
+    eng = ContactDynamics(sc, (g * math.sin(th), -g * math.cos(th)), dt,
+                          ContactLawConfig(mu=mu, bog=bog),
+                          SolverConfig(method="nncg", tol=1e-12, max_iterations=10000),
+                          d_ref=2 * r, g_abs=g)
+    eng.step(1)  # the contact forms (and bonds): the next step is a resting one
+    before = eng.get_state()
+    eng.step(1)
+    return eng, before, sc, th, g, dt
+
+
+@pytest.mark.parametrize("theta_deg,bog", [(20.0, 0.0), (40.0, 0.0), (40.0, 10.0)])
+def test_the_accelerated_gradient_solves_the_engines_step_on_a_flat_surface(theta_deg, bog):
+    """accelerated_gradient.py: a disk resting on a flat surface, gravity tilted by θ. The
+    step's problem as the benchmark builds it (one contact, n up, t = (−1, 0); W_nn = 1/m,
+    W_tt = 3/m) and its solution by APGD are the closed forms: P_n = m g cos θ Δt (plus the
+    adhesive impulse A = Bo_g m g Δt that the shifted Signorini law adds), and, rolling
+    (tan θ < 3μ … with the shifted threshold μ (P_n + A)), P_t = m g sin θ Δt / 3, else sliding
+    P_t = μ (P_n + A); the grain's velocities are the engine's own converged step's."""
+    import accelerated_gradient as ag
+    mu = 0.2
+    eng, before, sc, th, g, dt = _disk_on_flat_surface(theta_deg, mu, bog)
+    pb = ag.step_problem(eng, before, eng.contacts)
+    m = sc.mass[0]
+    assert len(pb["ci"]) == 1
+    # (the contact point has moved ~1e-9 of the big disk's radius along its top)
+    assert pb["nx"][0] == pytest.approx(0.0, abs=1e-6) and pb["ny"][0] == pytest.approx(1.0)
+    assert pb["wnn"][0] == pytest.approx(1.0 / m) and pb["wtt"][0] == pytest.approx(3.0 / m)
+    # m_ij of the engine is 2 / (1/m_i + 1/m_j) with the grains' own masses, glued or not
+    m_ij = 2.0 / (1.0 / sc.mass[0] + 1.0 / sc.mass[1])
+    a_imp = bog * m_ij * g * dt
+    assert pb["a_imp"][0] == pytest.approx(a_imp)
+    lam = ag.largest_eigenvalue(pb)
+    assert lam == pytest.approx(1.0)  # one contact: D⁻¹ W is the identity
+    pn, pt = pb["pn0"].copy(), pb["pt0"].copy()
+    v_ref = ag.grain_velocities(eng)
+    v_ref4 = np.c_[v_ref, sc.radius[:1]]
+    errors, _ = ag._apgd(pb["v_free"], pb["ci"], pb["cj"], pb["nx"], pb["ny"], pb["ri"],
+                         pb["rj"], pb["inv_m"], pb["inv_i"], pb["wnn"], pb["wtt"], pb["bn"],
+                         pb["bt"], pb["a_imp"], pb["mu"], 1.0 / lam, pn, pt, 50, 0,
+                         np.array([50]), v_ref4, 1, math.sqrt(g * 2 * sc.radius[0]))
+    assert pn[0] == pytest.approx(m * g * math.cos(th) * dt, rel=1e-9)
+    rolls = m * g * math.sin(th) * dt / 3.0 <= mu * (pn[0] + a_imp)
+    assert rolls == (theta_deg == 20.0 or bog > 0)
+    expected_pt = m * g * math.sin(th) * dt / 3.0 if rolls else mu * (pn[0] + a_imp)
+    assert pt[0] == pytest.approx(expected_pt, rel=1e-9)
+    assert errors[0] < 1e-10
+
+
+def test_the_accelerated_gradient_converges_to_the_engines_step_in_a_pile():
+    """accelerated_gradient.py on a 40-grain pile a few steps after release (many coupled
+    contacts, some open): APGD, with or without restart, and the projected Jacobi iteration
+    reach the engine's converged step's velocities; a sweep-capped NNCG does not (the test can
+    tell a converged method from one that is not)."""
+    import accelerated_gradient as ag
+    from chuteflow.config import ContactLawConfig, SolverConfig
+    from chuteflow.engine import ContactDynamics, Scene
+    r, g, dt = 0.5e-3, 9.81, 2e-4
+    rng = np.random.default_rng(3)
+    n_free, L = 40, 8 * 2 * r
+    floor_x = np.arange(8) * 2 * r + r
+    fx = (np.arange(n_free) % 8) * 2 * r + r + 0.02 * r * rng.standard_normal(n_free)
+    fy = 2 * r + (np.arange(n_free) // 8) * 1.9 * r + r
+    radius = np.r_[r * (0.9 + 0.1 * rng.random(n_free)), np.full(8, r)]
+    sc = Scene(np.r_[fx % L, floor_x], np.r_[fy, np.zeros(8)], radius, n_free=n_free,
+               box_length=L)
+    th = math.radians(15.0)
+    tight = SolverConfig(method="nncg", tol=1e-12, overlap_tol_d=1e-10, max_iterations=200000)
+    eng = ContactDynamics(sc, (g * math.sin(th), -g * math.cos(th)), dt,
+                          ContactLawConfig(mu=0.5), tight, d_ref=2 * r, g_abs=g)
+    eng.step(300)
+    before = eng.get_state()
+    eng.step(1)
+    v_ref = ag.grain_velocities(eng)
+    pb = ag.step_problem(eng, before, eng.contacts)
+    assert len(pb["ci"]) > n_free
+    v_unit = math.sqrt(g * 2 * r)
+    lam = ag.largest_eigenvalue(pb)
+    assert 1.0 < lam < 8.0  # Gershgorin: a disk has at most 6 contacts
+    checks = np.array([20000])
+    for mode in range(3):
+        pn, pt = pb["pn0"].copy(), pb["pt0"].copy()
+        errors, _ = ag._apgd(pb["v_free"], pb["ci"], pb["cj"], pb["nx"], pb["ny"], pb["ri"],
+                             pb["rj"], pb["inv_m"], pb["inv_i"], pb["wnn"], pb["wtt"],
+                             pb["bn"], pb["bt"], pb["a_imp"], pb["mu"], 1.0 / lam, pn, pt,
+                             20000, mode, checks, np.c_[v_ref, sc.radius[:n_free]], n_free,
+                             v_unit)
+        assert errors[0] < 1e-7, (mode, errors[0])
+    capped = ContactDynamics(sc, (g * math.sin(th), -g * math.cos(th)), dt,
+                             ContactLawConfig(mu=0.5),
+                             SolverConfig(method="nncg", tol=1e-300, max_iterations=2,
+                                          min_iterations=1), d_ref=2 * r, g_abs=g)
+    capped.set_state(before)
+    capped.step(1)
+    assert ag.rms_error(ag.grain_velocities(capped), v_ref, v_unit) > 1e-5
+
+
+def test_sweeps_to_reach_interpolates_the_log_log_curve():
+    import accelerated_gradient as ag
+    its = [2, 4, 8, 16]
+    errs = [1e-1, 1e-2, 1e-3, 1e-4]  # a power law: error = 10 · k^(−log2 10)
+    assert ag.sweeps_to_reach(its, errs, 10 ** -2.5) == pytest.approx(math.sqrt(32))
+    assert ag.sweeps_to_reach(its, errs, 1.0) == 2.0
+    assert math.isnan(ag.sweeps_to_reach(its, errs, 1e-5))
