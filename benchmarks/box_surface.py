@@ -40,11 +40,11 @@ import pandas as pd
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
-from developed_flow import add_state_arguments, developed_state, packing_of  # noqa: E402
+from developed_flow import (add_state_arguments, developed_state, engine_factory,  # noqa: E402
+                            packing_of)
 
 from chuteflow.analysis import Frames, RunAnalysis  # noqa: E402
 from chuteflow.config import SolverConfig  # noqa: E402
-from chuteflow.engine import ContactDynamics  # noqa: E402
 
 
 def surface_on_box(run_path, packing_path, tile, steps, record_every, skip_star, kick, seed):
@@ -56,9 +56,7 @@ def surface_on_box(run_path, packing_path, tile, steps, record_every, skip_star,
     nf = scene.n_free
     scene.vx[:nf] += kick * v_unit * rng.standard_normal(nf)
     scene.vy[:nf] += kick * v_unit * rng.standard_normal(nf)
-    th = math.radians(theta)
-    eng = ContactDynamics(scene, (g * math.sin(th), -g * math.cos(th)), dt, contact,
-                          SolverConfig(), d_ref=d, g_abs=g)
+    eng = engine_factory(scene, theta, contact, g, d, dt)(SolverConfig())
     t_unit = math.sqrt(height / g)
     frames = {k: [] for k in ("x", "y", "vx", "vy")}
     times = []

@@ -59,16 +59,13 @@ STATE_KEYS = ("x", "y", "angle", "vx", "vy", "omega", "c_key", "c_pn", "c_pt", "
 def write_state(path, run, tile, warmup):
     """Develop the state with today's engine and write it (SI units) to ``path`` (.npz)."""
     sys.path.insert(0, HERE)
-    from developed_flow import developed_state, packing_of  # noqa: E402  (today's chuteflow)
-
+    from developed_flow import developed_state, engine_factory, packing_of  # noqa: E402
+    # (today's chuteflow)
     from chuteflow.config import SolverConfig
-    from chuteflow.engine import ContactDynamics
 
     packing = packing_of(run)
     scene, theta, contact, g, d, height, dt = developed_state(run, packing, tile)
-    th = math.radians(theta)
-    eng = ContactDynamics(scene, (g * math.sin(th), -g * math.cos(th)), dt, contact,
-                          SolverConfig(), d_ref=d, g_abs=g)
+    eng = engine_factory(scene, theta, contact, g, d, dt)(SolverConfig())
     eng.step(warmup)
     st = eng.get_state()
     np.savez(path, radius=scene.radius, n_free=scene.n_free, box_length=scene.box_length,
