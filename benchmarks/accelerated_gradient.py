@@ -34,12 +34,16 @@ solver, then ``--states`` states ``--stride`` steps apart. For each state, one s
 * NNCG and NLGS stopped after exactly k sweeps (tolerance 0), k = 2, 4, …, and the default
   (NNCG, Quad < 1.666e-4) as it stops;
 * APGD, its variants, from the engine's own warm start (the state's impulses of the contacts
-  that persist, projected on this step's admissible set), after k iterations.
+  that persist, projected on this step's admissible set), after k iterations;
+* ``nncg_then_apgd``: the default step's impulses continued by k APGD iterations (counted as
+  the default's sweeps + k), the cheapest way measured to a tight cohesive step.
 
 The contacts (pairs, frames at the predicted configuration, adhesive bonds) are the step's own,
 read from the reference step. Error: rms over the free grains of |v − v_ref| with
-v = (v_x, v_y, ω r), in √(g d) (step_accuracy.py's measure). Summary: the sweeps (iterations)
-each method needs to reach the default step's error, interpolated on the log–log curve.
+v = (v_x, v_y, ω r), in √(g d) (step_accuracy.py's measure), over every free grain and over
+the top zone (the free grains within ``--top-d`` d of the highest: the plug of a cohesive
+flow). Summary: the sweeps (iterations) each method needs to reach the default step's error,
+and to halve the default's error in the top zone, interpolated on the log–log curve.
 
     python benchmarks/accelerated_gradient.py \
         --run results/deep_steady/runs/theta22.0_bog0_e0.00/run.h5
@@ -106,18 +110,19 @@ def _relative(vel, ci, cj, nx, ny, ri, rj, un, ut):
 
 @njit(cache=True)
 def _apgd(v_free, ci, cj, nx, ny, ri, rj, inv_m, inv_i, wnn, wtt, bn, bt, a_imp, mu, tau,
-          pn, pt, n_iter, mode, checkpoints, v_ref, n_free, v_unit):
+          pn, pt, n_iter, mode, checkpoints, v_ref, n_free, v_unit, zone):
     """``n_iter`` iterations of the module docstring's method from (pn, pt) (in place):
     mode 0 APGD with restart, 1 without, 2 projected Jacobi. At each iteration count in
-    ``checkpoints`` (increasing) the rms error (√(g d)) of v(P) against v_ref (n_free, 3:
-    vx, vy, ω r) is recorded (an extra scatter, outside the method). Returns (errors, restarts)."""
+    ``checkpoints`` (increasing) the rms error (√(g d)) of v(P) against v_ref (n_free, 4:
+    vx, vy, ω r and r) is recorded, over every free grain and over those with ``zone`` set (an
+    extra scatter, outside the method). Returns (errors (n_checkpoints, 2), restarts)."""
     nc = ci.shape[0]
     yn = pn.copy()
     yt = pt.copy()
     un = np.empty(nc)
     ut = np.empty(nc)
     vel = np.empty(v_free.shape)
-    errors = np.full(checkpoints.shape[0], np.nan)
+    errors = np.full((checkpoints.shape[0], 2), np.nan)
     theta = 1.0
     restarts = 0
     q = 0
@@ -156,12 +161,18 @@ def _apgd(v_free, ci, cj, nx, ny, ri, rj, inv_m, inv_i, wnn, wtt, bn, bt, a_imp,
         while q < checkpoints.shape[0] and checkpoints[q] == k:
             _scatter(v_free, ci, cj, nx, ny, ri, rj, inv_m, inv_i, pn, pt, vel)
             s2 = 0.0
+            z2 = 0.0
+            nz = 0
             for a in range(n_free):
                 ex = vel[a, 0] - v_ref[a, 0]
                 ey = vel[a, 1] - v_ref[a, 1]
                 ew = vel[a, 2] * v_ref[a, 3] - v_ref[a, 2]
                 s2 += ex * ex + ey * ey + ew * ew
-            errors[q] = math.sqrt(s2 / n_free) / v_unit
+                if zone[a]:
+                    z2 += ex * ex + ey * ey + ew * ew
+                    nz += 1
+            errors[q, 0] = math.sqrt(s2 / n_free) / v_unit
+            errors[q, 1] = math.sqrt(z2 / max(nz, 1)) / v_unit
             q += 1
     return errors, restarts
 
@@ -265,11 +276,15 @@ def main(argv=None):
     p.add_argument("--stride", type=int, default=50)
     p.add_argument("--max-power", type=int, default=12,
                    help="iterations (sweeps) up to 2**max_power")
+    p.add_argument("--top-d", type=float, default=20.0,
+                   help="the top zone: free grains within this many d of the highest (d)")
     p.add_argument("--out", default=os.path.join("results", "benchmarks",
                                                  "accelerated_gradient.csv"))
     a = p.parse_args(argv)
-    if a.states < 1 or a.stride < 1 or a.warmup < 0 or not 1 <= a.max_power <= 20:
-        p.error("--states and --stride must be >= 1, --warmup >= 0, 1 <= --max-power <= 20")
+    if (a.states < 1 or a.stride < 1 or a.warmup < 0 or not 1 <= a.max_power <= 20
+            or a.top_d <= 0):
+        p.error("--states and --stride must be >= 1, --warmup >= 0, 1 <= --max-power <= 20, "
+                "--top-d > 0")
     scene, theta, contact, g, d, height, dt = developed_state(a.run, packing_of(a.run, a.packing),
                                                               a.tile)
     new = engine_factory(scene, theta, contact, g, d, dt)
@@ -285,20 +300,43 @@ def main(argv=None):
         traj.step(a.stride)
 
     curves, summary = [], []
+
+    def add_curve(s_idx, method, iterations, errors):
+        """Rows of the curves for errors (n, 2): every grain, the top zone."""
+        curves.extend(dict(run=run_name, tile=a.tile, state=s_idx, method=method,
+                           iterations=int(k), rms_error_star=e[0], top_rms_error_star=e[1])
+                      for k, e in zip(iterations, errors))
+
     for s_idx, st in enumerate(states):
         ref = new(SolverConfig(**CONVERGED))
         ref.set_state(st)
         ref_diag = ref.step(1)[0]
         v_ref = grain_velocities(ref)
         pb = step_problem(ref, st, ref.contacts)
+        y_free = st["y"][:scene.n_free]
+        zone = y_free >= y_free.max() - a.top_d * d
+
+        def errors_of(eng):
+            v = grain_velocities(eng)
+            return (rms_error(v, v_ref, v_unit), rms_error(v[zone], v_ref[zone], v_unit))
+
         default = new(SolverConfig())
         default.set_state(st)
         dd = default.step(1)[0]
-        target = rms_error(grain_velocities(default), v_ref, v_unit)
+        target, top_target = errors_of(default)
         row = dict(run=run_name, tile=a.tile, state=s_idx, n_free=scene.n_free,
-                   n_contacts=len(pb["ci"]),
+                   n_contacts=len(pb["ci"]), top_zone_grains=int(zone.sum()),
                    reference_sweeps=ref_diag[0], reference_quad=ref_diag[2],
-                   default_sweeps=dd[0], default_rms_error_star=target)
+                   default_sweeps=dd[0], default_rms_error_star=target,
+                   default_top_rms_error_star=top_target)
+
+        def summarise(method, iterations, errs):
+            errs = np.asarray(errs)
+            row[f"{method}_sweeps_to_default_error"] = sweeps_to_reach(iterations, errs[:, 0],
+                                                                       target)
+            row[f"{method}_sweeps_to_half_default_top_error"] = sweeps_to_reach(
+                iterations, errs[:, 1], 0.5 * top_target)
+
         for method in ("nncg", "nlgs"):
             errs = []
             for k in counts:
@@ -306,10 +344,9 @@ def main(argv=None):
                                        min_iterations=1))
                 eng.set_state(st)
                 eng.step(1)
-                errs.append(rms_error(grain_velocities(eng), v_ref, v_unit))
-            curves += [dict(run=run_name, tile=a.tile, state=s_idx, method=method,
-                            iterations=int(k), rms_error_star=e) for k, e in zip(counts, errs)]
-            row[f"{method}_sweeps_to_default_error"] = sweeps_to_reach(counts, errs, target)
+                errs.append(errors_of(eng))
+            add_curve(s_idx, method, counts, errs)
+            summarise(method, counts, errs)
         lam = largest_eigenvalue(pb)
         row["lambda_max"] = lam
         v_ref4 = np.c_[v_ref, scene.radius[:scene.n_free]]  # (column 3: r, for ω r)
@@ -319,18 +356,29 @@ def main(argv=None):
         for mode, method in enumerate(METHODS):
             pn, pt = pb["pn0"].copy(), pb["pt0"].copy()
             errs, restarts = _apgd(*args, pn, pt, int(counts[-1]), mode, counts, v_ref4,
-                                   scene.n_free, v_unit)
-            curves += [dict(run=run_name, tile=a.tile, state=s_idx, method=method,
-                            iterations=int(k), rms_error_star=e) for k, e in zip(counts, errs)]
-            row[f"{method}_sweeps_to_default_error"] = sweeps_to_reach(counts, errs, target)
-            row[f"{method}_error_at_{counts[-1]}"] = float(errs[-1])
+                                   scene.n_free, v_unit, zone)
+            add_curve(s_idx, method, counts, errs)
+            summarise(method, counts, errs)
+            row[f"{method}_error_at_{counts[-1]}"] = float(errs[-1, 0])
             row[f"{method}_restarts"] = restarts
+        # the default step's impulses continued by APGD (iterations: the default's sweeps + k)
+        dc = default.contacts
+        if not np.array_equal(dc.key, ref.contacts.key):
+            raise RuntimeError("the default and the reference step detected different contacts")
+        pn, pt = dc.pn.copy(), dc.pt.copy()
+        errs, restarts = _apgd(*args, pn, pt, int(counts[-1]), 0, counts, v_ref4,
+                               scene.n_free, v_unit, zone)
+        errs = np.vstack([[target, top_target], errs])
+        its = np.r_[dd[0], dd[0] + counts]
+        add_curve(s_idx, "nncg_then_apgd", its, errs)
+        summarise("nncg_then_apgd", its, errs)
         # the kernel's cost: 200 iterations without checkpoints, the fastest of two
         best = np.inf
         for _ in range(2):
             pn, pt = pb["pn0"].copy(), pb["pt0"].copy()
             t0 = time.perf_counter()
-            _apgd(*args, pn, pt, 200, 0, np.zeros(0, np.int64), v_ref4, scene.n_free, v_unit)
+            _apgd(*args, pn, pt, 200, 0, np.zeros(0, np.int64), v_ref4, scene.n_free, v_unit,
+                  zone)
             best = min(best, time.perf_counter() - t0)
         row["apgd_ns_per_contact_iteration"] = 1e9 * best / (200 * len(pb["ci"]))
         eng = new(SolverConfig(method="nlgs", tol=1e-300, max_iterations=200, min_iterations=1))
@@ -357,8 +405,11 @@ def main(argv=None):
             new_rows = pd.concat([old[~mine], new_rows], ignore_index=True)
         new_rows.to_csv(path, index=False)
     cur = pd.DataFrame(curves)
-    print(cur.pivot_table(index="iterations", columns="method", values="rms_error_star",
-                          aggfunc="mean").to_string(float_format=lambda v: f"{v:.3g}"))
+    for value in ("rms_error_star", "top_rms_error_star"):
+        print(value)
+        print(cur[cur.method != "nncg_then_apgd"].pivot_table(
+            index="iterations", columns="method", values=value,
+            aggfunc="mean").to_string(float_format=lambda v: f"{v:.3g}"))
     cols = [c for c in pd.DataFrame(summary).columns if "to_default" in c]
     print(pd.DataFrame(summary)[["state", "default_sweeps", "default_rms_error_star"] + cols]
           .to_string(index=False))

@@ -675,13 +675,14 @@ def test_the_accelerated_gradient_solves_the_engines_step_on_a_flat_surface(thet
     errors, _ = ag._apgd(pb["v_free"], pb["ci"], pb["cj"], pb["nx"], pb["ny"], pb["ri"],
                          pb["rj"], pb["inv_m"], pb["inv_i"], pb["wnn"], pb["wtt"], pb["bn"],
                          pb["bt"], pb["a_imp"], pb["mu"], 1.0 / lam, pn, pt, 50, 0,
-                         np.array([50]), v_ref4, 1, math.sqrt(g * 2 * sc.radius[0]))
+                         np.array([50]), v_ref4, 1, math.sqrt(g * 2 * sc.radius[0]),
+                         np.ones(1, bool))
     assert pn[0] == pytest.approx(m * g * math.cos(th) * dt, rel=1e-9)
     rolls = m * g * math.sin(th) * dt / 3.0 <= mu * (pn[0] + a_imp)
     assert rolls == (theta_deg == 20.0 or bog > 0)
     expected_pt = m * g * math.sin(th) * dt / 3.0 if rolls else mu * (pn[0] + a_imp)
     assert pt[0] == pytest.approx(expected_pt, rel=1e-9)
-    assert errors[0] < 1e-10
+    assert errors[0, 0] < 1e-10 and errors[0, 1] == errors[0, 0]
 
 
 def test_the_accelerated_gradient_converges_to_the_engines_step_in_a_pile():
@@ -721,8 +722,8 @@ def test_the_accelerated_gradient_converges_to_the_engines_step_in_a_pile():
                              pb["rj"], pb["inv_m"], pb["inv_i"], pb["wnn"], pb["wtt"],
                              pb["bn"], pb["bt"], pb["a_imp"], pb["mu"], 1.0 / lam, pn, pt,
                              20000, mode, checks, np.c_[v_ref, sc.radius[:n_free]], n_free,
-                             v_unit)
-        assert errors[0] < 1e-7, (mode, errors[0])
+                             v_unit, np.arange(n_free) < 8)
+        assert errors[0, 0] < 1e-7 and errors[0, 1] < 1e-7, (mode, errors[0])
     capped = ContactDynamics(sc, (g * math.sin(th), -g * math.cos(th)), dt,
                              ContactLawConfig(mu=0.5),
                              SolverConfig(method="nncg", tol=1e-300, max_iterations=2,
