@@ -36,7 +36,10 @@ solver, then ``--states`` states ``--stride`` steps apart. For each state, one s
 * APGD, its variants, from the engine's own warm start (the state's impulses of the contacts
   that persist, projected on this step's admissible set), after k iterations;
 * ``nncg_then_apgd``: the default step's impulses continued by k APGD iterations (counted as
-  the default's sweeps + k), the cheapest way measured to a tight cohesive step.
+  the default's sweeps + k), the cheapest way measured to a tight cohesive step;
+* ``nesterov_sgs``: the engine's own forward + backward sweep as the map, with Nesterov's β
+  sequence and the same restart in place of NNCG's Fletcher–Reeves β (restart when β > 1);
+  ``nncg_harness``, NNCG in the same harness, checks it (the engine's NNCG curve to the digit).
 
 The contacts (pairs, frames at the predicted configuration, adhesive bonds) are the step's own,
 read from the reference step. Error: rms over the free grains of |v − v_ref| with
@@ -68,6 +71,7 @@ import pandas as pd
 from numba import njit
 
 from chuteflow.config import SolverConfig
+from chuteflow.engine import solver as engine_solver
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from developed_flow import (add_state_arguments, developed_state, engine_factory,  # noqa: E402
@@ -175,6 +179,110 @@ def _apgd(v_free, ci, cj, nx, ny, ri, rj, inv_m, inv_i, wnn, wtt, bn, bt, a_imp,
             errors[q, 1] = math.sqrt(z2 / max(nz, 1)) / v_unit
             q += 1
     return errors, restarts
+
+
+@njit(cache=True)
+def _momentum_sgs(vel, s_i, s_j, s_f, s_p, mu, n_pairs, nesterov, checkpoints, v_ref, n_free,
+                  v_unit, zone):
+    """``n_pairs`` iterations of a forward + backward sweep of the engine (its own kernel,
+    engine/solver.py ``_sweep``, default law) on contacts packed in its order, each followed by a
+    momentum step: ``nesterov`` False, the engine's NNCG (Fletcher–Reeves β on the backward
+    sweep's change, restart when β > 1; the engine's ``_momentum``), a check of this harness;
+    True, Nesterov's β sequence with O'Donoghue–Candès gradient restart (the pair's change
+    against the last step, in W's diagonal metric), as APGD above. At the sweep counts in
+    ``checkpoints`` (2 per pair) the error of the pair's output is recorded (as ``_apgd``).
+    Returns (errors (n_checkpoints, 2), restarts)."""
+    nc = s_i.shape[0]
+    dp = np.zeros((nc, 2))
+    idx = np.zeros(0, dtype=np.uint32)
+    errors = np.full((checkpoints.shape[0], 2), np.nan)
+    p_old = s_p.copy()
+    v_old = vel.copy()
+    dir_p = np.zeros((nc, 2))
+    dir_v = np.zeros(vel.shape)
+    vel_start = vel.copy()
+    prev = 0.0
+    theta = 1.0
+    q = 0
+    restarts = 0
+    for k in range(1, n_pairs + 1):
+        engine_solver._sweep(vel, s_i, s_j, s_f, s_p, dp, mu, True, 1.0, True, False, False, 0,
+                             nc, idx, False)
+        d2, w2, mx, viol = engine_solver._sweep(vel, s_i, s_j, s_f, s_p, dp, mu, True, 1.0,
+                                                False, True, True, 0, nc, idx, False)
+        while q < checkpoints.shape[0] and checkpoints[q] == 2 * k:
+            s2 = 0.0
+            z2 = 0.0
+            nz = 0
+            for a in range(n_free):
+                ex = vel[a, 0] - v_ref[a, 0]
+                ey = vel[a, 1] - v_ref[a, 1]
+                ew = vel[a, 2] * v_ref[a, 3] - v_ref[a, 2]
+                s2 += ex * ex + ey * ey + ew * ew
+                if zone[a]:
+                    z2 += ex * ex + ey * ey + ew * ew
+                    nz += 1
+            errors[q, 0] = math.sqrt(s2 / n_free) / v_unit
+            errors[q, 1] = math.sqrt(z2 / max(nz, 1)) / v_unit
+            q += 1
+        if not nesterov:
+            beta = d2 / prev if prev > 0.0 else 0.0
+            prev = d2
+            if beta > 1.0:
+                beta = 0.0
+                restarts += 1
+            engine_solver._momentum(vel, vel_start, s_p, dp, dir_p, dir_v, beta)
+            continue
+        # s_p = G(Y) and vel = v(G(Y)); dp = G(Y) − Y over the pair; p_old, v_old: P_k
+        dot = 0.0
+        for c in range(nc):
+            dot -= (dp[c, 0] * (s_p[c, 0] - p_old[c, 0]) * s_f[c, engine_solver.F_WNN]
+                    + dp[c, 1] * (s_p[c, 1] - p_old[c, 1]) * s_f[c, engine_solver.F_WTT])
+        theta_new = 0.5 * (-theta * theta + theta * math.sqrt(theta * theta + 4.0))
+        beta = theta * (1.0 - theta) / (theta * theta + theta_new)
+        theta = theta_new
+        if dot > 0.0:
+            beta = 0.0
+            theta = 1.0
+            restarts += 1
+        for c in range(nc):
+            for m in range(2):
+                new = s_p[c, m]
+                s_p[c, m] = new + beta * (new - p_old[c, m])
+                p_old[c, m] = new
+        for a in range(vel.shape[0]):
+            for m in range(3):
+                new = vel[a, m]
+                vel[a, m] = new + beta * (new - v_old[a, m])
+                v_old[a, m] = new
+    return errors, restarts
+
+
+def packed_for_sweeps(pb, state):
+    """The step's problem packed as the engine's sweep reads it (engine/solver.py: columns
+    F_*, contacts in the top-down order of their contact points' heights, one strip), with the
+    warm start pushed into the velocities: (s_i, s_j (uint32), s_f, s_p, vel)."""
+    nc = len(pb["ci"])
+    height = state["y"][pb["cj"]] + pb["rj"] * pb["ny"]
+    order = np.argsort(-height, kind="stable")
+    ci, cj = pb["ci"][order], pb["cj"][order]
+    f = np.zeros((nc, engine_solver.N_F))
+    es = engine_solver
+    for col, values in ((es.F_NX, pb["nx"]), (es.F_NY, pb["ny"]), (es.F_BN, pb["bn"]),
+                        (es.F_BT, pb["bt"]), (es.F_WNN, pb["wnn"]), (es.F_WTT, pb["wtt"]),
+                        (es.F_INV_WNN, 1.0 / pb["wnn"]), (es.F_INV_WTT, 1.0 / pb["wtt"]),
+                        (es.F_A, pb["a_imp"]), (es.F_RI, pb["ri"]), (es.F_RJ, pb["rj"])):
+        f[:, col] = values[order]
+    f[:, es.F_MI] = pb["inv_m"][ci]
+    f[:, es.F_MJ] = pb["inv_m"][cj]
+    f[:, es.F_KI] = f[:, es.F_RI] * pb["inv_i"][ci]
+    f[:, es.F_KJ] = f[:, es.F_RJ] * pb["inv_i"][cj]
+    s_p = np.c_[pb["pn0"][order], pb["pt0"][order]]
+    vel = np.empty_like(pb["v_free"])
+    _scatter(pb["v_free"], ci, cj, f[:, es.F_NX].copy(), f[:, es.F_NY].copy(),
+             f[:, es.F_RI].copy(), f[:, es.F_RJ].copy(), pb["inv_m"], pb["inv_i"],
+             s_p[:, 0].copy(), s_p[:, 1].copy(), vel)
+    return ci.astype(np.uint32), cj.astype(np.uint32), f, s_p, vel
 
 
 def step_problem(eng, state, contacts):
@@ -372,6 +480,15 @@ def main(argv=None):
         its = np.r_[dd[0], dd[0] + counts]
         add_curve(s_idx, "nncg_then_apgd", its, errs)
         summarise("nncg_then_apgd", its, errs)
+        # the engine's sweep pair with either momentum (nncg_harness: NNCG itself, a check)
+        for nesterov, method in ((False, "nncg_harness"), (True, "nesterov_sgs")):
+            s_i, s_j, s_f, s_p, vel = packed_for_sweeps(pb, st)
+            errs, restarts = _momentum_sgs(vel, s_i, s_j, s_f, s_p, pb["mu"],
+                                           int(counts[-1]) // 2, nesterov, counts, v_ref4,
+                                           scene.n_free, v_unit, zone)
+            add_curve(s_idx, method, counts, errs)
+            summarise(method, counts, errs)
+            row[f"{method}_restarts"] = restarts
         # the kernel's cost: 200 iterations without checkpoints, the fastest of two
         best = np.inf
         for _ in range(2):

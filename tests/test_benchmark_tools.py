@@ -740,3 +740,53 @@ def test_sweeps_to_reach_interpolates_the_log_log_curve():
     assert ag.sweeps_to_reach(its, errs, 10 ** -2.5) == pytest.approx(math.sqrt(32))
     assert ag.sweeps_to_reach(its, errs, 1.0) == 2.0
     assert math.isnan(ag.sweeps_to_reach(its, errs, 1e-5))
+
+
+def test_the_sweep_harness_reproduces_the_engines_nncg_step():
+    """accelerated_gradient.py's harness of the engine's sweeps (``_momentum_sgs``), with
+    NNCG's momentum, packs the step as the engine does: after k sweeps its velocities are those
+    of the engine's own NNCG step capped at k sweeps (to rounding), in a 40-grain pile; with
+    Nesterov's momentum it converges to the same step."""
+    import accelerated_gradient as ag
+    from chuteflow.config import ContactLawConfig, SolverConfig
+    from chuteflow.engine import ContactDynamics, Scene
+    r, g, dt = 0.5e-3, 9.81, 2e-4
+    rng = np.random.default_rng(5)
+    n_free, L = 40, 8 * 2 * r
+    fx = (np.arange(n_free) % 8) * 2 * r + r + 0.02 * r * rng.standard_normal(n_free)
+    fy = 2 * r + (np.arange(n_free) // 8) * 1.9 * r + r
+    radius = np.r_[r * (0.9 + 0.1 * rng.random(n_free)), np.full(8, r)]
+    sc = Scene(np.r_[fx % L, np.arange(8) * 2 * r + r], np.r_[fy, np.zeros(8)], radius,
+               n_free=n_free, box_length=L)
+    th = math.radians(25.0)
+    gravity = (g * math.sin(th), -g * math.cos(th))
+
+    def engine(**solver):
+        return ContactDynamics(sc, gravity, dt, ContactLawConfig(mu=0.3, bog=5.0),
+                               SolverConfig(**solver), d_ref=2 * r, g_abs=g)
+
+    eng = engine(method="nncg", tol=1e-12, overlap_tol_d=1e-10, max_iterations=200000)
+    eng.step(200)
+    before = eng.get_state()
+    eng.step(1)
+    v_ref = ag.grain_velocities(eng)
+    pb = ag.step_problem(eng, before, eng.contacts)
+    v_unit = math.sqrt(g * 2 * r)
+    counts = np.array([2, 4, 8, 16, 32])
+    zone = np.ones(n_free, bool)
+    engine_errors = []
+    for k in counts:
+        capped = engine(method="nncg", tol=1e-300, max_iterations=int(k), min_iterations=1)
+        capped.set_state(before)
+        capped.step(1)
+        engine_errors.append(ag.rms_error(ag.grain_velocities(capped), v_ref, v_unit))
+    assert engine_errors[0] > 1e-4  # (not yet converged: the comparison can fail)
+    s_i, s_j, s_f, s_p, vel = ag.packed_for_sweeps(pb, before)
+    errors, _ = ag._momentum_sgs(vel, s_i, s_j, s_f, s_p, pb["mu"], 16, False, counts,
+                                 np.c_[v_ref, sc.radius[:n_free]], n_free, v_unit, zone)
+    assert np.allclose(errors[:, 0], engine_errors, rtol=1e-6, atol=1e-12)
+    s_i, s_j, s_f, s_p, vel = ag.packed_for_sweeps(pb, before)
+    errors, _ = ag._momentum_sgs(vel, s_i, s_j, s_f, s_p, pb["mu"], 5000, True,
+                                 np.array([10000]), np.c_[v_ref, sc.radius[:n_free]], n_free,
+                                 v_unit, zone)
+    assert errors[0, 0] < 1e-7
