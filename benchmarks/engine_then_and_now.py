@@ -117,7 +117,7 @@ def make_state(path, run=None, state_file=None, tile=1, warmup=200):
 #: the form of a setting's name (:func:`setting_keys`)
 SETTING_FORM = ("<method>[_skip<k>][_tol<x>][_cap<n>][_slabs<s>[_every<m>]]"
                 "[_polish<h>_<x>[_max<m>]][_relax<r>]")
-SETTING = re.compile(r"^(nlgs|nncg)(?:_skip([1-9][0-9]*))?"
+SETTING = re.compile(r"^(nlgs|nncg|nesterov)(?:_skip([1-9][0-9]*))?"
                      r"(?:_tol([0-9]+(?:\.[0-9]+)?e-[0-9]+))?(?:_cap([1-9][0-9]*))?"
                      r"(?:_slabs([0-9]+(?:\.[0-9]+)?)(?:_every([1-9][0-9]*))?)?"
                      r"(?:_polish([0-9]+(?:\.[0-9]+)?)_([0-9]+(?:\.[0-9]+)?e-[0-9]+)"
@@ -126,16 +126,16 @@ SETTING = re.compile(r"^(nlgs|nncg)(?:_skip([1-9][0-9]*))?"
 
 
 def setting_keys(name):
-    """The solver keys of a ``--settings`` name:
-    :data:`SETTING_FORM`, the method ``nncg`` or
-    ``nlgs``, optionally with solver.skip_open_every: k, solver.tol: x (written as 1e-04,
-    1.666e-04), solver.max_iterations: n (the sweep cap), the slab correction
+    """The solver keys of a ``--settings`` name: :data:`SETTING_FORM`, the method ``nncg``,
+    ``nlgs`` or ``nesterov``, optionally with solver.skip_open_every: k, solver.tol: x (written
+    as 1e-04, 1.666e-04), solver.max_iterations: n (the sweep cap), the slab correction
     (solver.coarse_slab_d: s, in d; solver.coarse_every: m) and the top zone's polish
     (solver.polish_top_d: h, in d; solver.polish_tol: x; solver.polish_max_iterations: m) and
     the sweep's relaxation (solver.relaxation: r)."""
     m = SETTING.match(name)
     if not m:
-        raise ValueError(f"unknown setting {name!r}: {SETTING_FORM}, method nlgs or nncg")
+        raise ValueError(f"unknown setting {name!r}: {SETTING_FORM}, method nlgs, nncg or "
+                         "nesterov")
     keys = {"method": m.group(1)}
     if m.group(2):
         keys["skip_open_every"] = int(m.group(2))

@@ -111,9 +111,10 @@ def _flowing(tiny_packing, bog, n_steps=200):
 
 
 @pytest.mark.parametrize("bog", [0.0, 3.0])
-def test_nncg_and_nlgs_reach_the_same_step_solution(tiny_packing, bog):
-    """From one flowing state, one step solved to Quad < 1e-12 by NNCG and by NLGS gives the
-    same velocities (to 1e-8 √(gd)) and the same impulses (to 1e-7 of the largest).
+def test_every_solver_reaches_nlgs_step_solution(tiny_packing, bog):
+    """From one flowing state, one step solved to Quad < 1e-12 by NNCG, by the Nesterov
+    momentum and by NLGS gives the same velocities (to 1e-8 √(gd)) and the same impulses (to
+    1e-7 of the largest), the two accelerated ones in fewer sweeps.
 
     Both scenes flow (at Bo_g = 20 this pile is static, and a static hyperstatic frictional
     pile has no unique impulses: neither solver converges to 1e-12 there, both give v ≈ 0)."""
@@ -129,17 +130,19 @@ def test_nncg_and_nlgs_reach_the_same_step_solution(tiny_packing, bog):
         assert diag[0] < 100000 and diag[2] < 1e-12  # converged, not capped
         out[method] = (np.c_[sc.vx, sc.vy, sc.omega * sc.radius], eng.contacts.pn, diag[0])
     v_ref, pn_ref, sweeps_ref = out["nlgs"]
-    v, pn, sweeps = out["nncg"]
-    np.testing.assert_allclose(v, v_ref, rtol=0, atol=1e-8 * math.sqrt(9.8 * d))
-    np.testing.assert_allclose(pn, pn_ref, rtol=0, atol=1e-7 * np.abs(pn_ref).max())
-    assert sweeps < sweeps_ref  # and it gets there in fewer sweeps
+    for method in ("nncg", "nesterov"):
+        v, pn, sweeps = out[method]
+        np.testing.assert_allclose(v, v_ref, rtol=0, atol=1e-8 * math.sqrt(9.8 * d))
+        np.testing.assert_allclose(pn, pn_ref, rtol=0, atol=1e-7 * np.abs(pn_ref).max())
+        assert sweeps < sweeps_ref  # and it gets there in fewer sweeps
 
 
-def test_nncg_never_exceeds_the_sweep_cap(tiny_packing):
-    """An NNCG iteration is two sweeps; an odd cap is still a cap."""
+@pytest.mark.parametrize("method", ["nncg", "nesterov"])
+def test_a_sweep_pair_solver_never_exceeds_the_sweep_cap(tiny_packing, method):
+    """An NNCG (or Nesterov) iteration is two sweeps; an odd cap is still a cap."""
     state, sc, gravity, d = _flowing(tiny_packing, 0.0)
     eng = ContactDynamics(sc, gravity, 2e-4, ContactLawConfig(),
-                          SolverConfig(method="nncg", tol=1e-14, max_iterations=7), d_ref=d,
+                          SolverConfig(method=method, tol=1e-14, max_iterations=7), d_ref=d,
                           g_abs=9.8)
     eng.set_state(state)
     diag = eng.step(20)
@@ -150,7 +153,7 @@ def test_nncg_never_exceeds_the_sweep_cap(tiny_packing):
     assert np.all(np.abs(ct["ft"]) <= 0.2 * np.maximum(ct["fn"], 0) * (1 + 1e-12) + 1e-15)
     for cap in (6, 8):  # an even cap: the last sweep completes a pair
         eng.set_state(state)
-        eng.solver = SolverConfig(method="nncg", tol=1e-14, max_iterations=cap)
+        eng.solver = SolverConfig(method=method, tol=1e-14, max_iterations=cap)
         ct = (eng.step(3), eng.contact_table())[1]
         assert np.all(ct["fn"] >= -1e-15)
         assert np.all(np.abs(ct["ft"]) <= 0.2 * np.maximum(ct["fn"], 0) * (1 + 1e-12) + 1e-15)

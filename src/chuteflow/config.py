@@ -35,7 +35,7 @@ from typing import Any, Mapping
 
 
 SWEEP_ORDERS = ("top_down", "bottom_up", "key")
-SOLVER_METHODS = ("nlgs", "nncg")
+SOLVER_METHODS = ("nlgs", "nncg", "nesterov")
 ADHESION_ONSETS = ("contact", "wet_thickness")
 OPEN_CONTACT_BOUNDS = ("end_of_step", "next_prediction")
 MAX_STEPS = 100_000_000  # 2e4 s of flow at the paper's Δt, 200× the paper's runs
@@ -283,7 +283,9 @@ class SolverConfig:
                     sweeps) or "nlgs" (nonlinear Gauss–Seidel, LMGC90's, the reference); both
                     stop on the same test (tol, overlap_tol_d), see engine.solver. At the same
                     tol, nncg stops closer to the converged solution in 2–3× fewer sweeps
-                    (benchmarks/step_accuracy.py, README "Speed")
+                    (benchmarks/step_accuracy.py, README "Speed"); or "nesterov" (the same
+                    sweep pair with Nesterov's momentum and an adaptive restart instead of
+                    nncg's conjugate direction; engine.solver, docs/results.md)
     """
 
     theta_mj: float = 1.0

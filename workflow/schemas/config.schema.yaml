@@ -110,7 +110,7 @@ $defs:
           polish_tol: {$ref: "#/$defs/positive"}
           polish_max_iterations: {type: integer, minimum: 1}
           polish_from_star: {type: number, minimum: 0}
-          method: {enum: [nlgs, nncg]}
+          method: {enum: [nlgs, nncg, nesterov]}
           open_contact_bound: {enum: [end_of_step, next_prediction]}
           sweep_order: {enum: [top_down, bottom_up, key]}
       regime:

@@ -66,7 +66,20 @@ Two solvers share these sweeps and this test (``solver.method``):
   search direction (Fletcher–Reeves β, restart when β > 1), see :func:`_solve`. The momentum
   step is taken only after a pair that has not converged, so the impulses a step ends with are
   those of a sweep, admissible, and a converged step is a fixed point of the same sweep: the
-  two methods solve the same discrete problem (tested to 1e-8 √(gd) on a flowing pile).
+  two methods solve the same discrete problem (tested to 1e-8 √(gd) on a flowing pile);
+* ``nesterov``: the same forward + backward sweep pair as its map G, with Nesterov's momentum
+  and an adaptive restart in place of NNCG's conjugate direction (accelerated projected
+  gradient, Mazhar et al. 2015, with the Gauss–Seidel pair for the gradient step; restart of
+  O'Donoghue & Candès 2015): with P_k the last pair's result and Y the pair's start,
+  P_(k+1) = G(Y), Y ← P_(k+1) + β_k (P_(k+1) − P_k), β_k = θ_k (1 − θ_k) / (θ_k² + θ_(k+1)),
+  θ_(k+1) = (√(θ_k⁴ + 4 θ_k²) − θ_k²)/2, θ_0 = 1; when the pair's change G(Y) − Y points back
+  along the last step, (G(Y) − Y)·(P_(k+1) − P_k) < 0 in the metric diag(W), the momentum
+  restarts (β = 0, θ = 1). The velocities move with the impulses (v is affine in P), and the
+  test is NNCG's, before the momentum, so a converged step is again a sweep's fixed point.
+  Against NNCG it halves the cohesive plug's error of a developed step in 2–3.5× fewer
+  sweeps, for about the same sweeps to the default tolerance (benchmarks/accelerated_gradient.py):
+  NNCG's Fletcher–Reeves β exceeds 1 (and restarts) in ~40 % of its iterations, Nesterov's
+  scheme restarts a few times a step.
 Strips (``solver.strips``, two threads and more)
 ------------------------------------------------
 With strips = k > 1 the box is cut into k vertical strips of width L/k; a contact whose two
@@ -412,6 +425,38 @@ def _momentum(vel, vel_start, s_p, dp, dir_p, dir_v, beta):
 
 
 @njit(cache=True)
+def _nesterov_momentum(vel, s_p, s_f, dp, p_last, v_last, theta):
+    """The ``nesterov`` momentum step (module docstring), in place.
+
+    On entry s_p = G(Y) (N·s/m) and vel = v(G(Y)) (m/s) are the pair's result, dp = G(Y) − Y
+    its change, p_last and v_last the last pair's result P_k and its velocities. The restart
+    test (G(Y) − Y)·(G(Y) − P_k) < 0 (metric diag(W_nn, W_tt)) sets β = 0 and θ = 1; otherwise
+    β and the new θ follow Nesterov's sequence. Then s_p ← G(Y) + β (G(Y) − P_k), vel likewise,
+    and p_last, v_last ← G(Y), v(G(Y)). Returns the new θ."""
+    nc = s_p.shape[0]
+    dot = 0.0
+    for c in range(nc):
+        dot += (dp[c, 0] * (s_p[c, 0] - p_last[c, 0]) * s_f[c, F_WNN]
+                + dp[c, 1] * (s_p[c, 1] - p_last[c, 1]) * s_f[c, F_WTT])
+    theta_new = 0.5 * (math.sqrt(theta ** 4 + 4.0 * theta * theta) - theta * theta)
+    beta = theta * (1.0 - theta) / (theta * theta + theta_new)
+    if dot < 0.0:
+        beta = 0.0
+        theta_new = 1.0
+    for c in range(nc):
+        for k in range(2):
+            new = s_p[c, k]
+            s_p[c, k] = new + beta * (new - p_last[c, k])
+            p_last[c, k] = new
+    for a in range(vel.shape[0]):
+        for k in range(3):
+            new = vel[a, k]
+            vel[a, k] = new + beta * (new - v_last[a, k])
+            v_last[a, k] = new
+    return theta_new
+
+
+@njit(cache=True)
 def _slab_correction(vel, s_i, s_j, s_f, s_p, mu, slab, n_slabs, lo, inv_m, inv_i, V):
     """The slab correction of the module docstring, in place on s_p and vel.
 
@@ -574,6 +619,8 @@ def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_i
     backward sweep, i.e. the last half of G), and β_k > 1 restarts (p = 0). The convergence test
     is NLGS's, on the last sweep's own change, checked before the momentum step: a converged
     step is a fixed point of the same sweep, and its impulses are the sweep's (admissible) ones.
+    method 2 (``nesterov``): the same pair and test, with Nesterov's momentum and the adaptive
+    restart of the module docstring (:func:`_nesterov_momentum`) in place of NNCG's direction.
 
     coarse_every > 0: the slab correction (module docstring) after every ``coarse_every``
     iterations (slab, n_slabs, lo, n_slots from :func:`_slabs`;
@@ -598,10 +645,17 @@ def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_i
     it = 0
     dp = np.zeros((nc, 2))
     part = np.zeros((bounds.shape[0] - 1, 4))
-    nncg = method == 1
+    nesterov = method == 2
+    nncg = method == 1 or nesterov  # (the pair of sweeps, with a momentum step after it)
+    # nncg: the conjugate direction (dir_p, dir_v) and the pair's start; nesterov: the last
+    # pair's result P_k (dir_p) and its velocities (dir_v)
     dir_p = np.zeros((nc, 2)) if nncg else np.zeros((0, 2))
     dir_v = np.zeros(vel.shape) if nncg else np.zeros((0, 3))
-    vel_start = vel.copy() if nncg else np.zeros((0, 3))
+    vel_start = vel.copy() if method == 1 else np.zeros((0, 3))
+    if nesterov:
+        dir_p[:, :] = s_p
+        dir_v[:, :] = vel
+    theta_n = 1.0
     prev_dv2 = 0.0
     V = np.zeros((vel.shape[0] if coarse_every > 0 else 0, n_slots, 3))
     n_iter = 0
@@ -617,7 +671,11 @@ def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_i
         if coarse_every > 0 and n_iter > 0 and n_iter % coarse_every == 0:
             _slab_correction(vel, s_i, s_j, s_f, s_p, mu, slab, n_slabs, lo, inv_m, inv_i, V)
             use_idx = False  # (the correction moved every contact)
-            if nncg:  # restart the conjugate direction from the corrected iterate
+            if nesterov:  # restart the momentum from the corrected iterate
+                dir_p[:, :] = s_p
+                dir_v[:, :] = vel
+                theta_n = 1.0
+            elif nncg:  # restart the conjugate direction from the corrected iterate
                 dir_p[:, :] = 0.0
                 dir_v[:, :] = 0.0
                 prev_dv2 = 0.0
@@ -663,14 +721,16 @@ def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_i
                 since_full += 1
                 if passed or since_full >= skip_open_every:
                     use_idx = False  # the next iteration visits every contact
-        if nncg and it < max_iterations:  # (at the cap the step ends on a sweep's impulses)
+        if nesterov and it < max_iterations:  # (at the cap the step ends on a sweep's impulses)
+            theta_n = _nesterov_momentum(vel, s_p, s_f, dp, dir_p, dir_v, theta_n)
+        elif nncg and it < max_iterations:
             beta = sum_dv2 / prev_dv2 if prev_dv2 > 0.0 else 0.0
             prev_dv2 = sum_dv2
             if beta > 1.0:
                 beta = 0.0
             _momentum(vel, vel_start, s_p, dp, dir_p, dir_v, beta)  # (and vel_start = vel)
     n_zone = polish_idx.shape[0]
-    if converged and nncg and n_zone > 0:
+    if converged and method == 1 and n_zone > 0:
         # polishing the top zone: the conjugate direction restarts, and the contacts outside
         # the zone keep ΔP = 0 (so the momentum step leaves them alone)
         dp[:, :] = 0.0
