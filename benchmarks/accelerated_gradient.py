@@ -39,7 +39,9 @@ solver, then ``--states`` states ``--stride`` steps apart. For each state, one s
   the default's sweeps + k), the cheapest way measured to a tight cohesive step;
 * ``nesterov_sgs``: the engine's own forward + backward sweep as the map, with Nesterov's β
   sequence and the same restart in place of NNCG's Fletcher–Reeves β (restart when β > 1);
-  ``nncg_harness``, NNCG in the same harness, checks it (the engine's NNCG curve to the digit).
+  ``nncg_harness``, NNCG in the same harness, checks it (the engine's NNCG curve to the digit);
+  and the engine's ``solver.method: nesterov`` (the same method, in the engine) where the
+  default tolerance stops it (``nesterov_at_tol_*``).
 
 The contacts (pairs, frames at the predicted configuration, adhesive bonds) are the step's own,
 read from the reference step. Error: rms over the free grains of |v − v_ref| with
@@ -437,6 +439,12 @@ def main(argv=None):
                    reference_sweeps=ref_diag[0], reference_quad=ref_diag[2],
                    default_sweeps=dd[0], default_rms_error_star=target,
                    default_top_rms_error_star=top_target)
+        # the engine's nesterov method at the default tolerance: where its test stops it
+        nest = new(SolverConfig(method="nesterov"))
+        nest.set_state(st)
+        row["nesterov_at_tol_sweeps"] = nest.step(1)[0][0]
+        row["nesterov_at_tol_rms_error_star"], row["nesterov_at_tol_top_rms_error_star"] = (
+            errors_of(nest))
 
         def summarise(method, iterations, errs):
             errs = np.asarray(errs)

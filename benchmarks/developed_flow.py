@@ -42,6 +42,7 @@ COL = {name: k for k, name in enumerate(DIAGNOSTICS)}
 SETTINGS = {
     "nlgs": dict(method="nlgs"),
     "nncg": dict(method="nncg"),
+    "nesterov": dict(method="nesterov"),
     "nncg_slabs2": dict(method="nncg", coarse_slab_d=2.0, coarse_every=25),
     # the first correction after 100 or 200 sweeps: only the steps a developed flow finds hard
     "nncg_slabs2_every50": dict(method="nncg", coarse_slab_d=2.0, coarse_every=50),

@@ -152,3 +152,19 @@ def test_inert_solver_keys_are_dropped_only_while_inert():
     assert drop_inert_solver_keys(on) == {"coarse_slab_d": 2.0, "coarse_every": 25,
                                           "skip_open_every": 4, "polish_top_d": 20.0,
                                           "polish_tol": 1e-5, "polish_max_iterations": 50}
+
+
+def test_the_schema_knows_the_engines_solver_methods_and_the_polish_needs_nncg():
+    """The schema's solver.method is the engine's list (config.SOLVER_METHODS, whose index the
+    engine reads), every one of them is accepted, an unknown one is refused by name, and the
+    top zone's polish, written for NNCG's direction, refuses the other methods."""
+    from chuteflow.config import SOLVER_METHODS
+    sections, _ = _sections()
+    assert sections["solver"][1]["method"]["enum"] == list(SOLVER_METHODS)
+    for method in SOLVER_METHODS:
+        assert run_from_dict({"solver": {"method": method}}).solver.method == method
+    with pytest.raises(ConfigError, match="method"):
+        run_from_dict({"solver": {"method": "apgd"}})
+    for method in ("nlgs", "nesterov"):
+        with pytest.raises(ConfigError, match="polish_top_d"):
+            run_from_dict({"solver": {"method": method, "polish_top_d": 20.0}})
