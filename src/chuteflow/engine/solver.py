@@ -76,10 +76,11 @@ Two solvers share these sweeps and this test (``solver.method``):
   along the last step, (G(Y) − Y)·(P_(k+1) − P_k) < 0 in the metric diag(W), the momentum
   restarts (β = 0, θ = 1). The velocities move with the impulses (v is affine in P), and the
   test is NNCG's, before the momentum, so a converged step is again a sweep's fixed point.
-  Against NNCG it halves the cohesive plug's error of a developed step in 2–3.5× fewer
-  sweeps, for about the same sweeps to the default tolerance (benchmarks/accelerated_gradient.py):
-  NNCG's Fletcher–Reeves β exceeds 1 (and restarts) in ~40 % of its iterations, Nesterov's
-  scheme restarts a few times a step.
+  Against NNCG it halves the cohesive plug's error of a developed step in 1.4–3.5× fewer
+  sweeps, and stops on the default tolerance after about the same sweeps and time
+  (benchmarks/accelerated_gradient.py, developed_flow.py; docs/results.md): NNCG's
+  Fletcher–Reeves β exceeds 1 (and restarts) in 35–70 % of its iterations, Nesterov's scheme
+  restarts a few times a step.
 Strips (``solver.strips``, two threads and more)
 ------------------------------------------------
 With strips = k > 1 the box is cut into k vertical strips of width L/k; a contact whose two
