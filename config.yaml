@@ -348,8 +348,9 @@ presets:
     # while on (docs/results.md, "Where the solver's error sits"). solver.method: nesterov
     # (Nesterov's momentum on the same sweeps) leaves H_c(0.005) -3.1 +- 1.3 % at (26, 30)
     # (nine realisations, 0.84x one run's error: within) at the default's cost, but its
-    # difference from the default is not resolved either, and taking it would remake every
-    # run (docs/results.md, "Nesterov's momentum on the engine's own sweep pair").
+    # difference from the default is not resolved either, it misses the basal slip at (22, 0)
+    # (+7.8 +- 1.8 %, four realisations), and taking it would remake every run
+    # (docs/results.md, "Nesterov's momentum on the engine's own sweep pair").
     campaign:
       - {geometry: main, bog: [0], e: [0.0],
          theta_deg: [12.0, 14.0, 16.0, 18.0, 20.0, 22.0, 24.0, 26.0, 28.0]}
