@@ -191,7 +191,8 @@ def _momentum_sgs(vel, s_i, s_j, s_f, s_p, mu, n_pairs, nesterov, checkpoints, v
     momentum step: ``nesterov`` False, the engine's NNCG (Fletcher–Reeves β on the backward
     sweep's change, restart when β > 1; the engine's ``_momentum``), a check of this harness;
     True, Nesterov's β sequence with O'Donoghue–Candès gradient restart (the pair's change
-    against the last step, in W's diagonal metric), as APGD above. At the sweep counts in
+    against the last step, in W's diagonal metric), as APGD above, and a restart whenever the
+    pair's change grew (the engine's ``nesterov``: without it the iteration can cycle). At the sweep counts in
     ``checkpoints`` (2 per pair) the error of the pair's output is recorded (as ``_apgd``).
     Returns (errors (n_checkpoints, 2), restarts)."""
     nc = s_i.shape[0]
@@ -243,7 +244,9 @@ def _momentum_sgs(vel, s_i, s_j, s_f, s_p, mu, n_pairs, nesterov, checkpoints, v
         theta_new = 0.5 * (-theta * theta + theta * math.sqrt(theta * theta + 4.0))
         beta = theta * (1.0 - theta) / (theta * theta + theta_new)
         theta = theta_new
-        if dot > 0.0:
+        grew = prev > 0.0 and d2 > prev  # (the engine's safeguard: the pair's change grew)
+        prev = d2
+        if dot > 0.0 or grew:
             beta = 0.0
             theta = 1.0
             restarts += 1

@@ -73,8 +73,11 @@ Two solvers share these sweeps and this test (``solver.method``):
   O'Donoghue & Candès 2015): with P_k the last pair's result and Y the pair's start,
   P_(k+1) = G(Y), Y ← P_(k+1) + β_k (P_(k+1) − P_k), β_k = θ_k (1 − θ_k) / (θ_k² + θ_(k+1)),
   θ_(k+1) = (√(θ_k⁴ + 4 θ_k²) − θ_k²)/2, θ_0 = 1; when the pair's change G(Y) − Y points back
-  along the last step, (G(Y) − Y)·(P_(k+1) − P_k) < 0 in the metric diag(W), the momentum
-  restarts (β = 0, θ = 1). The velocities move with the impulses (v is affine in P), and the
+  along the last step, (G(Y) − Y)·(P_(k+1) − P_k) < 0 in the metric diag(W), or when the
+  pair's change ‖W δ‖² grew from the last pair's, the momentum restarts (β = 0, θ = 1); without
+  the second rule the iteration can cycle (a 60-grain cohesive pile on two strips stalls at
+  Quad 2.4e-5, tests/test_engine_flow.py), with it a run of restarts is plain symmetric
+  Gauss–Seidel, which converges. The velocities move with the impulses (v is affine in P), and the
   test is NNCG's, before the momentum, so a converged step is again a sweep's fixed point.
   Against NNCG it halves the cohesive plug's error of a developed step in 1.4–3.5× fewer
   sweeps, and stops on the default tolerance after about the same sweeps and time
@@ -426,12 +429,13 @@ def _momentum(vel, vel_start, s_p, dp, dir_p, dir_v, beta):
 
 
 @njit(cache=True)
-def _nesterov_momentum(vel, s_p, s_f, dp, p_last, v_last, theta):
+def _nesterov_momentum(vel, s_p, s_f, dp, p_last, v_last, theta, grew):
     """The ``nesterov`` momentum step (module docstring), in place.
 
     On entry s_p = G(Y) (N·s/m) and vel = v(G(Y)) (m/s) are the pair's result, dp = G(Y) − Y
     its change, p_last and v_last the last pair's result P_k and its velocities. The restart
-    test (G(Y) − Y)·(G(Y) − P_k) < 0 (metric diag(W_nn, W_tt)) sets β = 0 and θ = 1; otherwise
+    test (G(Y) − Y)·(G(Y) − P_k) < 0 (metric diag(W_nn, W_tt)), or ``grew`` (the pair's change
+    grew from the last pair's), sets β = 0 and θ = 1; otherwise
     β and the new θ follow Nesterov's sequence. Then s_p ← G(Y) + β (G(Y) − P_k), vel likewise,
     and p_last, v_last ← G(Y), v(G(Y)). Returns the new θ."""
     nc = s_p.shape[0]
@@ -441,7 +445,7 @@ def _nesterov_momentum(vel, s_p, s_f, dp, p_last, v_last, theta):
                 + dp[c, 1] * (s_p[c, 1] - p_last[c, 1]) * s_f[c, F_WTT])
     theta_new = 0.5 * (math.sqrt(theta ** 4 + 4.0 * theta * theta) - theta * theta)
     beta = theta * (1.0 - theta) / (theta * theta + theta_new)
-    if dot < 0.0:
+    if dot < 0.0 or grew:
         beta = 0.0
         theta_new = 1.0
     for c in range(nc):
@@ -723,7 +727,9 @@ def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_i
                 if passed or since_full >= skip_open_every:
                     use_idx = False  # the next iteration visits every contact
         if nesterov and it < max_iterations:  # (at the cap the step ends on a sweep's impulses)
-            theta_n = _nesterov_momentum(vel, s_p, s_f, dp, dir_p, dir_v, theta_n)
+            grew = prev_dv2 > 0.0 and sum_dv2 > prev_dv2
+            prev_dv2 = sum_dv2
+            theta_n = _nesterov_momentum(vel, s_p, s_f, dp, dir_p, dir_v, theta_n, grew)
         elif nncg and it < max_iterations:
             beta = sum_dv2 / prev_dv2 if prev_dv2 > 0.0 else 0.0
             prev_dv2 = sum_dv2
