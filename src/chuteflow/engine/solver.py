@@ -639,9 +639,9 @@ def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_i
     step, nncg iterations over these contacts alone until their own Quad < polish_tol (at most
     polish_max), then one iteration over every contact.
     viol_tol: the overlap guard as a velocity (m/s). Returns (sweeps, quad, residual,
-    max violation (m/s), contact visits); an nncg iteration counts as two sweeps, and the
-    contact visits are the contacts the sweeps visited, summed over the sweeps (sweeps × nc
-    without skipping).
+    max violation (m/s), contact visits); an nncg or nesterov iteration counts as two sweeps,
+    and the contact visits are the contacts the sweeps visited, summed over the sweeps
+    (sweeps × nc without skipping).
     """
     nc = s_i.shape[0]
     quad = 0.0
@@ -650,13 +650,14 @@ def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_i
     it = 0
     dp = np.zeros((nc, 2))
     part = np.zeros((bounds.shape[0] - 1, 4))
+    nncg = method == 1
     nesterov = method == 2
-    nncg = method == 1 or nesterov  # (the pair of sweeps, with a momentum step after it)
+    pair = nncg or nesterov  # an iteration is a forward + backward sweep and a momentum step
     # nncg: the conjugate direction (dir_p, dir_v) and the pair's start; nesterov: the last
     # pair's result P_k (dir_p) and its velocities (dir_v)
-    dir_p = np.zeros((nc, 2)) if nncg else np.zeros((0, 2))
-    dir_v = np.zeros(vel.shape) if nncg else np.zeros((0, 3))
-    vel_start = vel.copy() if method == 1 else np.zeros((0, 3))
+    dir_p = np.zeros((nc, 2)) if pair else np.zeros((0, 2))
+    dir_v = np.zeros(vel.shape) if pair else np.zeros((0, 3))
+    vel_start = vel.copy() if nncg else np.zeros((0, 3))
     if nesterov:
         dir_p[:, :] = s_p
         dir_v[:, :] = vel
@@ -685,18 +686,18 @@ def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_i
                 dir_v[:, :] = 0.0
                 prev_dv2 = 0.0
                 vel_start[:, :] = vel
-        if use_idx and it + (2 if nncg else 1) >= max_iterations:
+        if use_idx and it + (2 if pair else 1) >= max_iterations:
             use_idx = False  # the step's last iteration, at the cap, visits every contact
         b = sub_bounds if use_idx else bounds
         n_visit = idx.shape[0] if use_idx else nc
         n_iter += 1
-        # (NNCG's forward sweep needs no norms unless the cap leaves it the step's last)
+        # (a pair's forward sweep needs no norms unless the cap leaves it the step's last)
         sum_dv2, sum_wr2, max_dv, max_viol = _sweep_all(
-            vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, nncg or it % 2 == 0,
-            False, not nncg or it + 1 >= max_iterations, b, part, parallel, idx, use_idx)
+            vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, pair or it % 2 == 0,
+            False, not pair or it + 1 >= max_iterations, b, part, parallel, idx, use_idx)
         it += 1
         visits += n_visit
-        if nncg and it < max_iterations:
+        if pair and it < max_iterations:
             # dp becomes Δ_k, the change over both sweeps; the stopping test and β use the
             # backward sweep's own change
             sum_dv2, sum_wr2, max_dv, max_viol = _sweep_all(
@@ -737,7 +738,7 @@ def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_i
                 beta = 0.0
             _momentum(vel, vel_start, s_p, dp, dir_p, dir_v, beta)  # (and vel_start = vel)
     n_zone = polish_idx.shape[0]
-    if converged and method == 1 and n_zone > 0:
+    if converged and nncg and n_zone > 0:
         # polishing the top zone: the conjugate direction restarts, and the contacts outside
         # the zone keep ΔP = 0 (so the momentum step leaves them alone)
         dp[:, :] = 0.0
