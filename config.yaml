@@ -346,11 +346,10 @@ presets:
     # not resolved (+1.4 +- 1.3 % in 14 realisations at (26, 30), -0.2 +- 1.8 % in 10 at
     # (24, 20)), Z_c comes out lower (-1.3 +- 0.8, -0.8 +- 1.1 %), and it costs 1.8x per step
     # while on (docs/results.md, "Where the solver's error sits"). solver.method: nesterov
-    # (Nesterov's momentum on the same sweeps) leaves H_c(0.005) -3.1 +- 1.3 % at (26, 30)
-    # (nine realisations, 0.84x one run's error: within) at the default's cost, but its
-    # difference from the default is not resolved either, it misses the basal slip at (22, 0)
-    # (+7.8 +- 1.8 %, four realisations), and taking it would remake every run
-    # (docs/results.md, "Nesterov's momentum on the engine's own sweep pair").
+    # (Nesterov's momentum on the same sweeps; half the sweeps while a deep layer develops,
+    # the default's in developed flow) leaves H_c(0.005) -2.9 +- 0.9 % at (26, 30) but Z_c
+    # -3.1 +- 1.1 % (nine realisations, 1.19x one run's error), and taking it would remake
+    # every run (docs/results.md, "Nesterov's momentum on the engine's own sweep pair").
     campaign:
       - {geometry: main, bog: [0], e: [0.0],
          theta_deg: [12.0, 14.0, 16.0, 18.0, 20.0, 22.0, 24.0, 26.0, 28.0]}

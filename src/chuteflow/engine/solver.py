@@ -79,11 +79,10 @@ Two solvers share these sweeps and this test (``solver.method``):
   Quad 2.4e-5, tests/test_engine_flow.py), with it a run of restarts is plain symmetric
   Gauss–Seidel, which converges. The velocities move with the impulses (v is affine in P), and the
   test is NNCG's, before the momentum, so a converged step is again a sweep's fixed point.
-  Against NNCG it halves the cohesive plug's error of a developed step in 1.4–3.5× fewer
-  sweeps, and stops on the default tolerance after about the same sweeps and time
-  (benchmarks/accelerated_gradient.py, developed_flow.py; docs/results.md): NNCG's
-  Fletcher–Reeves β exceeds 1 (and restarts) in 35–70 % of its iterations, Nesterov's scheme
-  restarts a few times a step.
+  Against NNCG (docs/results.md, "Nesterov's momentum on the engine's own sweep pair"): half
+  the sweeps where a step is hard (a developing deep flow: 211 against 427 at 5280 grains),
+  about the same where it is easy (developed flow: 0.89–0.99×), and the cohesive plug's error
+  of a developed step halved in 1.15–1.7× fewer sweeps.
 Strips (``solver.strips``, two threads and more)
 ------------------------------------------------
 With strips = k > 1 the box is cut into k vertical strips of width L/k; a contact whose two
