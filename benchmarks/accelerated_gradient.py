@@ -115,6 +115,26 @@ def _relative(vel, ci, cj, nx, ny, ri, rj, un, ut):
 
 
 @njit(cache=True)
+def _velocity_errors(vel, v_ref, n_free, v_unit, zone, errors, q):
+    """errors[q] = (rms over the free grains, rms over those with ``zone`` set) of the velocity
+    error of vel against v_ref (n_free, 4: vx, vy, ω r and r), in √(g d) (v_unit = √(g d))."""
+    s2 = 0.0
+    z2 = 0.0
+    nz = 0
+    for a in range(n_free):
+        ex = vel[a, 0] - v_ref[a, 0]
+        ey = vel[a, 1] - v_ref[a, 1]
+        ew = vel[a, 2] * v_ref[a, 3] - v_ref[a, 2]
+        e2 = ex * ex + ey * ey + ew * ew
+        s2 += e2
+        if zone[a]:
+            z2 += e2
+            nz += 1
+    errors[q, 0] = math.sqrt(s2 / n_free) / v_unit
+    errors[q, 1] = math.sqrt(z2 / max(nz, 1)) / v_unit
+
+
+@njit(cache=True)
 def _apgd(v_free, ci, cj, nx, ny, ri, rj, inv_m, inv_i, wnn, wtt, bn, bt, a_imp, mu, tau,
           pn, pt, n_iter, mode, checkpoints, v_ref, n_free, v_unit, zone):
     """``n_iter`` iterations of the module docstring's method from (pn, pt) (in place):
@@ -166,19 +186,7 @@ def _apgd(v_free, ci, cj, nx, ny, ri, rj, inv_m, inv_i, wnn, wtt, bn, bt, a_imp,
             pt[c] = t_new
         while q < checkpoints.shape[0] and checkpoints[q] == k:
             _scatter(v_free, ci, cj, nx, ny, ri, rj, inv_m, inv_i, pn, pt, vel)
-            s2 = 0.0
-            z2 = 0.0
-            nz = 0
-            for a in range(n_free):
-                ex = vel[a, 0] - v_ref[a, 0]
-                ey = vel[a, 1] - v_ref[a, 1]
-                ew = vel[a, 2] * v_ref[a, 3] - v_ref[a, 2]
-                s2 += ex * ex + ey * ey + ew * ew
-                if zone[a]:
-                    z2 += ex * ex + ey * ey + ew * ew
-                    nz += 1
-            errors[q, 0] = math.sqrt(s2 / n_free) / v_unit
-            errors[q, 1] = math.sqrt(z2 / max(nz, 1)) / v_unit
+            _velocity_errors(vel, v_ref, n_free, v_unit, zone, errors, q)
             q += 1
     return errors, restarts
 
@@ -190,10 +198,10 @@ def _momentum_sgs(vel, s_i, s_j, s_f, s_p, mu, n_pairs, nesterov, checkpoints, v
     engine/solver.py ``_sweep``, default law) on contacts packed in its order, each followed by a
     momentum step: ``nesterov`` False, the engine's NNCG (Fletcher–Reeves β on the backward
     sweep's change, restart when β > 1; the engine's ``_momentum``), a check of this harness;
-    True, Nesterov's β sequence with O'Donoghue–Candès gradient restart (the pair's change
-    against the last step, in W's diagonal metric), as APGD above, and a restart whenever the
-    pair's change grew (the engine's ``nesterov``: without it the iteration can cycle). At the sweep counts in
-    ``checkpoints`` (2 per pair) the error of the pair's output is recorded (as ``_apgd``).
+    True, the engine's ``nesterov`` momentum (``_nesterov_momentum``: Nesterov's β sequence,
+    restarted when the pair's change points back along the last step or grew). At the sweep
+    counts in ``checkpoints`` (2 per pair) the error of the pair's output is recorded (as
+    ``_apgd``).
     Returns (errors (n_checkpoints, 2), restarts)."""
     nc = s_i.shape[0]
     dp = np.zeros((nc, 2))
@@ -214,19 +222,7 @@ def _momentum_sgs(vel, s_i, s_j, s_f, s_p, mu, n_pairs, nesterov, checkpoints, v
         d2, w2, mx, viol = engine_solver._sweep(vel, s_i, s_j, s_f, s_p, dp, mu, True, 1.0,
                                                 False, True, True, 0, nc, idx, False)
         while q < checkpoints.shape[0] and checkpoints[q] == 2 * k:
-            s2 = 0.0
-            z2 = 0.0
-            nz = 0
-            for a in range(n_free):
-                ex = vel[a, 0] - v_ref[a, 0]
-                ey = vel[a, 1] - v_ref[a, 1]
-                ew = vel[a, 2] * v_ref[a, 3] - v_ref[a, 2]
-                s2 += ex * ex + ey * ey + ew * ew
-                if zone[a]:
-                    z2 += ex * ex + ey * ey + ew * ew
-                    nz += 1
-            errors[q, 0] = math.sqrt(s2 / n_free) / v_unit
-            errors[q, 1] = math.sqrt(z2 / max(nz, 1)) / v_unit
+            _velocity_errors(vel, v_ref, n_free, v_unit, zone, errors, q)
             q += 1
         if not nesterov:
             beta = d2 / prev if prev > 0.0 else 0.0
@@ -236,30 +232,12 @@ def _momentum_sgs(vel, s_i, s_j, s_f, s_p, mu, n_pairs, nesterov, checkpoints, v
                 restarts += 1
             engine_solver._momentum(vel, vel_start, s_p, dp, dir_p, dir_v, beta)
             continue
-        # s_p = G(Y) and vel = v(G(Y)); dp = G(Y) − Y over the pair; p_old, v_old: P_k
-        dot = 0.0
-        for c in range(nc):
-            dot -= (dp[c, 0] * (s_p[c, 0] - p_old[c, 0]) * s_f[c, engine_solver.F_WNN]
-                    + dp[c, 1] * (s_p[c, 1] - p_old[c, 1]) * s_f[c, engine_solver.F_WTT])
-        theta_new = 0.5 * (-theta * theta + theta * math.sqrt(theta * theta + 4.0))
-        beta = theta * (1.0 - theta) / (theta * theta + theta_new)
-        theta = theta_new
-        grew = prev > 0.0 and d2 > prev  # (the engine's safeguard: the pair's change grew)
+        # the engine's own momentum step (s_p = G(Y), vel = v(G(Y)); p_old, v_old: P_k)
+        grew = prev > 0.0 and d2 > prev
         prev = d2
-        if dot > 0.0 or grew:
-            beta = 0.0
-            theta = 1.0
+        theta = engine_solver._nesterov_momentum(vel, s_p, s_f, dp, p_old, v_old, theta, grew)
+        if theta == 1.0:  # (θ is 1 only after a restart)
             restarts += 1
-        for c in range(nc):
-            for m in range(2):
-                new = s_p[c, m]
-                s_p[c, m] = new + beta * (new - p_old[c, m])
-                p_old[c, m] = new
-        for a in range(vel.shape[0]):
-            for m in range(3):
-                new = vel[a, m]
-                vel[a, m] = new + beta * (new - v_old[a, m])
-                v_old[a, m] = new
     return errors, restarts
 
 

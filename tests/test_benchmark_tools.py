@@ -743,10 +743,10 @@ def test_sweeps_to_reach_interpolates_the_log_log_curve():
 
 
 def test_the_sweep_harness_reproduces_the_engines_nncg_step():
-    """accelerated_gradient.py's harness of the engine's sweeps (``_momentum_sgs``), with
-    NNCG's momentum, packs the step as the engine does: after k sweeps its velocities are those
-    of the engine's own NNCG step capped at k sweeps (to rounding), in a 40-grain pile; with
-    Nesterov's momentum it converges to the same step."""
+    """accelerated_gradient.py's harness of the engine's sweeps (``_momentum_sgs``) packs the
+    step as the engine does: after k sweeps its velocities are those of the engine's own NNCG
+    (or nesterov) step capped at k sweeps (to rounding), in a 40-grain cohesive pile; with
+    Nesterov's momentum it converges to the converged step."""
     import accelerated_gradient as ag
     from chuteflow.config import ContactLawConfig, SolverConfig
     from chuteflow.engine import ContactDynamics, Scene
@@ -774,17 +774,19 @@ def test_the_sweep_harness_reproduces_the_engines_nncg_step():
     v_unit = math.sqrt(g * 2 * r)
     counts = np.array([2, 4, 8, 16, 32])
     zone = np.ones(n_free, bool)
-    engine_errors = []
-    for k in counts:
-        capped = engine(method="nncg", tol=1e-300, max_iterations=int(k), min_iterations=1)
-        capped.set_state(before)
-        capped.step(1)
-        engine_errors.append(ag.rms_error(ag.grain_velocities(capped), v_ref, v_unit))
-    assert engine_errors[0] > 1e-4  # (not yet converged: the comparison can fail)
-    s_i, s_j, s_f, s_p, vel = ag.packed_for_sweeps(pb, before)
-    errors, _ = ag._momentum_sgs(vel, s_i, s_j, s_f, s_p, pb["mu"], 16, False, counts,
-                                 np.c_[v_ref, sc.radius[:n_free]], n_free, v_unit, zone)
-    assert np.allclose(errors[:, 0], engine_errors, rtol=1e-6, atol=1e-12)
+    for method in ("nncg", "nesterov"):
+        engine_errors = []
+        for k in counts:
+            capped = engine(method=method, tol=1e-300, max_iterations=int(k), min_iterations=1)
+            capped.set_state(before)
+            capped.step(1)
+            engine_errors.append(ag.rms_error(ag.grain_velocities(capped), v_ref, v_unit))
+        assert engine_errors[0] > 1e-4  # (not yet converged: the comparison can fail)
+        s_i, s_j, s_f, s_p, vel = ag.packed_for_sweeps(pb, before)
+        errors, _ = ag._momentum_sgs(vel, s_i, s_j, s_f, s_p, pb["mu"], 16, method == "nesterov",
+                                     counts, np.c_[v_ref, sc.radius[:n_free]], n_free, v_unit,
+                                     zone)
+        assert np.allclose(errors[:, 0], engine_errors, rtol=1e-6, atol=1e-12), method
     s_i, s_j, s_f, s_p, vel = ag.packed_for_sweeps(pb, before)
     errors, _ = ag._momentum_sgs(vel, s_i, s_j, s_f, s_p, pb["mu"], 5000, True,
                                  np.array([10000]), np.c_[v_ref, sc.radius[:n_free]], n_free,
