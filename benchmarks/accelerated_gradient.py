@@ -36,7 +36,7 @@ solver, then ``--states`` states ``--stride`` steps apart. For each state, one s
 * APGD, its variants, from the engine's own warm start (the state's impulses of the contacts
   that persist, projected on this step's admissible set), after k iterations;
 * ``nncg_then_apgd``: the default step's impulses continued by k APGD iterations (counted as
-  the default's sweeps + k), the cheapest way measured to a tight cohesive step;
+  the default's sweeps + k), a way to a tight cohesive step;
 * ``nesterov_sgs``: the engine's own forward + backward sweep as the map, with Nesterov's β
   sequence and the same restart in place of NNCG's Fletcher–Reeves β (restart when β > 1);
   ``nncg_harness``, NNCG in the same harness, checks it (the engine's NNCG curve to the digit);
