@@ -141,6 +141,7 @@ def test_the_instruction_count_is_read_from_cachegrinds_summary():
 def test_a_setting_name_gives_its_solver_keys():
     import engine_then_and_now as ttn
     assert ttn.setting_keys("nncg") == {"method": "nncg"}
+    assert ttn.setting_keys("nesterov_tol1e-06") == {"method": "nesterov", "tol": 1e-6}
     assert ttn.setting_keys("nlgs_skip3") == {"method": "nlgs", "skip_open_every": 3}
     assert ttn.setting_keys("nncg_skip12") == {"method": "nncg", "skip_open_every": 12}
     assert ttn.setting_keys("nncg_skip4_tol1e-04") == {"method": "nncg", "skip_open_every": 4,
