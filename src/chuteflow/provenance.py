@@ -1,0 +1,69 @@
+"""Provenance of a run: state digests that tell two trajectories apart to the bit, and the
+machine a run was made on.
+
+A *state digest* is the SHA-256 of the free grains' state at one recorded frame: the float64
+bytes (native little-endian, C order) of ``x, y, angle, vx, vy, omega`` (each shape
+``(n_free,)``; SI: m, m, rad, m/s, m/s, rad/s), concatenated in that order. Two engines that make
+the same trajectory bit for bit give the same digest at every frame; a difference in the last bit
+of one coordinate changes it. A rerun of a published run is checked by comparing its digests at
+the checkpoint steps (multiples of ``checkpoint_every``) and at its last frame.
+"""
+from __future__ import annotations
+
+import hashlib
+import platform
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["STATE_FIELDS", "state_digest", "frame_digests", "machine"]
+
+#: the per-grain fields a state digest covers, in order (frames/<name> in the run file)
+STATE_FIELDS = ("x", "y", "angle", "vx", "vy", "omega")
+
+
+def state_digest(x, y, angle, vx, vy, omega) -> str:
+    """SHA-256 hex digest of one state (free grains only; see the module docstring).
+
+    Each argument is an array of shape ``(n_free,)``, converted to C-ordered float64 (a no-op for
+    the engine's and the run file's arrays, which are float64)."""
+    h = hashlib.sha256()
+    for a in (x, y, angle, vx, vy, omega):
+        h.update(np.ascontiguousarray(a, dtype=np.float64).tobytes())
+    return h.hexdigest()
+
+
+def frame_digests(run_path, every_steps: int | None = None) -> list[tuple[int, float, str]]:
+    """``(step, time_s, digest)`` for the frames of a run file whose step is a multiple of
+    ``every_steps`` (the checkpoint interval), plus its last frame. ``every_steps=None`` digests
+    every frame. Reads ``frames/<field>`` one frame at a time (a paper run's frames are ~100 MB)."""
+    import h5py
+
+    out = []
+    with h5py.File(Path(run_path), "r") as f:
+        steps = np.asarray(f["frames/step"][:], dtype=np.int64)
+        times = np.asarray(f["frames/time"][:], dtype=np.float64)
+        n = len(steps)
+        for k in range(n):
+            s = int(steps[k])
+            if not (k == n - 1 or every_steps is None or (s > 0 and s % int(every_steps) == 0)):
+                continue
+            out.append((s, float(times[k]),
+                        state_digest(*(f[f"frames/{name}"][k] for name in STATE_FIELDS))))
+    return out
+
+
+def machine() -> dict:
+    """What a bit-for-bit rerun depends on: CPU model, platform, Python, numpy and numba."""
+    import numba
+
+    cpu = platform.processor() or ""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {"cpu": cpu, "platform": platform.platform(), "python": platform.python_version(),
+            "numpy": np.__version__, "numba": numba.__version__}
