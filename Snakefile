@@ -7,6 +7,8 @@
 #   snakemake --cores 2 --config preset=smoke   # seconds
 #   snakemake --cores 2 fig03                   # one figure; also `figures`, `tables`
 #   snakemake --cores 2 bench                   # run time against error of the solver settings
+#   snakemake publish --config preset=paper     # ended runs into published/paper/
+#   snakemake --cores 2 --config preset=paper from_published=published/paper   # no simulation
 from snakemake.utils import min_version
 
 min_version("8.0")
@@ -22,6 +24,7 @@ include: "workflow/rules/analyse.smk"
 include: "workflow/rules/fits.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/bench.smk"
+include: "workflow/rules/publish.smk"
 
 
 rule all:

@@ -446,3 +446,98 @@ def test_bench_is_a_target_of_its_own_and_not_part_of_all(tmp_path):
     assert bench == {"bench_packings": 1, "bench_scene": 2, "bench": 1, "total": 4}
     default = _job_counts(_smk(wd, "-n", "--config", "preset=smoke", env=_env(tmp_path)).stdout)
     assert not {"bench_packings", "bench_scene", "bench"} & set(default)
+
+
+def _data_lines(path: Path) -> list[str]:
+    """A figure's source-data CSV without its '#' header (which names the input paths)."""
+    return [ln for ln in path.read_text().splitlines() if not ln.startswith("#")]
+
+
+@pytest.fixture(scope="module")
+def published_smoke(smoke, tmp_path_factory):
+    """The smoke campaign published (`snakemake publish`) and rebuilt from what was published
+    (`from_published`) into another results tree."""
+    wd, env = smoke
+    pub = tmp_path_factory.mktemp("pub") / "published" / "smoke"
+    _smk(wd, "publish", "--cores", "1", "--config", "preset=smoke", f"publish_to={pub}", env=env)
+    dry = _smk(wd, "-n", "--config", "preset=smoke", f"from_published={pub}",
+               "results_dir=regen", env=env)
+    _smk(wd, "--cores", "2", "--config", "preset=smoke", f"from_published={pub}",
+         "results_dir=regen", env=env)
+    return wd, env, pub, dry.stdout
+
+
+def test_publish_writes_every_run_with_its_provenance(published_smoke):
+    import json
+
+    from chuteflow.publish import verify_digests
+
+    wd, _, pub, _ = published_smoke
+    campaign = pd.read_csv(pub / "campaign.csv")
+    runs = sorted(p.name for p in (wd / "results" / "smoke" / "runs").iterdir())
+    assert sorted(campaign["run_id"]) == runs
+    assert set(campaign["status"]) == {"done"}
+    for rid in runs:
+        prov = json.loads((pub / "runs" / rid / "provenance.json").read_text())
+        h5 = wd / "results" / "smoke" / "runs" / rid / "run.h5"
+        assert prov["run_h5"]["bytes"] == h5.stat().st_size
+        assert prov["digests"] and verify_digests(h5, prov) == []
+        # checkpoints every 1000 steps of the smoke preset, and the last frame
+        steps = [d["step"] for d in prov["digests"]]
+        assert steps[-1] == prov["n_steps_done"] and all(s % 1000 == 0 for s in steps[:-1])
+        assert prov["cost"]["stepping_wall_s"] > 0 and prov["cost"]["sweeps_per_step"] >= 2
+        assert not list((pub / "runs" / rid).glob("*.h5"))
+
+
+def test_regeneration_from_published_tables_runs_no_simulation(published_smoke):
+    _, _, _, dry = published_smoke
+    counts = _job_counts(dry)
+    assert counts.get("published_run_tables") == 5
+    for rule in ("simulate", "packing", "analyse", "packing_table"):
+        assert rule not in counts, counts
+
+
+def test_regenerated_tables_and_figure_data_equal_the_simulated(published_smoke):
+    wd, _, _, _ = published_smoke
+    made, regen = wd / "results" / "smoke", wd / "regen" / "smoke"
+    for rel in ("tables/runs.csv", "tables/phase_diagram.csv", "tables/paper_comparison.csv",
+                "tables/trends.csv", "fits/global_fits.csv", "fits/tau_c_per_run.csv",
+                "fits/local_coulomb.csv", "tables/packing_main.csv"):
+        assert (regen / rel).read_bytes() == (made / rel).read_bytes(), rel
+    data = sorted((made / "figures").glob("*.data.csv"))
+    assert len(data) == 19
+    for f in data:
+        assert _data_lines(regen / "figures" / f.name) == _data_lines(f), f.name
+
+
+def test_from_published_refuses_a_run_made_with_another_configuration(published_smoke, tmp_path):
+    import json
+
+    wd, env, pub, _ = published_smoke
+    other = tmp_path / "other"
+    shutil.copytree(pub, other)
+    prov_path = next((other / "runs").glob("*/provenance.json"))
+    prov = json.loads(prov_path.read_text())
+    prov["config"]["run"]["contact"]["mu"] = 0.3
+    prov_path.write_text(json.dumps(prov))
+    p = _smk(wd, "-n", "--config", "preset=smoke", f"from_published={other}",
+             "results_dir=regen2", env=env, check=False)
+    assert p.returncode != 0
+    assert f"run {prov_path.parent.name}" in p.stdout + p.stderr
+    assert "another configuration" in p.stdout + p.stderr
+
+
+def test_from_published_names_the_runs_not_published(published_smoke, tmp_path):
+    """A partly published campaign is rebuilt from what is there, and its tables say what is
+    missing (every fit says how many runs it used and which were left out)."""
+    wd, env, pub, _ = published_smoke
+    part = tmp_path / "part"
+    shutil.copytree(pub, part)
+    gone = "theta22.0_bog5_e0.00"
+    shutil.rmtree(part / "runs" / gone)
+    _smk(wd, "regen3/smoke/tables/paper_comparison.md", "--cores", "2", "--config",
+         "preset=smoke", f"from_published={part}", "results_dir=regen3", env=env)
+    text = (wd / "regen3" / "smoke" / "tables" / "paper_comparison.md").read_text()
+    assert f"Made from the 4 of the preset's 5 runs published in {part}" in text
+    assert f"not published: {gone}." in text
+    assert gone not in (wd / "regen3" / "smoke" / "tables" / "runs.csv").read_text()

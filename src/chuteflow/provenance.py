@@ -11,12 +11,13 @@ the checkpoint steps (multiples of ``checkpoint_every``) and at its last frame.
 from __future__ import annotations
 
 import hashlib
+import re
 import platform
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["STATE_FIELDS", "state_digest", "frame_digests", "machine"]
+__all__ = ["STATE_FIELDS", "state_digest", "frame_digests", "machine", "read_progress"]
 
 #: the per-grain fields a state digest covers, in order (frames/<name> in the run file)
 STATE_FIELDS = ("x", "y", "angle", "vx", "vy", "omega")
@@ -67,3 +68,46 @@ def machine() -> dict:
         pass
     return {"cpu": cpu, "platform": platform.platform(), "python": platform.python_version(),
             "numpy": np.__version__, "numba": numba.__version__}
+
+
+# --- the simulate log: one progress line per checkpoint (chuteflow.engine.run.Simulation) -----
+#   2026-12-17 11:24:26 step 287000/500000: t* = 318.7, V = 38.97 sqrt(g d), 95 sweeps and
+#   46.8 ms per step over the last 37000 steps
+# A resumed run appends to the same log ("<file>: resumed at step N of M").
+_START = re.compile(r"^(\d{4}-\d\d-\d\d \d\d:\d\d:\d\d) \S+: (?:resumed at step (\d+)|started)"
+                    r" of (\d+)")
+_PROGRESS = re.compile(
+    r"^(\d{4}-\d\d-\d\d \d\d:\d\d:\d\d) step (\d+)/(\d+): t\* = ([-0-9.e+]+), "
+    r"V = ([-0-9.e+a-z]+) sqrt\(g d\), (\d+) sweeps and ([0-9.e+]+) ms per step over the last "
+    r"(\d+) steps$")
+
+
+def read_progress(log_path) -> list[dict]:
+    """The progress lines of a simulate log, one dict per logged interval: ``log_time_from``,
+    ``log_time`` (the clock at the interval's start and end, 'YYYY-mm-dd HH:MM:SS'),
+    ``step_from``, ``step_to``, ``steps``, ``ms_per_step`` (wall ms per step over the interval),
+    ``sweeps_per_step``, ``t_star`` (√(H/g)) and ``v_star`` (√(g d)) at its end. A line that
+    does not continue from the previous mark (the run's start or a resume) is a ValueError
+    naming the log. Other lines (the summary, a discarded checkpoint) are skipped."""
+    out, last, last_time = [], None, None
+    with open(log_path) as f:
+        for line in f:
+            line = line.rstrip("\n")
+            m = _START.match(line)
+            if m:
+                last, last_time = int(m.group(2) or 0), m.group(1)
+                continue
+            m = _PROGRESS.match(line)
+            if not m:
+                continue
+            step, done = int(m.group(2)), int(m.group(8))
+            start = step - done
+            if last is not None and last != start:
+                raise ValueError(f"{log_path}: the line at step {step} covers {done} steps, "
+                                 f"but the previous mark is step {last}")
+            out.append(dict(log_time_from=last_time, log_time=m.group(1), step_from=start,
+                            step_to=step, steps=done, ms_per_step=float(m.group(7)),
+                            sweeps_per_step=float(m.group(6)), t_star=float(m.group(4)),
+                            v_star=float(m.group(5))))
+            last, last_time = step, m.group(1)
+    return out

@@ -13,26 +13,45 @@ localrules:
     collect_runs,
 
 
-rule analyse:
-    input:
-        run=f"{RESULTS}/runs/{{rid}}/run.h5",
-        code=ANALYSIS_CODE,
-    output:
-        **{name: f"{RESULTS}/runs/{{rid}}/run_{name}.csv" for name in RUN_TABLES},
-    params:
-        meta=lambda wc: {k: RUNS[wc.rid][k] for k in ("run_id", "geometry", "study", "theta_deg", "bog", "e", "start_from")},
-        analysis=lambda wc: analysis_settings(wc.rid),
-        window_star=lambda wc: RUNS[wc.rid]["window_star"],
-    log:
-        f"{RESULTS}/logs/analyse/{{rid}}.log",
-    benchmark:
-        f"{RESULTS}/benchmarks/analyse/{{rid}}.tsv"
-    resources:
-        mem_mb=4000,
-    conda:
-        "../envs/chuteflow.yaml"
-    script:
-        "../scripts/analyse.py"
+if not PUBLISHED:
+
+    rule analyse:
+        input:
+            run=f"{RESULTS}/runs/{{rid}}/run.h5",
+            code=ANALYSIS_CODE,
+        output:
+            **{name: f"{RESULTS}/runs/{{rid}}/run_{name}.csv" for name in RUN_TABLES},
+        params:
+            meta=lambda wc: {k: RUNS[wc.rid][k] for k in ("run_id", "geometry", "study", "theta_deg", "bog", "e", "start_from")},
+            analysis=lambda wc: analysis_settings(wc.rid),
+            window_star=lambda wc: RUNS[wc.rid]["window_star"],
+        log:
+            f"{RESULTS}/logs/analyse/{{rid}}.log",
+        benchmark:
+            f"{RESULTS}/benchmarks/analyse/{{rid}}.tsv"
+        resources:
+            mem_mb=4000,
+        conda:
+            "../envs/chuteflow.yaml"
+        script:
+            "../scripts/analyse.py"
+
+else:
+
+    rule published_run_tables:
+        """One run's tables from a published campaign (from_published): the analyse rule's files,
+        decompressed as they were published, so that nothing downstream can tell them apart."""
+        input:
+            **{name: f"{PUBLISHED}/runs/{{rid}}/run_{name}.csv.gz" for name in RUN_TABLES},
+        output:
+            **{name: f"{RESULTS}/runs/{{rid}}/run_{name}.csv" for name in RUN_TABLES},
+        log:
+            f"{RESULTS}/logs/published_run_tables/{{rid}}.log",
+        localrule: True
+        conda:
+            "../envs/chuteflow.yaml"
+        script:
+            "../scripts/published_tables.py"
 
 
 rule collect_runs:

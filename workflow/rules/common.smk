@@ -220,7 +220,58 @@ def _select_runs(runs, selected):
     return {rid: runs[rid] for rid in selected}, note
 
 
-RUNS, SELECTION_NOTE = _select_runs(_expand_campaign(), config.get("runs"))
+def _run_identity(run_cfg):
+    """A run configuration as the tracked parameters see it (physics_params): without
+    checkpoint_every, the inert solver keys and a zero end_star."""
+    cfg = copy.deepcopy(run_cfg)
+    cfg.pop("checkpoint_every", None)
+    drop_inert_solver_keys(cfg.get("solver", {}))
+    regime = cfg.get("regime", {})
+    if not regime.get("end_star", 0.0):
+        regime.pop("end_star", None)
+    return cfg
+
+
+def _published_selection(runs, folder):
+    """The runs of the preset published in ``folder`` (from_published), each checked against
+    the preset: a published run made with another run configuration or geometry is refused by
+    name. Returns the selected runs and the note the tables carry (what is not published)."""
+    from chuteflow.publish import published_runs
+
+    if not Path(folder).is_dir():
+        raise WorkflowError(f"invalid config value at 'from_published': {folder!r} is not a "
+                            f"folder (a published campaign, written by `snakemake publish`)")
+    published = published_runs(folder)
+    foreign = sorted(set(published) - set(runs))
+    if foreign:
+        raise WorkflowError(f"invalid config value at 'from_published': {folder} holds "
+                            f"{', '.join(foreign)}, not runs of preset {PRESET!r}")
+    for rid, prov in published.items():
+        mine = _run_identity(runs[rid]["run"])
+        theirs = _run_identity(prov["config"]["run"])
+        theirs.get("solver", {}).pop("threads", None)
+        geo = GEOMETRIES[runs[rid]["geometry"]]
+        if mine != theirs or prov["config"]["geometry"] != geo:
+            raise WorkflowError(
+                f"invalid config value at 'from_published': run {rid} in {folder} was made with "
+                f"another configuration than preset {PRESET!r} gives it (config_hash "
+                f"{prov['config_hash'][:12]}); publish it again or restore the preset")
+    selected = {rid: r for rid, r in runs.items() if rid in published}
+    missing = sorted(set(runs) - set(selected))
+    note = (f"Made from the {len(selected)} of the preset's {len(runs)} runs published in "
+            f"{folder}" + (f"; not published: {', '.join(missing)}." if missing else "."))
+    return selected, note
+
+
+PUBLISHED = config.get("from_published")
+if PUBLISHED:
+    _all = _expand_campaign()
+    if config.get("runs") is not None:
+        _all, _ = _select_runs(_all, config.get("runs"))
+    RUNS, SELECTION_NOTE = _published_selection(_all, PUBLISHED)
+else:
+    RUNS, SELECTION_NOTE = _select_runs(_expand_campaign(), config.get("runs"))
+PUBLISH_TO = config.get("publish_to") or f"published/{PRESET}"
 RUN_IDS = sorted(RUNS)
 CAMPAIGN_IDS = [r for r in RUN_IDS if RUNS[r]["study"] == "campaign"]
 RESTITUTION_IDS = [r for r in RUN_IDS if RUNS[r]["study"] == "restitution"]

@@ -23,6 +23,19 @@ properties:
     description: >
       run ids of the preset to make (default: all); the tables, fits and figures then use these
       runs only, and the tables say so (e.g. --config 'runs=[theta20.0_bog0_e0.00]')
+  from_published:
+    type: [string, "null"]
+    minLength: 1
+    default: null
+    description: >
+      a published campaign folder (e.g. published/paper, written by `snakemake publish`): its
+      per-run tables become the sources of the DAG, so the fits, tables, figures and report are
+      rebuilt without any simulation, from the runs published there (the tables name the rest)
+  publish_to:
+    type: [string, "null"]
+    minLength: 1
+    default: null
+    description: where `snakemake publish` writes the ended runs (default published/<preset>)
   presets:
     type: object
     minProperties: 1

@@ -1,0 +1,293 @@
+"""Publish a campaign's ended runs into the repository, and read them back.
+
+A published campaign is a folder (``published/<preset>/``) that holds, for every ended run, the
+per-run tables exactly as the workflow's ``analyse`` rule writes them (gzip-compressed, with their
+JSON sidecars) and the run's provenance; and a one-row-per-run ``campaign.csv`` with every run of
+the preset (done, failed, in progress or not made). No ``run.h5`` is published: its size and
+SHA-256 are.
+
+Layout::
+
+    published/<preset>/
+        campaign.csv                   one row per run of the preset: status, regime, cost
+        runs/<run id>/provenance.json  identity, commit, machine, stop, cost, state digests
+        runs/<run id>/run_<table>.csv.gz, run_<table>.csv.json.gz   the analyse rule's tables
+        packings/packing_<geometry>.csv.gz                           the packing table (Fig. 2)
+
+``provenance.json`` of a run (all times in s, costs of one job thread):
+
+* ``run_id``, ``preset``, ``config_hash`` (the run file's), ``config`` (its ``config_json``),
+  ``chuteflow_version``, ``chuteflow_commit`` (of the checkout that made it);
+* ``machine`` (:func:`chuteflow.provenance.machine`, read where the run was published, which is
+  where it was made);
+* ``regime``, ``regime_reason``, ``stop_reason``, ``n_steps_done``, ``unconverged_steps``;
+* ``cost``: ``stepping_wall_s`` (the simulate log's intervals, summed over every resume),
+  ``core_hours`` (stepping wall × threads), ``sweeps_per_step`` (mean of
+  ``diagnostics/iterations``), ``contact_sweeps`` (Σ ``diagnostics/contact_visits``),
+  ``ns_per_contact_sweep``, ``job_wall_s`` and ``job_cpu_s`` (the Snakemake benchmark of the
+  job's last attempt), ``threads``;
+* ``digests``: :func:`chuteflow.provenance.frame_digests` at every checkpoint step and the last
+  frame, and ``packing_digest`` (SHA-256 of the grains' radius, x0, y0 in the run file);
+* ``run_h5``: its bytes and SHA-256.
+
+A rerun is checked bit for bit against ``digests`` (``chuteflow verify-run``).
+"""
+from __future__ import annotations
+
+import gzip
+import hashlib
+import json
+import math
+import os
+import shutil
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .provenance import frame_digests, machine, read_progress
+
+__all__ = ["RUN_TABLES", "run_status", "publish_run", "publish_campaign", "published_runs",
+           "unpack_table", "verify_digests"]
+
+#: the per-run tables of the workflow's analyse rule (workflow/rules/common.smk, RUN_TABLES)
+RUN_TABLES = ("scalars", "profiles", "correlation", "eta_pdf", "timeseries", "snapshot")
+DEFAULT_CHECKPOINT_EVERY = 50_000
+
+
+def _sha256(path) -> str:
+    with open(path, "rb") as fh:
+        return hashlib.file_digest(fh, "sha256").hexdigest()
+
+
+def _gzip_to(src: Path, dest: Path) -> None:
+    """``src`` gzip-compressed to ``dest`` with no name or time in the header (the same bytes
+    give the same file), written to ``dest.tmp`` and renamed."""
+    tmp = dest.with_name(dest.name + ".tmp")
+    with open(src, "rb") as fin, open(tmp, "wb") as raw:
+        with gzip.GzipFile(filename="", mode="wb", fileobj=raw, mtime=0, compresslevel=9) as gz:
+            shutil.copyfileobj(fin, gz)
+    os.replace(tmp, dest)
+
+
+def unpack_table(src, dest) -> None:
+    """A published ``*.gz`` table decompressed to ``dest`` (via ``dest.tmp``, then renamed)."""
+    dest = Path(dest)
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    tmp = dest.with_name(dest.name + ".tmp")
+    with gzip.open(src, "rb") as fin, open(tmp, "wb") as fout:
+        shutil.copyfileobj(fin, fout)
+    os.replace(tmp, dest)
+
+
+def _git_commit(where: Path) -> str | None:
+    try:
+        out = subprocess.run(["git", "-C", str(where), "rev-parse", "HEAD"], capture_output=True,
+                             text=True, timeout=30)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() or None
+
+
+def run_status(results: Path, rid: str) -> tuple[str, str]:
+    """``(status, reason)`` of run ``rid`` under a results tree ``results`` (results/<preset>):
+    ``done`` (run.h5 and every table newer than it), ``failed`` (the simulate or analyse log ends
+    in an error and its output is missing), ``in progress`` (a checkpoint or lock exists: a
+    rerun resumes it), ``not made``."""
+    run_dir = results / "runs" / rid
+    h5 = run_dir / "run.h5"
+    tables = [run_dir / f"run_{t}.csv" for t in RUN_TABLES]
+    if h5.exists():
+        if all(t.exists() and t.stat().st_mtime >= h5.stat().st_mtime for t in tables):
+            return "done", ""
+        err = _log_error(results / "logs" / "analyse" / f"{rid}.log")
+        return ("failed", f"analysis: {err}") if err else ("in progress", "simulated, not analysed")
+    if (run_dir / "run.h5.parts").exists() or (run_dir / "run.h5.lock").exists():
+        return "in progress", "checkpointed; a rerun resumes it"
+    err = _log_error(results / "logs" / "simulate" / f"{rid}.log")
+    if err:
+        return "failed", f"simulation: {err}"
+    return "not made", ""
+
+
+def _log_error(log: Path) -> str:
+    """The last error line of a rule's log ('' when it holds none)."""
+    if not log.exists():
+        return ""
+    lines = [ln.strip() for ln in log.read_text(errors="replace").splitlines() if ln.strip()]
+    for ln in reversed(lines):
+        if "Error" in ln or "error:" in ln or ln.startswith("Traceback"):
+            return ln[:300]
+    return ""
+
+
+def _cost(run_dir: Path, results: Path, rid: str, attrs: dict, diag_iter, diag_visits) -> dict:
+    log = results / "logs" / "simulate" / f"{rid}.log"
+    intervals = read_progress(log) if log.exists() else []
+    stepping_s = sum(iv["ms_per_step"] * iv["steps"] / 1e3 for iv in intervals)
+    cfg = json.loads(attrs.get("config_json", "{}"))
+    job = {}
+    bench = results / "benchmarks" / "simulate" / f"{rid}.tsv"
+    if bench.exists():
+        row = pd.read_csv(bench, sep="\t").iloc[-1]
+        job = dict(job_wall_s=float(row["s"]), job_cpu_s=float(row["cpu_time"]),
+                   job_max_rss_mb=float(row["max_rss"]))
+    # the job's thread count (the workflow writes it into the run's solver section)
+    threads = max(int(cfg.get("run", {}).get("solver", {}).get("threads") or 1), 1)
+    visits = float(np.nansum(diag_visits)) if diag_visits is not None else float("nan")
+    return dict(stepping_wall_s=round(stepping_s, 1), threads=threads,
+                core_hours=round(stepping_s * threads / 3600.0, 4),
+                sweeps_per_step=float(np.mean(diag_iter)) if len(diag_iter) else float("nan"),
+                contact_sweeps=visits,
+                ns_per_contact_sweep=(1e9 * stepping_s / visits
+                                      if visits and math.isfinite(visits) else float("nan")),
+                logged_intervals=len(intervals), **job)
+
+
+def publish_run(results, rid: str, dest, *, preset: str, commit: str | None) -> dict:
+    """Publish one ended run ``rid`` of the results tree ``results`` (results/<preset>) into
+    ``dest`` (published/<preset>): its tables (gzip) and ``provenance.json``, each written to a
+    temporary name and renamed, ``provenance.json`` last (a run folder without it is not
+    published). Returns the provenance."""
+    import h5py
+
+    results, dest = Path(results), Path(dest)
+    run_dir = results / "runs" / rid
+    h5 = run_dir / "run.h5"
+    with h5py.File(h5, "r") as f:
+        attrs = {k: (v.item() if hasattr(v, "item") else v) for k, v in f.attrs.items()}
+        attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in attrs.items()}
+        diag_iter = np.asarray(f["diagnostics/iterations"][:], dtype=float)
+        diag_visits = (np.asarray(f["diagnostics/contact_visits"][:], dtype=float)
+                       if "diagnostics/contact_visits" in f else None)
+        h = hashlib.sha256()
+        for k in ("radius", "x0", "y0"):
+            h.update(np.ascontiguousarray(f[f"grains/{k}"][:], dtype=np.float64).tobytes())
+        packing_digest = h.hexdigest()
+    cfg = json.loads(attrs.get("config_json", "{}"))
+    every = int(cfg.get("run", {}).get("checkpoint_every") or DEFAULT_CHECKPOINT_EVERY)
+    digests = frame_digests(h5, every)
+    unit_time = math.sqrt(float(attrs["height"]) / float(attrs["g"]))  # √(H/g), s
+    out = dest / "runs" / rid
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "provenance.json").unlink(missing_ok=True)  # unpublished until it is written again
+    for t in RUN_TABLES:
+        for suffix in (".csv", ".csv.json"):
+            src = run_dir / f"run_{t}{suffix}"
+            if src.exists():
+                _gzip_to(src, out / f"run_{t}{suffix}.gz")
+    prov = dict(
+        run_id=rid, preset=preset, config_hash=attrs.get("config_hash"), config=cfg,
+        chuteflow_version=attrs.get("chuteflow_version"), chuteflow_commit=commit,
+        machine=machine(),
+        regime=attrs.get("regime"), regime_reason=attrs.get("regime_reason"),
+        stop_reason=attrs.get("stop_reason"), stopped_early=bool(attrs.get("stopped_early")),
+        n_steps_done=int(attrs.get("n_steps_done", 0)),
+        unconverged_steps=int(attrs.get("unconverged_steps", 0)),
+        cost=_cost(run_dir, results, rid, attrs, diag_iter, diag_visits),
+        checkpoint_every=every,
+        t_star_end=round(digests[-1][1] / unit_time, 3) if digests else float("nan"),
+        digests=[dict(step=s, time_s=t, sha256=d) for s, t, d in digests],
+        packing_digest=packing_digest,
+        run_h5=dict(bytes=h5.stat().st_size, sha256=_sha256(h5),
+                    mtime_ns=h5.stat().st_mtime_ns),
+        published_at=time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()),
+    )
+    tmp = out / "provenance.json.tmp"
+    tmp.write_text(json.dumps(prov, indent=1, sort_keys=True, allow_nan=True) + "\n")
+    os.replace(tmp, out / "provenance.json")
+    return prov
+
+
+def _already_published(dest: Path, results: Path, rid: str) -> bool:
+    p = dest / "runs" / rid / "provenance.json"
+    if not p.exists():
+        return False
+    prov = json.loads(p.read_text())
+    h5 = results / "runs" / rid / "run.h5"
+    st = h5.stat()
+    return (prov["run_h5"]["bytes"] == st.st_size and prov["run_h5"].get("mtime_ns") == st.st_mtime_ns
+            and all((results / "runs" / rid / f"run_{t}.csv").stat().st_mtime_ns
+                    <= (dest / "runs" / rid / f"run_{t}.csv.gz").stat().st_mtime_ns
+                    for t in RUN_TABLES))
+
+
+def published_runs(dest) -> dict[str, dict]:
+    """``{run id: provenance}`` of the runs published in ``dest`` (a folder with
+    ``runs/<id>/provenance.json``)."""
+    dest = Path(dest)
+    out = {}
+    for p in sorted((dest / "runs").glob("*/provenance.json")):
+        out[p.parent.name] = json.loads(p.read_text())
+    return out
+
+
+CAMPAIGN_COLUMNS = ["run_id", "status", "status_reason", "regime", "stop_reason", "n_steps_done",
+                    "t_star_end", "unconverged_steps", "stepping_wall_s", "core_hours",
+                    "sweeps_per_step", "ns_per_contact_sweep", "run_h5_bytes", "config_hash",
+                    "chuteflow_commit"]
+
+
+def publish_campaign(results, dest, run_ids, *, preset: str, commit: str | None = None,
+                     packings=(), log=print) -> pd.DataFrame:
+    """Publish every ended run of ``run_ids`` under ``results`` that is not yet published (or
+    whose run file or tables changed), the packing tables ``packings`` (paths of
+    tables/packing_<geometry>.csv), and rewrite ``dest/campaign.csv`` with one row per run of
+    ``run_ids``. ``commit`` defaults to the HEAD of the git checkout holding ``results``."""
+    results, dest = Path(results), Path(dest)
+    dest.mkdir(parents=True, exist_ok=True)
+    commit = commit or _git_commit(results)
+    for p in packings:
+        p = Path(p)
+        if p.exists():
+            (dest / "packings").mkdir(exist_ok=True)
+            for src in (p, p.with_name(p.name + ".json")):
+                target = dest / "packings" / (src.name + ".gz")
+                if src.exists() and (not target.exists()
+                                     or target.stat().st_mtime_ns < src.stat().st_mtime_ns):
+                    _gzip_to(src, target)
+    rows = []
+    for rid in run_ids:
+        status, reason = run_status(results, rid)
+        if status == "done" and not _already_published(dest, results, rid):
+            publish_run(results, rid, dest, preset=preset, commit=commit)
+            log(f"published {rid}")
+        prov_path = dest / "runs" / rid / "provenance.json"
+        if status != "done" and prov_path.exists():
+            status, reason = "done", "published (its run file is not in this results tree)"
+        row = dict(run_id=rid, status=status, status_reason=reason)
+        if prov_path.exists():
+            prov = json.loads(prov_path.read_text())
+            c = prov["cost"]
+            row.update(regime=prov["regime"], stop_reason=prov["stop_reason"],
+                       n_steps_done=prov["n_steps_done"],
+                       t_star_end=prov.get("t_star_end"),
+                       unconverged_steps=prov["unconverged_steps"],
+                       stepping_wall_s=c["stepping_wall_s"], core_hours=c["core_hours"],
+                       sweeps_per_step=round(c["sweeps_per_step"], 2),
+                       ns_per_contact_sweep=round(c["ns_per_contact_sweep"], 2),
+                       run_h5_bytes=prov["run_h5"]["bytes"], config_hash=prov["config_hash"],
+                       chuteflow_commit=prov["chuteflow_commit"])
+        rows.append(row)
+    table = pd.DataFrame(rows, columns=CAMPAIGN_COLUMNS)
+    tmp = dest / "campaign.csv.tmp"
+    table.to_csv(tmp, index=False)
+    os.replace(tmp, dest / "campaign.csv")
+    return table
+
+
+def verify_digests(run_path, published: dict) -> list[str]:
+    """Compare a run file's state digests with a published provenance's; returns the
+    disagreements (empty: the run is the published one, bit for bit, at every checkpoint)."""
+    every = int(published.get("checkpoint_every") or DEFAULT_CHECKPOINT_EVERY)
+    mine = {s: d for s, _, d in frame_digests(run_path, every)}
+    out = []
+    for rec in published["digests"]:
+        got = mine.get(rec["step"])
+        if got is None:
+            out.append(f"step {rec['step']}: no frame in {run_path}")
+        elif got != rec["sha256"]:
+            out.append(f"step {rec['step']}: {got[:16]}… against the published {rec['sha256'][:16]}…")
+    return out
