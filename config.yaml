@@ -89,7 +89,7 @@ presets:
   # From a flowing state: the same layer keeps flowing at Bo_g = 15-30 once it flows (in a
   # flow only ~1.2 of the ~3 contacts per grain are adhesive, at rest all are). The surface
   # aggregates that make sigma grow with Bo_g, and the plug, need that range: sigma and H_c
-  # do not grow up to Bo_g = 10 on 16, 24 or 32 d layers (README). So a block of runs starts from
+  # do not grow up to Bo_g = 10 on 16, 24 or 32 d layers (docs/results.md). So a block starts from
   # the last frame of the (26, 7.5) run (start_from): Bo_g = 20 at theta {26, 28, 30} (three
   # angles at one Bo_g, as the local Coulomb fits of Fig. 17 need) and Bo_g = 30 at theta = 30.
   # Measured on this machine (one core each): 74-141 s per run; all four steady, with a plug
@@ -130,7 +130,7 @@ presets:
 
   # ------------------------------------------------------------------------------------------
   # depth: the evidence that the plug the cutoff rule measures depends on the layer depth at fixed
-  # (theta, Bo_g) (README, "Not reproduced"). From rest at theta = 26: Bo_g = 7.5 on the 16 d
+  # (theta, Bo_g) (docs/results.md, "The plug and tau_c"). From rest at 26: Bo_g = 7.5 on the 16 d
   # and 24 d layers, Bo_g = 10 on the 24 d and 32 d layers (the quick preset's settings; thicker
   # layers run longer, in sqrt(H/g) as in time to level off), plus Bo_g = 0 on 16 d. Read H_c
   # in tables/runs.csv and Fig. 4; the fits need more runs than this (mu(I) needs three Bo_g = 0
@@ -169,16 +169,15 @@ presets:
 
   # ------------------------------------------------------------------------------------------
   # deep: the paper's depth (H ~ 64 d) on a 4x narrower box (L = 20 d, 1320 grains; K(r) needs
-  # r up to 10 d), from rest as the paper does (issue 10), over 90000 steps of 2e-4 s =
+  # r up to 10 d), from rest as the paper does, over 90000 steps of 2e-4 s =
   # 100 sqrt(H/g) (one sqrt(H/g) is 900 steps at this depth), a frame every 450 steps
-  # (0.5 sqrt(H/g), as the paper's 500). The grid is chosen by the issue's budget (2 h on 2 cores):
+  # (0.5 sqrt(H/g), as the paper's 500). The grid fits a budget of 2 h on 2 cores:
   # Bo_g = 0 at 18, 20, 22 (mu(I), Figs. 9-10), the point of Fig. 3b (20, 20), and one cohesive
-  # flow, (26, 30). What it measures (docs/results.md, "The paper's depth"): which points flow
+  # flow, (26, 30). What it measures (docs/results.md, "Phase diagram"): which points flow
   # from rest -- (20, 20) does not -- and how the flows develop. They are not steady within
   # 100 sqrt(H/g): V approaches its plateau with a time constant of 24-44 sqrt(H/g) (measured),
   # so (18, 0) and (20, 0) are stopped as accelerating at 68-71 sqrt(H/g) and (22, 0), (26, 30)
-  # end at 0.90-0.95 of their plateau. 1.7 core-hours in all (measured cpu time): a flowing run
-  # costs 21-27 min of one core (120-210 sweeps per step), a pile that does not flow ~1.2 min.
+  # end at 0.90-0.95 of their plateau (cost: docs/results.md, "Cost of the deep presets").
   # Steady values at this depth need deep_steady.
   deep:
     description: "the paper's depth from rest: 1320 grains (L = 20 d, H ~ 64 d), 5 runs of 100 sqrt(H/g)"
@@ -214,11 +213,10 @@ presets:
   # grid keeps the points that flow from rest at this depth (benchmarks/onset_probe.py,
   # docs/results.md): Bo_g = 0 at 16-22; Bo_g = 10 at 20-24; Bo_g = 20 at 24-28; Bo_g = 30 at
   # 26-30 (at 24 it does not flow); (20, 20) for Fig. 3b; the appendix on H ~ 54 d (1114 grains).
-  # With the precision stop a flowing run ends at ~295-340 sqrt(H/g): 20-30 min of one core
-  # (AMD EPYC, 2026-12-17, the streaming-frame neighbour list; 94-143 sweeps per step over a run;
-  # the runtime model, which charges every run to n_steps, says 38 core-hours); the development
-  # from rest at 16-20 degrees costs ~3x more. The restitution runs end at 120 sqrt(H/g). Every
-  # run resumes from its checkpoints; --config 'runs=[...]' makes a part of the grid.
+  # With the precision stop a flowing run ends from ~295 sqrt(H/g) on, or at n_steps when V
+  # wanders slowly (cost: docs/results.md, "Cost of the deep presets"; the runtime model charges
+  # every run to n_steps). The restitution runs end at 120 sqrt(H/g). Every run resumes from
+  # its checkpoints; --config 'runs=[...]' makes a part of the grid.
   deep_steady:
     description: "the paper's protocol at the paper's depth on L = 20 d: 14 + 4 runs of 5e5 steps"
     geometries:
@@ -230,10 +228,10 @@ presets:
       record_every: 450
       checkpoint_every: 18000
       contact: {mu: 0.2, k_r: 5.0e-4}
-      # the default solver, as in the paper preset (its comment: the plug's polish, measured
-      # on this preset's runs, is not taken)
+      # the default solver, as in the paper preset (docs/speed.md, "Accuracy at the paper's
+      # depth", measured on this preset's runs)
       solver: {threads: 1}
-      # precision stop (issue 9, sec. 4): a steady run ends once V and the contact count over
+      # precision stop: a steady run ends once V and the contact count over
       # the steady window (from 255 sqrt(H/g)) are known to 2 %, without drift, so >= 295
       regime: {window_star: 20.0, min_time_star: 200.0, target_rel_error: 0.02}
     campaign:
@@ -263,13 +261,13 @@ presets:
     resources: {runtime: 2880, mem_mb: 8000}
 
   # ------------------------------------------------------------------------------------------
-  # deep_bottom: the bottom the paper leaves open, at its depth (issue 10, sec. 2). The paper's
+  # deep_bottom: the bottom the paper leaves open, at its depth. The paper's
   # bottom is "made rough with grains with the same diameter d"; chuteflow's default draws the
   # glued grains like the free ones. The deep_steady box, packing seed and run settings as its
   # runs were made (3.06e5 steps, ~340 sqrt(H/g), the window from 255 sqrt(H/g), blocks of
   # 2 tau_int), on glued grains of diameter d: compare u_slip, gdot_b and lambda_slip with
-  # deep_steady's runs at the same (theta, Bo_g) (docs/results.md, "The bottom at the paper's
-  # depth"). Too few runs for mu(I) or the tau_c fits, which say "not fitted".
+  # deep_steady's runs at the same (theta, Bo_g) (docs/results.md, "Slip at the bottom").
+  # Too few runs for mu(I) or the tau_c fits, which say "not fitted".
   deep_bottom:
     description: "deep_steady's box and runs on a bottom of glued grains of diameter d: 2 runs"
     geometries:
@@ -301,7 +299,7 @@ presets:
   # paper: Ma et al. (2026), Sec. II. 5280 grains, L ~ 80 d, H ~ 64 d; 5e5 steps of 2e-4 s
   # (~555 sqrt(H/g)), a frame every 500 steps; steady window = the last ~300 sqrt(H/g).
   #
-  # The 69-run grid is not published (NOTES.md). Chosen here: Bo_g in {0, 5, 15, 20, 25, 30, 35,
+  # The paper does not publish its 69-run grid. Chosen here: Bo_g in {0, 5, 15, 20, 25, 30, 35,
   # 45, 50} (the values in the paper's figures) x theta in 2-degree steps over [12, 28], minus the
   # points that cannot flow: theta = 12 (tan 12 = 0.21 < mu0 ~ 0.25, no flow even without
   # cohesion) is kept only at Bo_g = 0, and theta = 14 (tan 14 ~ mu0, the onset) only for
@@ -321,35 +319,21 @@ presets:
       record_every: 500
       checkpoint_every: 50000
       contact: {mu: 0.2, k_r: 5.0e-4}
-      # two strips swept by two threads: 1.5x faster per run at 5280 grains (README, "Two cores").
-      # The slab correction (solver.coarse_slab_d) stays off: it saves 1.3-1.5x of the sweeps
-      # while a deep layer develops, but costs 7-20 % in the developed flow a paper run spends
-      # most of its steps in (docs/results.md, "The slab correction", "In a developed flow").
-      # Skipping open contacts (solver.skip_open_every) stays off too: 10-31 % fewer contact
-      # visits in developed flow; over 4-5 realisations at this depth nothing moves beyond the
-      # noise but u_max of a non-cohesive flow (+0.35 +- 0.14 % at 22 deg), and the quick
-      # layer's non-cohesive test does not clear it (docs/results.md, "Skipping open contacts").
-      # On a 2-core machine run it with --set-threads simulate=1 (two runs at once, README)
+      # two strips swept by two threads, for a cluster node of its own (docs/speed.md, "Two
+      # threads"). On a 2-core machine run it with --set-threads simulate=1 (two one-thread runs
+      # at once; the thread count is not part of a run's identity). The solver options measured
+      # and set aside: docs/speed.md, "What was tried and set aside".
       solver: {threads: 2, strips: 2}
       # the precision stop as in deep_steady: a steady run ends once V and the contact count over
       # the steady window are known to 2 % (no drift), from ~295 sqrt(H/g) on
       regime: {window_star: 20.0, min_time_star: 200.0, target_rel_error: 0.02}
-    # Every run at the default solver. At the paper's depth the default leaves H_c at the
-    # finest cutoff 3.9 +- 1.1 % thin at (26, 30) against a 1000-sweep solve (nine
-    # realisations; 1.5x one run's statistical error, the one quantity it misses); at (24, 20)
-    # every quantity is within (H_c(0.005) +2.1 +- 1.5 %, six realisations), both on the 20 d
-    # box; on this preset's own box at (24, 30) every quantity is within (H_c(0.005) +1.8 +-
-    # 1.2 %, six realisations; docs/results.md, "The issue's cohesive scene on the paper's
-    # box"). Polishing the
-    # plug (solver.polish_top_d: 25, polish_max_iterations: 100, from polish_from_star on) was
-    # measured as the remedy and is not taken: against the default its effect on H_c(0.005) is
-    # not resolved (+1.4 +- 1.3 % in 14 realisations at (26, 30), -0.2 +- 1.8 % in 10 at
-    # (24, 20)), Z_c comes out lower (-1.3 +- 0.8, -0.8 +- 1.1 %), and it costs 1.8x per step
-    # while on (docs/results.md, "Where the solver's error sits"). solver.method: nesterov
-    # (Nesterov's momentum on the same sweeps; half the sweeps while a deep layer develops,
-    # the default's in developed flow) leaves H_c(0.005) -2.9 +- 0.9 % at (26, 30) but Z_c
-    # -3.1 +- 1.1 % (nine realisations, 1.19x one run's error), and taking it would remake
-    # every run (docs/results.md, "Nesterov's momentum on the engine's own sweep pair").
+    # Every run at the default solver (nncg, tol 1.666e-4). Against the tightest solve at the
+    # paper's depth it is within 1 sigma or 1 % on every quantity at this preset's (24, 30), at
+    # its (20, 0) but for a noise-level H_c(0.005), and at (22, 0) and (24, 20) on the 20 d box;
+    # at (26, 30) on the 20 d box it leaves H_c at the finest cutoff (0.005) a few per cent thin,
+    # the one quantity it misses. The plug polish, measured as the remedy, did not resolvably
+    # change it; nesterov misses Z_c there instead, and taking it would remake every run. The
+    # numbers: docs/speed.md, "Accuracy at the paper's depth".
     campaign:
       - {geometry: main, bog: [0], e: [0.0],
          theta_deg: [12.0, 14.0, 16.0, 18.0, 20.0, 22.0, 24.0, 26.0, 28.0]}

@@ -475,7 +475,7 @@ def test_fig04_two_layers_at_one_theta_are_two_curves_and_two_series(tables, tmp
     style.plt.close(fig)
 
 
-# ---- source data (issue 13): the CSV beside each figure holds what its axes show -------------
+# ---- source data: the CSV beside each figure holds what its axes show -------------------------
 def test_source_data_of_a_scatter_with_error_bars_and_a_fit_line(tables):
     """Fig. 16: the error-bar points are the steady runs' (γ̇_b, u_slip) of runs.csv, their bars
     value ± err, and the fit line is u = λ_slip γ̇_b with λ_slip of global_fits.csv."""

@@ -5,7 +5,7 @@ run file records only contacts carrying a force or a bond):
 
 The paper (Sec. V D): "Z = 2N_contact/N_p, where N_contact refers to the time-averaged contact
 number for each flow and N_p to the total number of grains"; it says neither how a contact with
-the glued bottom counts nor whether a bonded contact without force does (issue 10). The
+the glued bottom counts nor whether a bonded contact without force does. The
 workflow's ``analysis.coordination`` chooses (``glued``, ``adhesive`` below); the effect,
 measured on the quick and deep_steady runs: ±1.4 % on Z for the bottom, and Z_c 1.09 (pulling)
 against 2.79 (bonded) (benchmarks/definitions.py, docs/results.md).

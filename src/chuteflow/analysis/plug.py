@@ -9,7 +9,7 @@ dl with centres y_l = (l + 1/2) dl.
 * (ΔV/V)_l = (V_{l+1} − V_l)/V_l (eq. 14), l = 0 … l_s − 2 (so the sparse surface layer never
   enters). It is a difference between layers l and l+1 and is placed at their common boundary
   y = (l + 1)·dl (``difference_at="boundary"``, the default), or at the centre of the lower
-  layer, y = (l + ½)·dl (``"lower_centre"``): the paper does not say (issue 10, "H_c"); the
+  layer, y = (l + ½)·dl (``"lower_centre"``): the paper does not say which; the
   second moves Y_c down by dl/2 wherever there is a plug.
 * **Y_c rule**: a difference is "plug-like" when |ΔV/V| < cutoff. Y_c is where ΔV/V *reaches*
   the cutoff for the last time going upward, i.e. the start of the uppermost run of plug-like
