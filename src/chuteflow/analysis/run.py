@@ -71,8 +71,8 @@ class RunAnalysis:
     #: frame: relative change between the halves, and the same in units of its standard
     #: error). A roughness that drifts across the window (|sigma_drift_sigma| > 2) has not
     #: forgotten the window's start, and the bootstrap error of sigma_eta_star, which assumes a
-    #: stationary window, understates its uncertainty (docs/results.md, "The roughness of a
-    #: short window")
+    #: stationary window, understates its uncertainty (docs/results.md, "The free surface",
+    #: on sigma's error bar in short windows)
     DIAGNOSTIC_SCALARS = ("Z_std", "Zc_std", "V_half_change", "V_drift_sigma",
                           "sigma_half_change", "sigma_drift_sigma")
 
