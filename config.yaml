@@ -134,7 +134,7 @@ presets:
   # and 24 d layers, Bo_g = 10 on the 24 d and 32 d layers (the quick preset's settings; thicker
   # layers run longer, in sqrt(H/g) as in time to level off), plus Bo_g = 0 on 16 d. Read H_c
   # in tables/runs.csv and Fig. 4; the fits need more runs than this (mu(I) needs three Bo_g = 0
-  # runs) and say "not fitted". 8 min 39 s on 2 cores (measured).
+  # runs) and say "not fitted" (cost: docs/results.md, "Cost of the presets").
   depth:
     description: "the plug against the layer depth at theta = 26: 16, 24 and 32 d layers, from rest"
     geometries:
@@ -177,7 +177,7 @@ presets:
   # from rest -- (20, 20) does not -- and how the flows develop. They are not steady within
   # 100 sqrt(H/g): V approaches its plateau with a time constant of 24-44 sqrt(H/g) (measured),
   # so (18, 0) and (20, 0) are stopped as accelerating at 68-71 sqrt(H/g) and (22, 0), (26, 30)
-  # end at 0.90-0.95 of their plateau (cost: docs/results.md, "Cost of the deep presets").
+  # end at 0.90-0.95 of their plateau (cost: docs/results.md, "Cost of the presets").
   # Steady values at this depth need deep_steady.
   deep:
     description: "the paper's depth from rest: 1320 grains (L = 20 d, H ~ 64 d), 5 runs of 100 sqrt(H/g)"
@@ -214,7 +214,7 @@ presets:
   # docs/results.md): Bo_g = 0 at 16-22; Bo_g = 10 at 20-24; Bo_g = 20 at 24-28; Bo_g = 30 at
   # 26-30 (at 24 it does not flow); (20, 20) for Fig. 3b; the appendix on H ~ 54 d (1114 grains).
   # With the precision stop a flowing run ends from ~295 sqrt(H/g) on, or at n_steps when V
-  # wanders slowly (cost: docs/results.md, "Cost of the deep presets"; the runtime model charges
+  # wanders slowly (cost: docs/results.md, "Cost of the presets"; the runtime model charges
   # every run to n_steps). The restitution runs end at 120 sqrt(H/g). Every run resumes from
   # its checkpoints; --config 'runs=[...]' makes a part of the grid.
   deep_steady:
