@@ -541,3 +541,25 @@ def test_from_published_names_the_runs_not_published(published_smoke, tmp_path):
     assert f"Made from the 4 of the preset's 5 runs published in {part}" in text
     assert f"not published: {gone}." in text
     assert gone not in (wd / "regen3" / "smoke" / "tables" / "runs.csv").read_text()
+
+
+def test_a_published_run_made_again_from_its_packing_has_the_published_digests(published_smoke,
+                                                                               tmp_path):
+    """A rerun of one published run, from its packing, in a copy of the tree without its run
+    file, gives the published state digest at every checkpoint and at its last frame."""
+    import json
+
+    from chuteflow.publish import verify_digests
+
+    wd, env, pub, _ = published_smoke
+    again = tmp_path / "again" / "wf"
+    shutil.copytree(wd, again, symlinks=True, copy_function=shutil.copy2)
+    rid = "theta24.0_bog0_e0.00"
+    run = again / "results" / "smoke" / "runs" / rid / "run.h5"
+    run.unlink()
+    _smk(again, str(run.relative_to(again)), "--cores", "1", "--config", "preset=smoke", env=env)
+    prov = json.loads((pub / "runs" / rid / "provenance.json").read_text())
+    assert verify_digests(run, prov) == []
+    # and a different run is told apart
+    other = wd / "results" / "smoke" / "runs" / "theta28.0_bog0_e0.00" / "run.h5"
+    assert verify_digests(other, prov)

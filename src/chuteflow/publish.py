@@ -50,6 +50,7 @@ import pandas as pd
 from .provenance import frame_digests, machine, read_progress
 
 __all__ = ["RUN_TABLES", "run_status", "publish_run", "publish_campaign", "published_runs",
+           "campaign_summary",
            "unpack_table", "verify_digests"]
 
 #: the per-run tables of the workflow's analyse rule (workflow/rules/common.smk, RUN_TABLES)
@@ -137,7 +138,8 @@ def _cost(run_dir: Path, results: Path, rid: str, attrs: dict, diag_iter, diag_v
     # the job's thread count (the workflow writes it into the run's solver section)
     threads = max(int(cfg.get("run", {}).get("solver", {}).get("threads") or 1), 1)
     visits = float(np.nansum(diag_visits)) if diag_visits is not None else float("nan")
-    return dict(stepping_wall_s=round(stepping_s, 1), threads=threads,
+    spans = [(iv["log_time_from"], iv["log_time"]) for iv in intervals if iv["log_time_from"]]
+    return dict(stepping_wall_s=round(stepping_s, 1), threads=threads, log_spans=spans,
                 core_hours=round(stepping_s * threads / 3600.0, 4),
                 sweeps_per_step=float(np.mean(diag_iter)) if len(diag_iter) else float("nan"),
                 contact_sweeps=visits,
@@ -224,6 +226,47 @@ def published_runs(dest) -> dict[str, dict]:
     return out
 
 
+def _union_hours(spans) -> float:
+    """Hours covered by the union of clock intervals ('YYYY-mm-dd HH:MM:SS' pairs)."""
+    iv = sorted((pd.Timestamp(a), pd.Timestamp(b)) for a, b in spans)
+    total, cur = 0.0, None
+    for a, b in iv:
+        if cur is None or a > cur[1]:
+            if cur is not None:
+                total += (cur[1] - cur[0]).total_seconds()
+            cur = [a, b]
+        else:
+            cur[1] = max(cur[1], b)
+    if cur is not None:
+        total += (cur[1] - cur[0]).total_seconds()
+    return total / 3600.0
+
+
+def campaign_summary(dest, table: pd.DataFrame, projected_hours: float | None = None) -> str:
+    """``campaign.md``: runs by status, the core-hours of the runs made, and the campaign's wall
+    time so far (the union of the published runs' logged stepping intervals, so that the hours
+    the machine ran no campaign are not counted)."""
+    dest = Path(dest)
+    prov = published_runs(dest)
+    spans = [tuple(sp) for p in prov.values() for sp in p["cost"].get("log_spans", [])]
+    counts = table["status"].value_counts()
+    done = table[table["status"] == "done"]
+    lines = [f"# The campaign so far ({len(done)} of {len(table)} runs ended)", "",
+             "| status | runs |", "|---|---:|"]
+    lines += [f"| {k} | {int(v)} |" for k, v in counts.items()]
+    lines += ["", f"- core-hours of the ended runs (stepping, one thread each): "
+              f"{done['core_hours'].sum():.2f}",
+              f"- wall time in which they stepped (union of their logged intervals): "
+              f"{_union_hours(spans):.2f} h",
+              "- regimes: " + ", ".join(f"{k} {int(v)}" for k, v in
+                                        done["regime"].value_counts().items())]
+    if projected_hours:
+        lines.append(f"- projected for the whole campaign on 2 cores: {projected_hours:g} h")
+    text = "\n".join(lines) + "\n"
+    (dest / "campaign.md").write_text(text)
+    return text
+
+
 CAMPAIGN_COLUMNS = ["run_id", "status", "status_reason", "regime", "stop_reason", "n_steps_done",
                     "t_star_end", "unconverged_steps", "stepping_wall_s", "core_hours",
                     "sweeps_per_step", "ns_per_contact_sweep", "run_h5_bytes", "config_hash",
@@ -275,6 +318,7 @@ def publish_campaign(results, dest, run_ids, *, preset: str, commit: str | None 
     tmp = dest / "campaign.csv.tmp"
     table.to_csv(tmp, index=False)
     os.replace(tmp, dest / "campaign.csv")
+    campaign_summary(dest, table)
     return table
 
 
