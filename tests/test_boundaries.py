@@ -1,0 +1,184 @@
+"""The phase boundaries: the bisection (chuteflow.boundaries) on synthetic classifiers with a
+known boundary, the continuum model's onset, the table, and the workflow's `phase_boundaries`
+(schema, bad input, one smoke-sized search end to end)."""
+import math
+
+import numpy as np
+import pytest
+
+from chuteflow import boundaries as B
+
+
+def synthetic(theta_start, theta_acc):
+    """A classifier with known boundaries (degrees): no flow below theta_start, accelerating at
+    and above theta_acc, steady between."""
+    def classify(theta):
+        if theta < theta_start:
+            return "no_flow"
+        return "steady" if theta < theta_acc else "accelerating"
+    return classify
+
+
+@pytest.mark.parametrize("boundary, true", [("theta_start", 19.37), ("theta_acc", 26.81)])
+def test_bisection_converges_to_the_known_boundary_within_the_tolerance(boundary, true):
+    st = B.bisect(synthetic(19.37, 26.81), boundary, [15.0, 31.0], 0.25)
+    assert st.status == "converged"
+    assert st.lo < true <= st.hi
+    assert st.hi - st.lo <= 0.25
+    assert abs(st.estimate - true) <= 0.125
+    # [15, 31] halved to 0.25: the two ends and 6 midpoints
+    assert len(st.runs) == 8
+
+
+def test_bisection_on_random_boundaries_and_tolerances():
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        a, b = sorted(rng.uniform(12.0, 40.0, 2))
+        tol = float(rng.choice([0.05, 0.1, 0.25, 0.5, 1.0]))
+        f = synthetic(a, b)
+        for boundary, true in (("theta_start", a), ("theta_acc", b)):
+            st = B.bisect(f, boundary, [10.0, 45.0], tol)
+            assert st.status == "converged"
+            assert st.lo < true <= st.hi and st.hi - st.lo <= tol + 1e-9
+            # bisection: at most 2 + ceil(log2(width / tol)) runs (the grid's rounding is far
+            # below every tolerance here)
+            assert len(st.runs) <= 2 + math.ceil(math.log2(35.0 / tol))
+
+
+def test_brackets_are_nested_and_every_run_is_inside_the_last_bracket():
+    f = synthetic(21.3, 27.9)
+    runs, brackets = {}, []
+    while True:
+        st = B.search_state(runs, "theta_start", [14.0, 32.0], 0.1)
+        if st.lo is not None and st.hi is not None:
+            brackets.append((st.lo, st.hi))
+        if st.next_theta is None:
+            break
+        if brackets:
+            assert brackets[-1][0] < st.next_theta < brackets[-1][1]
+        runs[st.next_theta] = f(st.next_theta)
+    for (a0, b0), (a1, b1) in zip(brackets, brackets[1:]):
+        assert a0 <= a1 < b1 <= b0
+        assert b1 - a1 <= 0.5 * (b0 - a0) + B.ANGLE_GRID
+    assert st.status == "converged" and st.lo < 21.3 <= st.hi
+
+
+def test_an_interrupted_search_resumes_where_it_stopped():
+    f = synthetic(18.7, 25.2)
+    full = B.bisect(f, "theta_acc", [15.0, 31.0], 0.25)
+    order = []
+    runs = {}
+    while (st := B.search_state(runs, "theta_acc", [15.0, 31.0], 0.25)).next_theta is not None:
+        order.append(st.next_theta)
+        runs[st.next_theta] = f(st.next_theta)
+    for k in range(len(order)):  # stop after k runs, resume from what was made
+        made = {t: f(t) for t in order[:k]}
+        st = B.search_state(made, "theta_acc", [15.0, 31.0], 0.25)
+        assert st.next_theta == order[k]
+        assert B.bisect(f, "theta_acc", [15.0, 31.0], 0.25, runs=made) == full
+
+
+def test_the_two_searches_share_their_first_three_angles():
+    f = synthetic(19.0, 27.0)
+    a = [t for t, _ in B.bisect(f, "theta_start", [15.0, 31.0], 0.25).runs]
+    b = [t for t, _ in B.bisect(f, "theta_acc", [15.0, 31.0], 0.25).runs]
+    assert {15.0, 31.0, 23.0} <= set(a) & set(b)
+
+
+def test_one_sided_brackets_say_so():
+    st = B.bisect(synthetic(10.0, 40.0), "theta_start", [15.0, 31.0], 0.25)
+    assert st.status == "below_range" and st.lo is None and st.hi == 15.0
+    assert math.isnan(st.estimate) and len(st.runs) == 2
+    st = B.bisect(synthetic(10.0, 40.0), "theta_acc", [15.0, 31.0], 0.25)
+    assert st.status == "above_range" and st.hi is None and st.lo == 31.0
+
+
+def test_an_undetermined_run_inside_the_bracket_stops_the_search():
+    def f(theta):
+        return "undetermined" if abs(theta - 23.0) < 1e-9 else synthetic(20.0, 27.0)(theta)
+    st = B.bisect(f, "theta_start", [15.0, 31.0], 0.25)
+    assert st.status == "undetermined" and "23" in st.note and st.next_theta is None
+    # outside the bracket it does not matter: (15 no flow, 31 acc, 23 steady, 19 no flow, 21...)
+    runs = {15.0: "no_flow", 31.0: "accelerating", 23.0: "steady", 28.0: "undetermined"}
+    st = B.search_state(runs, "theta_start", [15.0, 31.0], 0.25)
+    assert st.status == "running" and st.next_theta == 19.0
+
+
+def test_non_monotone_runs_are_reported_not_bisected():
+    runs = {15.0: "no_flow", 31.0: "accelerating", 23.0: "steady", 27.0: "no_flow"}
+    st = B.search_state(runs, "theta_start", [15.0, 31.0], 0.25)
+    assert st.status == "non_monotone" and st.next_theta is None
+    assert "27" in st.note and "23" in st.note
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(boundary="theta_stop"), "boundary 'theta_stop'"),
+    (dict(theta_range=[31.0, 15.0]), "0 < min < max < 90"),
+    (dict(theta_range=[0.0, 30.0]), "0 < min < max < 90"),
+    (dict(theta_range=[15.0, 95.0]), "0 < min < max < 90"),
+    (dict(theta_range=[15.0]), "two angles"),
+    (dict(theta_range=[15.0001, 30.0]), "multiples of 0.001"),
+    (dict(tolerance=0.0), "tolerance 0"),
+    (dict(tolerance=20.0), "below the width"),
+    (dict(tolerance=float("nan")), "tolerance nan"),
+    (dict(runs={20.0: "flowing"}), "regime 'flowing'"),
+    (dict(runs={40.0: "steady"}), "outside theta_range"),
+    (dict(runs={float("inf"): "steady"}), "finite"),
+])
+def test_bad_input_is_refused_naming_what_is_wrong(kwargs, match):
+    args = dict(runs={}, boundary="theta_start", theta_range=[15.0, 31.0], tolerance=0.25)
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=match):
+        B.search_state(**args)
+
+
+def test_angles_are_snapped_to_the_grid_of_their_file_names():
+    assert B.snap(20.1234) == 20.123 and B.angle_label(20.1) == "20.100"
+    assert float(B.angle_label(19.0625)) == B.snap(19.0625)
+
+
+# --- the continuum model's onset ------------------------------------------------------------
+
+def test_onset_angle_closed_forms():
+    # no cohesion: tan theta = mu_s
+    assert B.onset_angle(0.12, 0.0, 0.25, 50.0) == pytest.approx(math.degrees(math.atan(0.25)))
+    # the condition itself, at the root: (tan - mu) cos (phiH/d) = (pi/4) k Bo_g
+    th = B.onset_angle(0.12, 30.0, 0.25, 52.0)
+    t = math.radians(th)
+    assert (math.tan(t) - 0.25) * math.cos(t) * 52.0 == pytest.approx(math.pi / 4 * 0.12 * 30.0)
+    # the same as the plug filling the layer, eq. (9) with H_c = H (model.tau_c_star_full_plug)
+    from chuteflow import model
+    assert float(model.tau_c_star_full_plug(t, 0.25, 0.82, 52.0 / 0.82)) == pytest.approx(3.6)
+    # read backwards
+    assert float(B.k_from_onset(th, 30.0, 0.25, 52.0)) == pytest.approx(0.12, rel=1e-9)
+    assert np.isnan(B.k_from_onset(20.0, 0.0, 0.25, 52.0))
+    # a thinner layer starts higher, a stronger cohesion too
+    assert B.onset_angle(0.12, 30.0, 0.25, 13.0) > th > B.onset_angle(0.12, 15.0, 0.25, 52.0)
+    # more cohesion than the layer can ever carry: no onset
+    assert math.isnan(B.onset_angle(1.0, 100.0, 0.25, 10.0))
+    with pytest.raises(ValueError, match="mu_s > 0"):
+        B.onset_angle(0.1, 5.0, 0.0, 10.0)
+
+
+def test_column_area_of_a_known_packing():
+    r = np.full(10, 0.5e-3)  # 10 grains of d = 1 mm on L = 5 mm: 10 pi/4 mm^2 / (5 mm x 1 mm)
+    assert B.column_area_d(np.r_[r, np.ones(3)], 10, 5e-3, 1e-3) == pytest.approx(
+        10 * math.pi / 4 / 5)
+
+
+def test_summarise_over_realisations():
+    s = [dict(bog=5.0, seed=1, boundary="theta_start", status="converged", lo=20.0, hi=20.25,
+              n_runs=8),
+         dict(bog=5.0, seed=2, boundary="theta_start", status="converged", lo=21.0, hi=21.25,
+              n_runs=8),
+         dict(bog=5.0, seed=3, boundary="theta_start", status="above_range", lo=31.0, hi=None,
+              n_runs=2)]
+    row = B.summarise(s).iloc[0]
+    assert row["n_real"] == 3 and row["n_converged"] == 2
+    assert row["mean"] == pytest.approx(20.625)
+    assert row["std"] == pytest.approx(np.std([20.125, 21.125], ddof=1))
+    assert (row["min"], row["max"], row["half_width"]) == (20.125, 21.125, 0.125)
+    assert row["lo_max"] == 31.0 and row["hi_min"] == 20.25 and row["n_runs"] == 18
+    assert row["statuses"] == "above_range, converged"
+    with pytest.raises(ValueError, match="key 'lo'"):
+        B.summarise([dict(bog=0, seed=1, boundary="theta_start", status="x", hi=1, n_runs=1)])
