@@ -7,6 +7,7 @@
 #   snakemake --cores 2 --config preset=smoke   # seconds
 #   snakemake --cores 2 fig03                   # one figure; also `figures`, `tables`
 #   snakemake --cores 2 bench                   # run time against error of the solver settings
+#   snakemake --cores 2 phase_boundaries        # theta_start, theta_acc (Bo_g) by bisection
 from snakemake.utils import min_version
 
 min_version("8.0")
@@ -22,6 +23,7 @@ include: "workflow/rules/analyse.smk"
 include: "workflow/rules/fits.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/bench.smk"
+include: "workflow/rules/boundaries.smk"
 
 
 rule all:

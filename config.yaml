@@ -73,6 +73,14 @@ presets:
       seed: 12345
       block_factor: 1.0
     fits: {gdot_max: 1.6, I_targets: [0.05, 0.1, 0.15], phi: null, mu_s: null}
+    # `snakemake phase_boundaries`: the mechanics of the searches in seconds (a 4-degree
+    # bracket: the two ends and two midpoints per search), not physics
+    phase_boundaries:
+      bog: [0, 5]
+      theta_range: [16.0, 32.0]
+      tolerance_deg: 4.0
+      seeds: [7, 9]
+      check: {bog: [5], length_factor: 2.0}
     resources: {runtime: 5, mem_mb: 1000}
 
   # ------------------------------------------------------------------------------------------
@@ -126,6 +134,17 @@ presets:
       seed: 12345
       block_factor: 2.0
     fits: {gdot_max: 1.6, I_targets: [0.05, 0.1, 0.15], phi: null, mu_s: null}
+    # `snakemake phase_boundaries` (docs/phase-boundaries.md): theta_start and theta_acc on the
+    # main layer (H ~ 16 d) at the main grid's Bo_g, two packings (seed 1 is the campaign's),
+    # the campaign's run settings and regime rule (its early stops end a pile at rest and an
+    # accelerating flow at 30 sqrt(H/g)); [15, 35] halved 7 times: brackets of 0.156 degree,
+    # ~15 runs per Bo_g and seed (the searches share their first three angles), 120 in all
+    phase_boundaries:
+      bog: [0, 2.5, 5, 7.5]
+      theta_range: [15.0, 35.0]
+      tolerance_deg: 0.25
+      seeds: [1, 2]
+      check: {bog: [0, 7.5], seeds: [1], length_factor: 2.0}
     resources: {runtime: 30, mem_mb: 2000}
 
   # ------------------------------------------------------------------------------------------
@@ -206,6 +225,22 @@ presets:
       seed: 12345
       block_factor: 2.0
     fits: {gdot_max: 1.6, I_targets: [0.05, 0.1, 0.15], phi: null, mu_s: null}
+    # `snakemake phase_boundaries --config preset=deep`: theta_start on the 20 d box at the
+    # paper's depth, from rest, the workflow's form of benchmarks/onset_probe.py: a run stops as
+    # soon as it clearly flows (V > 0.5 sqrt(gd) over a window of 10 sqrt(H/g), still rising)
+    # or clearly does not (V < 0.01 over two windows), from 20 sqrt(H/g) on. theta_acc needs
+    # runs of the paper's length at this depth (flows approach their plateau with a time
+    # constant of 24-44 sqrt(H/g)); docs/phase-boundaries.md gives both costs
+    phase_boundaries:
+      boundaries: [theta_start]
+      bog: [0, 10, 20, 30]
+      theta_range: [14.0, 32.0]
+      tolerance_deg: 0.25
+      seeds: [1, 2]
+      run:
+        n_steps: 36000
+        regime: {window_star: 10.0, min_time_star: 20.0, accelerating_velocity_star: 0.5}
+      check: {bog: [20], seeds: [1], length_factor: 2.0}
     resources: {runtime: 240, mem_mb: 4000}
 
   # ------------------------------------------------------------------------------------------
@@ -375,4 +410,17 @@ presets:
       # run at (26, 30) stopped at 318.7 sqrt(H/g) with 115 frames and tau_int = 9.3 frames)
       block_factor: 2.0
     fits: {gdot_max: 1.6, I_targets: [0.05, 0.1, 0.15], phi: null, mu_s: null}
+    # `snakemake phase_boundaries --config preset=paper`: theta_start on the paper's own box
+    # (L = 80 d, H ~ 64 d), with the deep preset's short onset runs (docs/phase-boundaries.md)
+    phase_boundaries:
+      boundaries: [theta_start]
+      bog: [0, 10, 20, 30]
+      theta_range: [14.0, 32.0]
+      tolerance_deg: 0.25
+      seeds: [1, 2]
+      run:
+        n_steps: 40000
+        checkpoint_every: 10000
+        regime: {window_star: 10.0, min_time_star: 20.0, accelerating_velocity_star: 0.5}
+      check: {bog: [20], seeds: [1], length_factor: 2.0}
     resources: {runtime: 2880, mem_mb: 8000}

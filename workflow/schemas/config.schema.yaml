@@ -175,6 +175,92 @@ $defs:
         type: string
         pattern: "^theta[0-9.]+_bog[0-9.]+_e[0-9.]+(_[A-Za-z0-9]+)?$"
 
+  phase_boundaries:
+    description: >-
+      `snakemake phase_boundaries`: theta_start(Bo_g) and theta_acc(Bo_g) by bisection on one
+      geometry, one search per Bo_g and packing seed (workflow/rules/boundaries.smk,
+      docs/phase-boundaries.md)
+    type: object
+    additionalProperties: false
+    required: [bog, theta_range, seeds]
+    properties:
+      geometry:
+        description: the preset's geometry searched on (its packing seed replaced by each of seeds)
+        type: string
+        pattern: "^[A-Za-z0-9]+$"
+        default: main
+      bog:
+        description: the Bo_g values, one pair of searches each
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: number, minimum: 0}
+      theta_range:
+        description: "[min, max] of the bisection in degrees, 0 < min < max < 90, multiples of 0.001"
+        type: array
+        minItems: 2
+        maxItems: 2
+        items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 90}
+      tolerance_deg:
+        description: a search ends once its bracket is at most this wide (degrees)
+        type: number
+        minimum: 0.01
+        default: 0.25
+      seeds:
+        description: packing seeds, one realisation each (at least two, for the spread)
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items: {type: integer, minimum: 0}
+      boundaries:
+        description: >-
+          which boundaries to search (default both); theta_start alone lets a run stop as soon
+          as it clearly flows (regime.accelerating_velocity_star in run), which the steady /
+          accelerating distinction of theta_acc forbids
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {enum: [theta_start, theta_acc]}
+        default: [theta_start, theta_acc]
+      e:
+        description: restitution e_n = e_t of the searches' runs
+        type: number
+        minimum: 0
+        maximum: 1
+        default: 0.0
+      run:
+        description: >-
+          keys of the preset's run section that differ for the searches' runs (merged into it),
+          e.g. {n_steps: 54000, regime: {min_time_star: 20}} for the run length
+        $ref: "#/$defs/run_fields"
+      mu_s:
+        description: >-
+          mu_s of the continuum model's onset: onset (tan theta_start at Bo_g = 0 of the same
+          packing seed; Bo_g = 0 must be in bog) or a number
+        oneOf:
+          - {const: onset}
+          - {type: number, exclusiveMinimum: 0}
+        default: onset
+      check:
+        description: >-
+          `snakemake phase_boundaries_check`: the two runs that end each converged bracket,
+          rerun length_factor times longer at these Bo_g and seeds (defaults: every Bo_g, the
+          first seed), must keep their class
+        type: object
+        additionalProperties: false
+        properties:
+          bog:
+            type: array
+            minItems: 1
+            uniqueItems: true
+            items: {type: number, minimum: 0}
+          seeds:
+            type: array
+            minItems: 1
+            uniqueItems: true
+            items: {type: integer, minimum: 0}
+          length_factor: {type: number, exclusiveMinimum: 1, default: 2.0}
+
   preset:
     type: object
     additionalProperties: false
@@ -244,6 +330,7 @@ $defs:
             items: {$ref: "#/$defs/positive"}
           phi: {type: [number, "null"], exclusiveMinimum: 0, exclusiveMaximum: 1}
           mu_s: {type: [number, "null"], exclusiveMinimum: 0}
+      phase_boundaries: {$ref: "#/$defs/phase_boundaries"}
       resources:
         type: object
         additionalProperties: false

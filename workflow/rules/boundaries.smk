@@ -1,0 +1,403 @@
+# The phase diagram as boundaries (Fig. 3a): theta_start(Bo_g), the lowest angle at which a pile
+# at rest flows, and theta_acc(Bo_g), above which steady flow gives way to acceleration, each by
+# bisection on the angle (chuteflow.boundaries) for every Bo_g and packing seed of the preset's
+# phase_boundaries section (docs/phase-boundaries.md).
+#
+#   snakemake --cores 2 phase_boundaries                  # tables + figure (the quick preset)
+#   snakemake --cores 2 phase_boundaries_check            # the bracket ends rerun 2x longer
+#   snakemake --cores 2 phase_boundaries_comparison       # k from the onset beside the fits' k
+#
+# The DAG depends on the data: the angle of a search's next run depends on the regimes of its
+# runs so far. Each run's regime is the output of a checkpoint (boundary_regime); a search's input
+# function asks chuteflow.boundaries.search_state for the next angle, requests that run's regime
+# and, while it does not exist, stops there (Snakemake runs it and evaluates the function again).
+# So the loop is Snakemake's own, and an interrupted search resumes from the runs on disk.
+#
+# Layout, under results/<preset>/boundaries/:
+#   packings/<geometry>_seed<s>.h5       packings of the seeds other than the geometry's own
+#                                        (that one is the campaign's packings/<geometry>.h5)
+#   runs/<geometry>_seed<s>/bog<b>/theta<t>/{run.h5,regime.json}     the searches' runs
+#   check/<geometry>_seed<s>/bog<b>/theta<t>/{run.h5,regime.json}    the same, length_factor x
+#   searches/<geometry>_seed<s>/bog<b>/<theta_start|theta_acc>.json  a search's final state
+#   boundaries.csv/.md, boundary_searches.csv, boundary_runs.csv, boundary_check.csv,
+#   onset_comparison.csv/.md, phase_boundaries.{pdf,png,data.csv}
+#
+# A search's runs are the preset's run section with the phase_boundaries.run keys over it, at
+# (theta, Bo_g, e), with the regime rule's early stops: a pile at rest stops once it has been at
+# rest over two windows, an accelerating flow once its rise does not slow down. The campaign's
+# runs are untouched: nothing here enters RUNS or their tracked parameters.
+import json as _json
+
+from chuteflow import boundaries as _bnd
+
+PB = P.get("phase_boundaries")
+BRES = f"{RESULTS}/boundaries"
+_PBW = f"presets.{PRESET}.phase_boundaries"
+BOUNDARY_NAMES = list(_bnd.BOUNDARIES)
+
+
+def _pb_error(key, msg):
+    return WorkflowError(f"invalid config value at '{_PBW}{'.' + key if key else ''}': {msg}")
+
+
+def _pb_setup(pb):
+    """The phase_boundaries section checked beyond the schema (names the key of what is wrong)."""
+    geo = pb.get("geometry", "main")
+    if geo not in GEOMETRIES:
+        raise _pb_error("geometry", f"{geo!r} is not a geometry of the preset (known: "
+                                    f"{', '.join(sorted(GEOMETRIES))})")
+    try:
+        lo, hi, tol = _bnd.check_range(pb["theta_range"], pb.get("tolerance_deg", 0.25))
+    except ValueError as exc:
+        key = "tolerance_deg" if str(exc).startswith("tolerance") else "theta_range"
+        raise _pb_error(key, str(exc)) from None
+    bogs = [float(b) for b in pb["bog"]]
+    if len({f"{b:g}" for b in bogs}) != len(bogs):
+        raise _pb_error("bog", f"{pb['bog']} names a Bo_g twice")
+    seeds = [int(s) for s in pb["seeds"]]
+    if len(seeds) < 2 or len(set(seeds)) != len(seeds):
+        raise _pb_error("seeds", f"{pb['seeds']}: at least two different packing seeds")
+    mu_s = pb.get("mu_s", "onset")
+    if mu_s == "onset" and 0.0 not in bogs:
+        raise _pb_error("mu_s", "'onset' takes mu_s = tan theta_start at Bo_g = 0, which is "
+                                "not in bog; add 0 or give mu_s as a number")
+    check = dict(pb.get("check", {}))
+    cb = [float(b) for b in check.get("bog", bogs)]
+    cs = [int(s) for s in check.get("seeds", seeds[:1])]
+    if any(b not in bogs for b in cb):
+        raise _pb_error("check.bog", f"{[b for b in cb if b not in bogs]} not in bog {bogs}")
+    if any(s not in seeds for s in cs):
+        raise _pb_error("check.seeds", f"{[s for s in cs if s not in seeds]} not in seeds "
+                                       f"{seeds}")
+    factor = float(check.get("length_factor", 2.0))
+    names = [k for k in BOUNDARY_NAMES if k in pb.get("boundaries", BOUNDARY_NAMES)]
+    out = dict(boundaries=names, geometry=geo, theta_range=[lo, hi], tolerance=tol, bogs=bogs, seeds=seeds,
+               e=float(pb.get("e", 0.0)), run=pb.get("run", {}), mu_s=mu_s,
+               check_bogs=cb, check_seeds=cs, check_factor=factor)
+    for s in seeds:  # every packing and run configuration the searches can make, checked now
+        _chuteflow_check(f"{_PBW}.seeds", geometry_from_dict,
+                         dict(GEOMETRIES[geo], seed=s))
+    where = f"presets.{PRESET}.run" + (f" with {_PBW}.run" if out["run"] else "")
+    for stage in ("runs", "check"):
+        _chuteflow_check(where, run_from_dict, _boundary_run(out, lo, bogs[-1], stage))
+    return out
+
+
+def _boundary_run(pb, theta, bog, stage):
+    """The run configuration of a search's run at (theta in degrees, Bo_g); stage "check"
+    makes it pb["check_factor"] x longer: n_steps, regime.min_time_star (no early stop before)
+    and regime.end_star, if set, scaled."""
+    cfg = merge_config(P["run"], pb["run"])
+    cfg["theta_deg"] = float(theta)
+    cfg.setdefault("contact", {}).update(bog=float(bog), e_n=pb["e"], e_t=pb["e"])
+    regime = cfg.setdefault("regime", {})
+    if regime.get("target_rel_error", 0) > 0:  # the precision stop averages where the analysis would
+        regime.setdefault("average_from_star", float(P["steady_window_start_star"]))
+    if stage == "check":
+        f = pb["check_factor"]
+        cfg["n_steps"] = int(math.ceil(cfg["n_steps"] * f))
+        base = run_from_dict(merge_config(cfg, {})).regime
+        regime["min_time_star"] = base.min_time_star * f
+        if base.end_star > 0:
+            regime["end_star"] = base.end_star * f
+    return cfg
+
+
+PBS = _pb_setup(PB) if PB is not None else None
+
+
+def _need_pb():
+    if PBS is None:
+        raise WorkflowError(f"preset {PRESET!r} has no phase_boundaries section (config.yaml; "
+                            f"the quick, smoke, deep and paper presets have one)")
+    return PBS
+
+
+def boundary_physics(theta, bog, stage):
+    """The tracked parameters of a search's run (as physics_params for the campaign's runs)."""
+    cfg = _boundary_run(_need_pb(), float(theta), float(bog), stage)
+    cfg = run_from_dict(cfg).to_dict()
+    cfg.pop("checkpoint_every", None)
+    drop_inert_solver_keys(cfg.get("solver", {}))
+    regime = cfg.get("regime", {})
+    if not regime.get("end_star", 0.0):
+        regime.pop("end_star", None)
+    return cfg
+
+
+def boundary_geometry(seed):
+    return dict(GEOMETRIES[_need_pb()["geometry"]], seed=int(seed))
+
+
+def boundary_packing(seed):
+    """The packing of a seed: the campaign's own when the seed is the geometry's."""
+    geo = _need_pb()["geometry"]
+    if int(seed) == int(GEOMETRIES[geo]["seed"]):
+        return f"{RESULTS}/packings/{geo}.h5"
+    return f"{BRES}/packings/{geo}_seed{int(seed)}.h5"
+
+
+def _bog_label(bog):
+    return f"{float(bog):g}"
+
+
+def _run_path(stage, seed, bog, theta, name):
+    pb = _need_pb()
+    return (f"{BRES}/{stage}/{pb['geometry']}_seed{int(seed)}/bog{_bog_label(bog)}/"
+            f"theta{_bnd.angle_label(theta)}/{name}")
+
+
+def search_inputs(wc):
+    """The regimes of a search's runs, in the order made, up to the run the search waits for
+    (its regime is then not yet there: the checkpoint raises and Snakemake makes that run)."""
+    pb = _need_pb()
+    runs, files = {}, []
+    for _ in range(_bnd.MAX_RUNS + 1):
+        st = _bnd.search_state(runs, wc.boundary, pb["theta_range"], pb["tolerance"])
+        if st.next_theta is None:
+            return files
+        f = checkpoints.boundary_regime.get(stage="runs", geometry=wc.geometry, seed=wc.seed,
+                                            bog=wc.bog, theta=_bnd.angle_label(st.next_theta))
+        with open(f.output[0]) as fh:
+            runs[st.next_theta] = _json.load(fh)["regime"]
+        files.append(f.output[0])
+    raise WorkflowError(f"search {wc.boundary} at Bo_g = {wc.bog}, seed {wc.seed} did not end "
+                        f"within {_bnd.MAX_RUNS} runs")
+
+
+def search_files():
+    pb = _need_pb()
+    return [f"{BRES}/searches/{pb['geometry']}_seed{s}/bog{_bog_label(b)}/{k}.json"
+            for b in pb["bogs"] for s in pb["seeds"] for k in pb["boundaries"]]
+
+
+def check_inputs(wc):
+    """The searches of the check's Bo_g and seeds, and the regime of the run and of the longer
+    run at both ends of every converged bracket among them."""
+    pb = _need_pb()
+    searches, regimes = [], []
+    for b in pb["check_bogs"]:
+        for s in pb["check_seeds"]:
+            for k in pb["boundaries"]:
+                f = checkpoints.boundary_search.get(geometry=pb["geometry"], seed=str(s),
+                                                    bog=_bog_label(b), boundary=k).output[0]
+                searches.append(f)
+                with open(f) as fh:
+                    st = _json.load(fh)
+                if st["status"] != "converged":
+                    continue
+                for theta in (st["lo"], st["hi"]):
+                    regimes += [_run_path("runs", s, b, theta, "regime.json"),
+                                _run_path("check", s, b, theta, "regime.json")]
+    return dict(searches=searches, regimes=sorted(set(regimes)))
+
+
+localrules:
+    boundary_regime,
+    boundary_search,
+    phase_boundaries_table,
+    phase_boundaries_figure,
+    phase_boundaries_check_table,
+    phase_boundaries_comparison_table,
+
+
+rule boundary_packing:
+    """A packing of the search's geometry with another seed (same rule as the campaign's)."""
+    output:
+        f"{BRES}/packings/{{geometry}}_seed{{seed}}.h5",
+    params:
+        geometry=lambda wc: boundary_geometry(wc.seed),
+    log:
+        f"{BRES}/logs/packing/{{geometry}}_seed{{seed}}.log",
+    benchmark:
+        f"{BRES}/benchmarks/packing/{{geometry}}_seed{{seed}}.tsv"
+    resources:
+        runtime=lambda wc, attempt: packing_runtime(types.SimpleNamespace(geometry=wc.geometry),
+                                                    attempt),
+        mem_mb=packing_mem_mb,
+    conda:
+        "../envs/chuteflow.yaml"
+    script:
+        "../scripts/packing.py"
+
+
+def _boundary_sim_runtime(wc, attempt):
+    run = boundary_physics(wc.theta, wc.bog, wc.stage)
+    geom = GEOMETRIES[wc.geometry]
+    est = SIM_TIME_SAFETY * _expected_steps(run, geom) * _step_ms(geom) / 60e3 + SIM_STARTUP_MIN
+    return _capped(est, P["resources"]["runtime"], attempt)
+
+
+rule boundary_simulate:
+    """One run of a search (stage runs) or of the check (stage check, longer), from rest, with
+    the campaign's simulation script."""
+    input:
+        packing=lambda wc: boundary_packing(wc.seed),
+        start=[],
+    output:
+        f"{BRES}/{{stage}}/{{geometry}}_seed{{seed}}/bog{{bog}}/theta{{theta}}/run.h5",
+    params:
+        run=lambda wc: boundary_physics(wc.theta, wc.bog, wc.stage),
+        io=lambda wc: types.SimpleNamespace(
+            checkpoint_every=int(merge_config(P["run"], _need_pb()["run"])["checkpoint_every"])),
+        geometry=lambda wc: boundary_geometry(wc.seed),
+    log:
+        f"{BRES}/logs/{{stage}}/{{geometry}}_seed{{seed}}_bog{{bog}}_theta{{theta}}.log",
+    benchmark:
+        f"{BRES}/benchmarks/{{stage}}/{{geometry}}_seed{{seed}}_bog{{bog}}_theta{{theta}}.tsv"
+    threads: lambda wc: int(merge_config(P["run"], _need_pb()["run"])["solver"].get("threads", 1))
+    resources:
+        runtime=_boundary_sim_runtime,
+        mem_mb=lambda wc, attempt: _capped(2000, P["resources"]["mem_mb"], attempt),
+    conda:
+        "../envs/chuteflow.yaml"
+    script:
+        "../scripts/simulate.py"
+
+
+checkpoint boundary_regime:
+    """A run's regime (the regime rule's, as the run file records it) and its numbers, as JSON:
+    what the searches' input functions read."""
+    input:
+        f"{BRES}/{{stage}}/{{geometry}}_seed{{seed}}/bog{{bog}}/theta{{theta}}/run.h5",
+    output:
+        f"{BRES}/{{stage}}/{{geometry}}_seed{{seed}}/bog{{bog}}/theta{{theta}}/regime.json",
+    log:
+        f"{BRES}/logs/regime/{{stage}}_{{geometry}}_seed{{seed}}_bog{{bog}}_theta{{theta}}.log",
+    conda:
+        "../envs/chuteflow.yaml"
+    script:
+        "../scripts/boundary_regime.py"
+
+
+checkpoint boundary_search:
+    """The final state of one search (chuteflow.boundaries.search_state over its runs)."""
+    input:
+        search_inputs,
+    output:
+        f"{BRES}/searches/{{geometry}}_seed{{seed}}/bog{{bog}}/{{boundary}}.json",
+    params:
+        theta_range=lambda wc: _need_pb()["theta_range"],
+        tolerance=lambda wc: _need_pb()["tolerance"],
+    log:
+        f"{BRES}/logs/search/{{geometry}}_seed{{seed}}_bog{{bog}}_{{boundary}}.log",
+    conda:
+        "../envs/chuteflow.yaml"
+    script:
+        "../scripts/boundary_search.py"
+
+
+def _paper_k():
+    from chuteflow.fits import PAPER_REFERENCE_VALUES
+    return {k: float(v) for k, v in PAPER_REFERENCE_VALUES.items() if k.startswith("k_")}
+
+
+rule phase_boundaries_table:
+    """theta_start and theta_acc per Bo_g with their spread over realisations, the searches and
+    the runs behind them, the model's onset with the paper's k of each route, and the k read
+    backwards from the measured onset."""
+    input:
+        searches=lambda wc: search_files(),
+        code=src_file("src/chuteflow/boundaries.py"),
+    output:
+        table=f"{BRES}/boundaries.csv",
+        md=f"{BRES}/boundaries.md",
+        searches=f"{BRES}/boundary_searches.csv",
+        runs=f"{BRES}/boundary_runs.csv",
+    params:
+        pb=lambda wc: {k: v for k, v in _need_pb().items() if k != "run"},
+        paper_k=_paper_k(),
+        preset=PRESET,
+    log:
+        f"{BRES}/logs/table.log",
+    conda:
+        "../envs/chuteflow.yaml"
+    script:
+        "../scripts/phase_boundaries.py"
+
+
+rule phase_boundaries_figure:
+    """The boundaries with their spread over realisations, every run behind them by regime, the
+    model's onset, and the paper's steady points as a labelled reference."""
+    input:
+        table=f"{BRES}/boundaries.csv",
+        runs=f"{BRES}/boundary_runs.csv",
+        code=[src_file("src/chuteflow/figures/phase_boundaries.py")] + FIGURE_CODE,
+        style_file=FIGURE_STYLE_FILES,
+    output:
+        **{fmt: f"{BRES}/phase_boundaries.{fmt}" for fmt in FIGURE_STYLE["formats"]},
+        data=f"{BRES}/phase_boundaries.data.csv",
+    params:
+        style=FIGURE_STYLE,
+        preset=PRESET,
+        paper_k=_paper_k(),
+    log:
+        f"{BRES}/logs/figure.log",
+    conda:
+        "../envs/chuteflow.yaml"
+    script:
+        "../scripts/phase_boundaries_figure.py"
+
+
+rule phase_boundaries:
+    """The boundaries: table and figure (docs/phase-boundaries.md)."""
+    input:
+        rules.phase_boundaries_table.output,
+        rules.phase_boundaries_figure.output,
+
+
+rule phase_boundaries_check_table:
+    """Does a bracket end keep its class when its run is made length_factor x longer?"""
+    input:
+        unpack(check_inputs),
+        code=src_file("src/chuteflow/boundaries.py"),
+    output:
+        f"{BRES}/boundary_check.csv",
+    params:
+        pb=lambda wc: {k: v for k, v in _need_pb().items() if k != "run"},
+    log:
+        f"{BRES}/logs/check.log",
+    conda:
+        "../envs/chuteflow.yaml"
+    script:
+        "../scripts/boundary_check.py"
+
+
+rule phase_boundaries_check:
+    input:
+        rules.phase_boundaries_check_table.output,
+
+
+rule phase_boundaries_comparison_table:
+    """The k read backwards from the measured onset beside the k of the fitted routes (the
+    preset's campaign fits and the paper's values), and the onset each route predicts."""
+    input:
+        table=f"{BRES}/boundaries.csv",
+        searches=f"{BRES}/boundary_searches.csv",
+        fits=f"{RESULTS}/fits/global_fits.csv",
+        code=src_file("src/chuteflow/boundaries.py"),
+    output:
+        csv=f"{BRES}/onset_comparison.csv",
+        md=f"{BRES}/onset_comparison.md",
+    params:
+        preset=PRESET,
+        selection=SELECTION_NOTE,
+    log:
+        f"{BRES}/logs/comparison.log",
+    conda:
+        "../envs/chuteflow.yaml"
+    script:
+        "../scripts/phase_boundaries_comparison.py"
+
+
+rule phase_boundaries_comparison:
+    input:
+        rules.phase_boundaries_comparison_table.output,
+
+
+wildcard_constraints:
+    stage="runs|check",
+    seed="[0-9]+",
+    bog="[0-9]+(\.[0-9]+)?",
+    theta="[0-9]+\.[0-9]{3}",
+    boundary="theta_start|theta_acc",

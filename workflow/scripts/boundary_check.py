@@ -1,0 +1,45 @@
+"""Snakemake adapter: does a bracket end keep its class when its run is made longer?
+
+For every converged search of the check's Bo_g and seeds, the two runs that end its bracket (the
+highest angle below the boundary, the lowest above) were rerun length_factor x longer (n_steps
+and regime.min_time_star scaled: a pile that stopped early as no flow must still be at rest at
+the later time, an accelerating flow must still accelerate). One row per bracket end: the class
+(below/above the boundary) of the run and of the longer one, and whether it is the same.
+"""
+import json
+import sys
+
+sys.stdout = sys.stderr = open(snakemake.log[0], "w", buffering=1)  # noqa: F821
+
+import pandas as pd  # noqa: E402
+
+from chuteflow.boundaries import angle_label, side  # noqa: E402
+
+sm = snakemake  # noqa: F821
+reg = {}
+for path in sm.input.regimes:
+    with open(path) as fh:
+        r = json.load(fh)
+    reg[(r["stage"], r["seed"], r["bog"], angle_label(r["theta_deg"]))] = r
+rows = []
+for path in sm.input.searches:
+    with open(path) as fh:
+        s = json.load(fh)
+    if s["status"] != "converged":
+        rows.append(dict(Bo_g=s["bog"], seed=s["seed"], boundary=s["boundary"], end="",
+                         theta_deg=float("nan"), note=f"not checked: {s['status']}"))
+        continue
+    for end, theta in (("below", s["lo"]), ("above", s["hi"])):
+        key = (s["seed"], s["bog"], angle_label(theta))
+        short, long = reg[("runs", *key)], reg[("check", *key)]
+        a, b = side(short["regime"], s["boundary"]), side(long["regime"], s["boundary"])
+        rows.append(dict(Bo_g=s["bog"], seed=s["seed"], boundary=s["boundary"], end=end,
+                         theta_deg=theta, regime=short["regime"],
+                         t_end_star=short["t_end_star"], V_end_star=short["V_end_star"],
+                         regime_long=long["regime"], t_end_star_long=long["t_end_star"],
+                         V_end_star_long=long["V_end_star"], side=a, side_long=b,
+                         same=(a == b == end), stop_reason=short["stop_reason"],
+                         stop_reason_long=long["stop_reason"], note=""))
+df = pd.DataFrame(rows)
+df.to_csv(sm.output[0], index=False)
+print(df.to_string(index=False))
