@@ -73,14 +73,17 @@ presets:
       seed: 12345
       block_factor: 1.0
     fits: {gdot_max: 1.6, I_targets: [0.05, 0.1, 0.15], phi: null, mu_s: null}
-    # `snakemake phase_boundaries`: the mechanics of the searches in seconds (a 4-degree
-    # bracket: the two ends and two midpoints per search), not physics
+    # `snakemake phase_boundaries`: the mechanics of the searches in seconds (a 6-degree
+    # bracket: the two ends and two midpoints per search; a steady flow may change by 25 % per
+    # window, as the 60-grain flows still develop at 2000 steps), not physics
     phase_boundaries:
-      bog: [0, 5]
-      theta_range: [16.0, 32.0]
-      tolerance_deg: 4.0
+      bog: [0, 1]
+      theta_range: [12.0, 36.0]
+      tolerance_deg: 6.0
       seeds: [7, 9]
-      check: {bog: [5], length_factor: 2.0}
+      run:
+        regime: {steady_rel_change: 0.25}
+      check: {bog: [0], length_factor: 2.0}
     resources: {runtime: 5, mem_mb: 1000}
 
   # ------------------------------------------------------------------------------------------

@@ -129,11 +129,11 @@ lines = [f"# Phase boundaries, preset {sm.params.preset}", "",
          + " | ".join(f"model theta_start, paper k_{n[2:]} = {k:g}"
                       for n, k in sm.params.paper_k.items()) + " |",
          "|---:|---:|---:|---:|---:|---:|---:|" + "---:|" * len(sm.params.paper_k)]
-for r in table.itertuples():
-    d = r._asdict()
-    lines.append(f"| {r.Bo_g:g} | {fmt(r.theta_start, r.theta_start_std)} | {r.theta_start_n} | "
-                 f"{fmt(r.theta_acc, r.theta_acc_std)} | {r.theta_acc_n} | "
-                 f"{fmt(r.steady_width)} | {fmt(r.k_onset, r.k_onset_std)} | "
+for d in table.to_dict("records"):
+    lines.append(f"| {d['Bo_g']:g} | {fmt(d['theta_start'], d['theta_start_std'])} | "
+                 f"{d['theta_start_n']} | {fmt(d['theta_acc'], d['theta_acc_std'])} | "
+                 f"{d['theta_acc_n']} | {fmt(d['steady_width'])} | "
+                 f"{fmt(d['k_onset'], d['k_onset_std'])} | "
                  + " | ".join(fmt(d[f"theta_start_model_{n[2:]}"]) for n in sm.params.paper_k)
                  + " |")
 lines += ["", f"The continuum model's onset: (tan theta - mu_s) cos theta (phi H/d) = (pi/4) k Bo_g "

@@ -35,22 +35,23 @@ def plot(table, runs, paper_k=None, routes=("umax", "Hc_0.01", "rumpf_Zc"), **_)
     """table: boundaries.csv; runs: boundary_runs.csv (DataFrames); paper_k: {k_<route>: k}."""
     from chuteflow.boundaries import onset_angle
 
-    fig, (ax,) = style.figure("single", 3.0)
+    fig, (ax,) = style.figure("double", 3.2)
     for reg, st in style.REGIME_STYLE.items():
         s = runs[runs["regime"] == reg]
         if len(s):
             ax.plot(s["theta_deg"], s["Bo_g"], ls="none", alpha=0.35, ms=2.5,
                     **dict(st, label=f"run: {st['label']}"))
     for k, st in BOUNDARY_STYLE.items():
+        if k not in table:
+            continue
         ok = np.isfinite(table[k].to_numpy(float))
         t = table[ok]
         if not len(t):
             continue
         err = t[f"{k}_std"].fillna(0.0).to_numpy(float)
         ax.errorbar(t[k], t["Bo_g"], xerr=err, ls="-", capsize=2, ms=4, lw=1.0, **st)
-        for j, r in enumerate(t.itertuples()):  # the realisations' range
-            d = r._asdict()
-            ax.plot([d[f"{k}_min"], d[f"{k}_max"]], [r.Bo_g, r.Bo_g], color=st["color"], lw=3,
+        for j, d in enumerate(t.to_dict("records")):  # the realisations' range
+            ax.plot([d[f"{k}_min"], d[f"{k}_max"]], [d["Bo_g"], d["Bo_g"]], color=st["color"], lw=3,
                     alpha=0.3, solid_capstyle="butt",
                     label=f"{st['label']}: range of the seeds" if j == 0 else None)
     mu_s = float(np.nanmean(table["mu_s"])) if "mu_s" in table else np.nan
@@ -76,7 +77,7 @@ def plot(table, runs, paper_k=None, routes=("umax", "Hc_0.01", "rumpf_Zc"), **_)
         ax.set_ylim(-0.05 * ymax, ymax)
         ax.text(0.98, 0.02, "paper's points above the axes' Bo_g not shown", ha="right",
                 va="bottom", transform=ax.transAxes, fontsize=5, color="0.3")
-    ax.legend(loc="upper left", fontsize=5, ncol=1)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=6, ncol=1)
     return fig
 
 
