@@ -182,3 +182,172 @@ def test_summarise_over_realisations():
     assert row["statuses"] == "above_range, converged"
     with pytest.raises(ValueError, match="key 'lo'"):
         B.summarise([dict(bog=0, seed=1, boundary="theta_start", status="x", hi=1, n_runs=1)])
+
+
+# --- the workflow -------------------------------------------------------------------------------
+import copy  # noqa: E402
+import json  # noqa: E402
+import os  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import pandas as pd  # noqa: E402
+import yaml  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+SCHEMA = REPO / "workflow" / "schemas" / "config.schema.yaml"
+
+
+def _config():
+    with open(REPO / "config.yaml") as fh:
+        return yaml.safe_load(fh)
+
+
+def _validate(cfg):
+    from snakemake.utils import validate
+    validate(cfg, str(SCHEMA))
+
+
+@pytest.mark.parametrize("change, match", [
+    (dict(seeds=[7]), "seeds"),
+    (dict(bog=[]), "bog"),
+    (dict(bog=[-1.0]), "bog"),
+    (dict(bog=[0, 0]), "bog"),
+    (dict(theta_range=[12.0]), "theta_range"),
+    (dict(theta_range=[12.0, 95.0]), "theta_range"),
+    (dict(tolerance_deg=0.001), "tolerance_deg"),
+    (dict(mu_s="static"), "mu_s"),
+    (dict(boundaries=["theta_stop"]), "boundaries"),
+    (dict(check=dict(length_factor=1.0)), "length_factor"),
+    (dict(unknown_key=1), "unknown_key"),
+])
+def test_the_schema_refuses_a_bad_phase_boundaries_section(change, match):
+    cfg = _config()
+    _validate(copy.deepcopy(cfg))  # the shipped config is valid
+    cfg["presets"]["smoke"]["phase_boundaries"].update(change)
+    with pytest.raises(Exception, match=match):
+        _validate(cfg)
+
+
+def test_every_preset_section_of_the_shipped_config_passes_the_library_checks():
+    for name, p in _config()["presets"].items():
+        pb = p.get("phase_boundaries")
+        if pb is None:
+            continue
+        lo, hi, tol = B.check_range(pb["theta_range"], pb.get("tolerance_deg", 0.25))
+        assert len(set(pb["seeds"])) >= 2, name
+        assert pb.get("geometry", "main") in p["geometries"], name
+
+
+# the workflow end to end, on the smoke layer (tests/test_workflow.py's helpers)
+from test_workflow import _copy_workflow, _env, _smk  # noqa: E402
+
+
+def _write_config(wd, edit):
+    cfg = _config()
+    edit(cfg)
+    with open(wd / "config.yaml", "w") as fh:
+        yaml.safe_dump(cfg, fh, sort_keys=False)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("edit, match", [
+    (lambda pb: pb.update(theta_range=[30.0, 20.0]), r"phase_boundaries\.theta_range'.*min < max"),
+    (lambda pb: pb.update(tolerance_deg=30.0), r"phase_boundaries\.tolerance_deg'.*below the width"),
+    (lambda pb: pb.update(bog=[1, 2]), r"phase_boundaries\.mu_s'.*not in bog"),
+    (lambda pb: pb.update(check=dict(bog=[3])), r"phase_boundaries\.check\.bog'"),
+    (lambda pb: pb.update(geometry="deep"), r"phase_boundaries\.geometry'.*'deep'"),
+])
+def test_the_workflow_refuses_a_bad_section_before_any_job(tmp_path, edit, match):
+    wd = _copy_workflow(tmp_path / "wf")
+    _write_config(wd, lambda c: edit(c["presets"]["smoke"]["phase_boundaries"]))
+    p = _smk(wd, "-n", "phase_boundaries", "--config", "preset=smoke",
+             f"results_dir={tmp_path / 'res'}", env=_env(tmp_path), check=False)
+    assert p.returncode != 0
+    import re
+    assert re.search(match, p.stdout + p.stderr), (p.stdout + p.stderr)[-2000:]
+    assert not (tmp_path / "res").exists()
+
+
+@pytest.mark.slow
+def test_a_smoke_search_end_to_end(tmp_path):
+    """One Bo_g, two seeds, the check: every search ends in a state its own runs give, a
+    converged bracket is ended by a run below and a run above, the table is the summary of the
+    searches, and an interrupted search resumes with the runs it has."""
+    wd = _copy_workflow(tmp_path / "wf")
+
+    def edit(cfg):
+        # one midpoint (24 deg) per search, shared by both: three runs per seed
+        cfg["presets"]["smoke"]["phase_boundaries"].update(bog=[0], tolerance_deg=12.0,
+                                                           check=dict(bog=[0]))
+    _write_config(wd, edit)
+    res = tmp_path / "res"
+    env = _env(tmp_path)
+    args = ("--cores", "2", "--config", "preset=smoke", f"results_dir={res}")
+    _smk(wd, "phase_boundaries", "phase_boundaries_check", *args, env=env, timeout=600)
+    bres = res / "smoke" / "boundaries"
+    pb = dict(_config()["presets"]["smoke"]["phase_boundaries"], tolerance_deg=12.0)
+    searches = sorted((bres / "searches").glob("*/*/*.json"))
+    assert len(searches) == 2 * 2  # 2 seeds x 2 boundaries at one Bo_g
+    for path in searches:
+        s = json.loads(path.read_text())
+        runs = {r["theta_deg"]: r["regime"] for r in s["runs"]}
+        st = B.search_state(runs, s["boundary"], pb["theta_range"], pb["tolerance_deg"])
+        assert st.next_theta is None and st.status == s["status"]
+        assert [r["theta_deg"] for r in s["runs"]][:2] == pb["theta_range"]
+        for r in s["runs"]:  # the regime the search read is the run file's
+            import h5py
+            with h5py.File(r["run"]) as f:
+                assert f.attrs["regime"] == r["regime"]
+                assert float(f.attrs["theta_deg"]) == r["theta_deg"]
+                assert f.attrs["start"] == "rest"
+        if s["status"] == "converged":
+            assert B.side(runs[s["lo"]], s["boundary"]) == "below"
+            assert B.side(runs[s["hi"]], s["boundary"]) == "above"
+            assert 0 < s["hi"] - s["lo"] <= pb["tolerance_deg"]
+    table = pd.read_csv(bres / "boundaries.csv")
+    st_rows = pd.read_csv(bres / "boundary_searches.csv")
+    assert list(table["Bo_g"]) == [0.0]
+    for k in B.BOUNDARIES:
+        ok = st_rows[(st_rows["boundary"] == k) & (st_rows["status"] == "converged")]
+        mids = 0.5 * (ok["lo"] + ok["hi"])
+        if len(ok):
+            assert table[k].iloc[0] == pytest.approx(mids.mean())
+        else:
+            assert np.isnan(table[k].iloc[0])
+        assert table[f"{k}_n"].iloc[0] == f"{len(ok)}/2"
+    runs = pd.read_csv(bres / "boundary_runs.csv")
+    assert len(runs) == len({(r.seed, r.theta_deg) for r in runs.itertuples()})
+    assert table["n_runs"].iloc[0] == len(runs)
+    for fmt in ("pdf", "png"):
+        assert (bres / f"phase_boundaries.{fmt}").stat().st_size > 1000
+    # the check: one row per end of a converged bracket, the longer run made 2x as long
+    check = pd.read_csv(bres / "boundary_check.csv")
+    n_conv = sum(json.loads(p.read_text())["status"] == "converged" for p in searches
+                 if "seed7" in str(p))
+    assert (check["end"].isin(["below", "above"])).sum() == 2 * n_conv
+    for r in check[check["end"].isin(["below", "above"])].itertuples():
+        assert r.same == (r.side == r.side_long == r.end)
+        assert r.side == r.end
+        long = json.loads((bres / "check" / f"main_seed{r.seed}" / "bog0"
+                           / f"theta{B.angle_label(r.theta_deg)}" / "regime.json").read_text())
+        short = json.loads((bres / "runs" / f"main_seed{r.seed}" / "bog0"
+                            / f"theta{B.angle_label(r.theta_deg)}" / "regime.json").read_text())
+        # the longer run goes to 2 x n_steps without an early stop: at least twice as long
+        assert long["n_steps_done"] == 2 * 2000 and long["stop_reason"] == "completed n_steps"
+        assert long["t_end_star"] >= 2 * short["t_end_star"] - 0.1
+    # nothing left to do
+    p = _smk(wd, "-n", "phase_boundaries", "phase_boundaries_check", *args, env=env)
+    assert "Nothing to be done" in p.stdout + p.stderr
+    # interrupted in its last run: that run, the search's state and the tables not yet there;
+    # the search resumes with the runs it has and makes the last one only
+    s = json.loads(searches[0].read_text())
+    last = Path(s["runs"][-1]["run"]).parent
+    import shutil
+    shutil.rmtree(last)
+    searches[0].unlink()
+    for name in ("boundaries.csv", "boundaries.md", "boundary_searches.csv", "boundary_runs.csv"):
+        (bres / name).unlink()
+    p = _smk(wd, "phase_boundaries", *args, env=env, timeout=300)
+    out = p.stdout + p.stderr
+    assert out.count("rule boundary_simulate:") == 1, out[-3000:]
+    assert json.loads(searches[0].read_text()) == s

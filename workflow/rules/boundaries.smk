@@ -84,9 +84,11 @@ def _pb_setup(pb):
 
 
 def _boundary_run(pb, theta, bog, stage):
-    """The run configuration of a search's run at (theta in degrees, Bo_g); stage "check"
-    makes it pb["check_factor"] x longer: n_steps, regime.min_time_star (no early stop before)
-    and regime.end_star, if set, scaled."""
+    """The run configuration of a search's run at (theta in degrees, Bo_g). Stage "check" makes
+    it pb["check_factor"] x longer and without early or precision stops (n_steps and, if set,
+    regime.end_star scaled; regime.early_stop off, regime.target_rel_error 0): the run goes to
+    at least twice the time of the one it checks (which stopped at n_steps, or earlier), and
+    its regime is the rule's classification over its last windows."""
     cfg = merge_config(P["run"], pb["run"])
     cfg["theta_deg"] = float(theta)
     cfg.setdefault("contact", {}).update(bog=float(bog), e_n=pb["e"], e_t=pb["e"])
@@ -96,10 +98,11 @@ def _boundary_run(pb, theta, bog, stage):
     if stage == "check":
         f = pb["check_factor"]
         cfg["n_steps"] = int(math.ceil(cfg["n_steps"] * f))
-        base = run_from_dict(merge_config(cfg, {})).regime
-        regime["min_time_star"] = base.min_time_star * f
-        if base.end_star > 0:
-            regime["end_star"] = base.end_star * f
+        regime["early_stop"] = False
+        regime["target_rel_error"] = 0.0
+        regime.pop("average_from_star", None)
+        if regime.get("end_star", 0.0) > 0:
+            regime["end_star"] = regime["end_star"] * f
     return cfg
 
 

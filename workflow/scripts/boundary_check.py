@@ -1,9 +1,9 @@
 """Snakemake adapter: does a bracket end keep its class when its run is made longer?
 
 For every converged search of the check's Bo_g and seeds, the two runs that end its bracket (the
-highest angle below the boundary, the lowest above) were rerun length_factor x longer (n_steps
-and regime.min_time_star scaled: a pile that stopped early as no flow must still be at rest at
-the later time, an accelerating flow must still accelerate). One row per bracket end: the class
+highest angle below the boundary, the lowest above) were rerun to length_factor x n_steps
+without early stops (a pile that stopped early as no flow must still be at rest at the end, an
+accelerating flow must still accelerate, a steady one stay steady). One row per bracket end: the class
 (below/above the boundary) of the run and of the longer one, and whether it is the same.
 """
 import json
