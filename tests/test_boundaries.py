@@ -184,6 +184,40 @@ def test_summarise_over_realisations():
         B.summarise([dict(bog=0, seed=1, boundary="theta_start", status="x", hi=1, n_runs=1)])
 
 
+
+def test_the_figure_shows_the_table_the_model_and_the_paper_points():
+    """The error bars are the table's boundaries ± std; the model lines solve the onset
+    condition; the paper's reference points are PAPER_STEADY_POINTS."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import pandas as pd
+    from chuteflow.figures import phase_boundaries as figmod, source_data, style
+
+    table = pd.DataFrame(dict(Bo_g=[0.0, 5.0], theta_start=[19.0, 23.5],
+                              theta_start_std=[0.2, 0.4], theta_start_min=[18.8, 23.1],
+                              theta_start_max=[19.2, 23.9], theta_acc=[30.0, 31.0],
+                              theta_acc_std=[0.5, np.nan], theta_acc_min=[29.5, 31.0],
+                              theta_acc_max=[30.5, 31.0], mu_s=[0.344, 0.344],
+                              phiH_d=[13.0, 13.0]))
+    runs = pd.DataFrame(dict(Bo_g=[0.0, 0.0, 5.0], theta_deg=[15.0, 25.0, 35.0],
+                             regime=["no_flow", "steady", "accelerating"]))
+    fig = figmod.plot(table, runs, {"k_umax": 0.08, "k_Hc_0.01": 0.12, "k_rumpf_Zc": 0.067})
+    d = source_data.figure_data(fig)
+    style.plt.close(fig)
+    eb = d[d.kind == "errorbar"]
+    for k in ("theta_start", "theta_acc"):
+        pts = eb[eb.series == figmod.BOUNDARY_STYLE[k]["label"]].sort_values("y")
+        np.testing.assert_allclose(pts["x"], table[k])
+        np.testing.assert_allclose(pts["x_high"] - pts["x"], table[f"{k}_std"].fillna(0.0))
+    line = d[(d.kind == "line") & d.series.str.contains("model onset, paper's k \\$H_c")]
+    assert len(line) == 60
+    t = np.radians(line["x"].to_numpy(float))
+    np.testing.assert_allclose((np.tan(t) - 0.344) * np.cos(t) * 13.0,
+                               np.pi / 4 * 0.12 * line["y"].to_numpy(float), atol=1e-8)
+    ref = d[d.series.str.startswith("paper: steady flows")]
+    assert sorted(zip(ref["y"], ref["x"])) == sorted(figmod.PAPER_STEADY_POINTS)
+    assert set(d[d.series.str.startswith("run:")]["x"]) == {15.0, 25.0, 35.0}
+
 # --- the workflow -------------------------------------------------------------------------------
 import copy  # noqa: E402
 import json  # noqa: E402
