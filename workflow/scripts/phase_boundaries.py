@@ -6,7 +6,8 @@ min, max), the bisection's resolution (half_width), how many realisations conver
 behind them (seed:theta, see boundary_runs.csv); mu_s and φH/d of the continuum model's onset,
 theta_start predicted by it with the paper's k of every τ_c route (theta_start_model_<route>),
 and the k read backwards from the measured onset (k_onset, mean and std over realisations).
-boundary_searches.csv: one row per search; boundary_runs.csv: one row per run.
+boundary_searches.csv: one row per search (with k_onset_lo, k_onset_hi: the k of the bracket's
+ends, the bisection's resolution on k); boundary_runs.csv: one row per run.
 """
 import json
 import math
@@ -66,6 +67,10 @@ is_start = (st["boundary"] == "theta_start") & (st["Bo_g"] > 0)
 st["k_onset"] = np.where(is_start, B.k_from_onset(st["estimate"], st["Bo_g"], st["mu_s"],
                                                   st["phiH_d"]), np.nan)
 st["tau_c_star_onset"] = st["k_onset"] * st["Bo_g"]
+# the k of the bracket's ends (the bisection's resolution on k; mu_s from the midpoint at Bo_g 0)
+for end in ("lo", "hi"):
+    st[f"k_onset_{end}"] = np.where(is_start, B.k_from_onset(st[end], st["Bo_g"], st["mu_s"],
+                                                             st["phiH_d"]), np.nan)
 
 summary = B.summarise(st.rename(columns={"Bo_g": "bog"}).to_dict("records"))
 out = []
