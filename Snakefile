@@ -9,6 +9,7 @@
 #   snakemake --cores 2 bench                   # run time against error of the solver settings
 #   snakemake publish --config preset=paper     # ended runs into published/paper/
 #   snakemake --cores 2 --config preset=paper from_published=published/paper   # no simulation
+#   snakemake --cores 2 phase_boundaries        # theta_start, theta_acc (Bo_g) by bisection
 from snakemake.utils import min_version
 
 min_version("8.0")
@@ -25,6 +26,7 @@ include: "workflow/rules/fits.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/bench.smk"
 include: "workflow/rules/publish.smk"
+include: "workflow/rules/boundaries.smk"
 
 
 rule all:
