@@ -25,6 +25,20 @@
 preset: quick
 results_dir: results
 
+# Numerical health of every run (chuteflow.config.HealthConfig; docs/guarantees.md), measured by
+# the analysis from each run file's per-step diagnostics. Not part of any run's identity:
+# changing it reruns the per-run tables, never a simulation. A run beyond a threshold is unfit:
+# its scalar row says so (columns fit, health_note), the fits leave it out and the comparison
+# table and the figures name it. From the stress benchmark (README, "Stress"): the largest
+# overlap it measured is 5.3e-2 d (dt x 5 on a 64 d layer), the largest fraction of steps at the
+# sweep cap 40 % (the same scene). dt_*_ratio bound sqrt(g H) dt / d before any job.
+health:
+  max_overlap_d: 0.1
+  max_capped_fraction: 0.5
+  max_residual: 10.0
+  dt_warn_ratio: 0.18
+  dt_refuse_ratio: 0.5
+
 # Figures of every preset (chuteflow.figures.style.configure). Changing this section reruns the
 # figure rules only. style: a Matplotlib style file (a path relative to this file) or a built-in
 # style name, applied over chuteflow's look; rc: rcParams over that (e.g. {font.size: 8});

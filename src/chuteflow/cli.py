@@ -1,12 +1,16 @@
-"""Command line: ``chuteflow pack`` and ``chuteflow simulate``.
+"""Command line: ``chuteflow pack``, ``chuteflow simulate`` and ``chuteflow analyse``.
 
-Parameters come from an optional YAML file (``--config``, sections ``geometry`` and ``run`` as in
-config.yaml) and from options, options winning. Everything is validated before anything is
-written; an invalid parameter exits with status 2 and a message naming it.
+Parameters come from an optional YAML file (``--config``, sections ``geometry``, ``run``,
+``health`` and ``analysis``) and from options, options winning. Everything is validated before
+anything is written; an unknown key or section, or an invalid value, exits with status 2 and a
+message naming it (and the key it could have meant). A run beyond the health thresholds
+(section ``health``, chuteflow.config.HealthConfig) exits with status 3 unless --keep-unfit.
+Ctrl-C (SIGINT) exits with 130, SIGTERM with 143, each with one line.
 """
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import signal
 import sys
@@ -15,7 +19,35 @@ import time
 
 import yaml
 
-from .config import ConfigError, geometry_from_dict, merge_config, run_from_dict
+from .config import (ConfigError, _ALL_SECTIONS, check_time_step, close_matches,
+                     geometry_from_dict, health_from_dict, merge_config, number_from_text,
+                     run_from_dict)
+
+#: the sections of a configuration file (and of --set KEY=VALUE's first part)
+SECTIONS = ("geometry", "run", "health", "analysis")
+EXIT_UNFIT = 3
+
+
+def _check_sections(data: dict, where: str) -> None:
+    """Refuse a top-level key that is not a section, naming it and what it could have meant:
+    a section of the run (``solver`` → run.solver), a parameter of a section, or a close
+    spelling (``runn`` → run)."""
+    for key in data:
+        if key in SECTIONS:
+            continue
+        hint = ""
+        if f"run.{key}" in _ALL_SECTIONS:
+            hint = f" (a section of 'run': write run.{key}.…)"
+        else:
+            homes = [name for name, cls in _ALL_SECTIONS.items()
+                     if key in {f.name for f in dataclasses.fields(cls)}]
+            if homes:
+                hint = " (a parameter of " + " or ".join(f"'{h}': write {h}.{key}"
+                                                         for h in homes) + ")"
+            else:
+                hint = close_matches(key, SECTIONS)
+        raise ConfigError(f"unknown section '{key}' in {where}{hint}; the sections are "
+                          f"{', '.join(SECTIONS)}")
 
 
 def _load_yaml(path):
@@ -25,7 +57,25 @@ def _load_yaml(path):
         data = yaml.safe_load(fh) or {}
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: expected a mapping at the top level")
+    _check_sections(data, f"--config {path}")
     return data
+
+
+def _config(args) -> dict:
+    """The configuration file merged with the --set values, every section present checked
+    (also those this command does not read: a typo anywhere is refused)."""
+    cfg = merge_config(_load_yaml(args.config), _parse_set(args.set))
+    for name, build in (("geometry", geometry_from_dict), ("run", run_from_dict),
+                        ("health", health_from_dict)):
+        if name in cfg:
+            build(_section(cfg, name))
+    if "analysis" in cfg:
+        from .analysis.one_run import analysis_settings_from_dict
+        try:
+            analysis_settings_from_dict(_section(cfg, "analysis"))
+        except ValueError as exc:
+            raise ConfigError(str(exc)) from None
+    return cfg
 
 
 def _section(cfg: dict, name: str, where: str = "--config") -> dict:
@@ -53,17 +103,27 @@ def _check_writable(path: str) -> None:
 
 
 def _parse_set(items):
-    """``--set solver.tol=1e-5`` → nested dict (values parsed as YAML scalars)."""
+    """``--set run.solver.tol=1e-5`` → nested dict (values parsed as YAML scalars; a number
+    YAML 1.1 reads as a string, such as 1e-5, is read as a number)."""
     out: dict = {}
     for item in items or []:
         if "=" not in item:
             raise ConfigError(f"--set expects key=value, got {item!r}")
         key, value = item.split("=", 1)
-        node = out
         parts = key.split(".")
+        if not all(parts):
+            raise ConfigError(f"--set {item!r}: empty part in the key {key!r}")
+        _check_sections({parts[0]: None}, f"--set {item}")
+        if len(parts) == 1:
+            raise ConfigError(f"--set {item!r}: {key!r} is a section; set one of its "
+                              f"parameters, e.g. {key}.<name>=<value>")
+        node = out
         for p in parts[:-1]:
             node = node.setdefault(p, {})
-        node[parts[-1]] = yaml.safe_load(value)
+            if not isinstance(node, dict):
+                raise ConfigError(f"--set {item!r}: {p!r} was set to a value before")
+        parsed = yaml.safe_load(value)
+        node[parts[-1]] = number_from_text(parsed) if isinstance(parsed, str) else parsed
     return out
 
 
@@ -87,15 +147,29 @@ def _geometry_from(args, cfg):
     return geometry_from_dict(geo)
 
 
+def _raise_interrupt(signum, frame):
+    raise KeyboardInterrupt(signum)
+
+
 def cmd_pack(args) -> int:
     from .engine.packing import make_packing, write_packing
 
-    cfg = merge_config(_load_yaml(args.config), _parse_set(args.set))
+    cfg = _config(args)
     geom = _geometry_from(args, cfg)
     _check_writable(args.out)  # before the deposition, which can take minutes
     t0 = time.time()
-    packing = make_packing(geom, progress=not args.quiet)
-    write_packing(packing, args.out)
+    # SIGTERM as Ctrl-C: the deposition stops, nothing is written (write_packing is atomic)
+    previous = signal.signal(signal.SIGTERM, _raise_interrupt)
+    try:
+        packing = make_packing(geom, progress=not args.quiet)
+        write_packing(packing, args.out)
+    except KeyboardInterrupt as exc:
+        sig = exc.args[0] if exc.args else signal.SIGINT
+        print(f"\nchuteflow pack: interrupted ({signal.Signals(sig).name}); {args.out} not "
+              f"written", file=sys.stderr)
+        return 128 + int(sig)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     d = geom.d_mean
     print(f"{args.out}: {packing.n_free} free + {packing.n_fixed} glued grains, "
           f"L = {packing.box_length / d:.2f} d, H = {packing.height / d:.2f} d; "
@@ -104,9 +178,9 @@ def cmd_pack(args) -> int:
 
 
 def cmd_simulate(args) -> int:
-    from .engine.run import simulate
+    from .engine.run import checkpoint_step, simulate
 
-    cfg = merge_config(_load_yaml(args.config), _parse_set(args.set))
+    cfg = _config(args)
     run = _section(cfg, "run")
     contact = _section(run, "contact", "the 'run' section")
     for opt, key, target in (("theta", "theta_deg", run), ("dt", "dt", run),
@@ -124,13 +198,26 @@ def cmd_simulate(args) -> int:
         run["solver"] = _section(run, "solver", "the 'run' section")
         run["solver"]["threads"] = args.threads
     run_cfg = run_from_dict(run)
+    health = health_from_dict(_section(cfg, "health"))
     expect = geometry_from_dict(_section(cfg, "geometry")) if "geometry" in cfg else None
     if not os.path.exists(args.packing):
         raise ConfigError(f"invalid parameter '--packing': {args.packing} does not exist")
+    from .engine.packing import read_packing
+    try:
+        packing = read_packing(args.packing, expect=expect)
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from exc
+    # a time step unsafe for these grains: refused (or warned of) before the run starts
+    warning = check_time_step(run_cfg.dt, packing.geometry.d_mean, packing.geometry.g,
+                              packing.height, health)
+    if warning:
+        print(f"chuteflow simulate: {warning}", file=sys.stderr)
     _check_writable(args.out)
-    # Ctrl-C (SIGINT) asks the run to stop at its next chunk boundary, never inside a write
+    # Ctrl-C (SIGINT) and SIGTERM ask the run to stop at its next chunk boundary, never inside
+    # a write: the last checkpoint is kept, the lock released, no .tmp left
     interrupted = []
-    previous = signal.signal(signal.SIGINT, lambda signum, frame: interrupted.append(signum))
+    previous = {sig: signal.signal(sig, lambda signum, frame: interrupted.append(signum))
+                for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         summary = simulate(args.packing, run_cfg, args.out, expect_geometry=expect,
                            progress=not args.quiet, resume=not args.no_resume,
@@ -139,28 +226,81 @@ def cmd_simulate(args) -> int:
     except ValueError as exc:  # a packing of another geometry, a start_from run of another one
         raise ConfigError(str(exc)) from exc
     finally:
-        signal.signal(signal.SIGINT, previous)
-    if summary is None:  # stopped by Ctrl-C (a run that completed meanwhile is reported)
-        step = _checkpoint_step(args.out)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    if summary is None:  # stopped by a signal (a run that completed meanwhile is reported)
+        step = checkpoint_step(args.out)
         where = (f"the last checkpoint is at step {step}" if step is not None
                  else "no checkpoint was written yet")
-        print(f"chuteflow simulate: interrupted; {where}; resume with the same command",
-              file=sys.stderr)
-        return 130
+        sig = interrupted[0] if interrupted else signal.SIGINT
+        print(f"chuteflow simulate: interrupted ({signal.Signals(sig).name}); {where}; resume "
+              f"with the same command", file=sys.stderr)
+        return 128 + int(sig)
     print(summary.line())
-    return 0
+    return _verdict(args, args.out, health, "simulate")
 
 
-def _checkpoint_step(out: str):
-    """The step of the run's last checkpoint (``<out>.parts/checkpoint.h5``), or None."""
-    import h5py
+def _verdict(args, path, health, command) -> int:
+    """The health of the run file ``path``: one line and EXIT_UNFIT when it is unfit (the
+    simulate command moves the file to ``<path>.unfit`` so that nothing takes it for a result),
+    unless --keep-unfit."""
+    from .analysis.health import run_health
 
-    path = os.path.join(out + ".parts", "checkpoint.h5")
+    h = run_health(path, health)
+    if h["fit"]:
+        return 0
+    if args.keep_unfit:
+        print(f"chuteflow {command}: warning: {path} is numerically unfit ({h['health_note']}); "
+              f"kept (--keep-unfit)", file=sys.stderr)
+        return 0
+    where = path
+    if command == "simulate":
+        where = path + ".unfit"
+        os.replace(path, where)
+    print(f"chuteflow {command}: {path} is numerically unfit ({h['health_note']}); "
+          + (f"moved to {where}; " if where != path else "")
+          + "--keep-unfit keeps it as a result", file=sys.stderr)
+    return EXIT_UNFIT
+
+
+def cmd_analyse(args) -> int:
+    """The tables of one run, with the workflow's code (chuteflow.analysis.one_run)."""
+    from .analysis.health import RunFileError
+    from .analysis.one_run import analyse_run, analysis_settings_from_dict, meta_from_file
+
+    cfg = _config(args)
+    health = health_from_dict(_section(cfg, "health"))
     try:
-        with h5py.File(path, "r") as f:
-            return int(f.attrs["step"])
-    except (OSError, KeyError):
-        return None
+        settings = analysis_settings_from_dict(_section(cfg, "analysis"))
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
+    for name in ("window_start", "window_end"):
+        v = getattr(args, name)
+        if v is not None and not (v == v and abs(v) != float("inf") and v >= 0):
+            raise ConfigError(f"invalid parameter '--{name.replace('_', '-')}': must be a "
+                              f"finite number ≥ 0, got {v}")
+    if args.window_end is not None and not args.window_end > args.window_start:
+        raise ConfigError(f"invalid parameter '--window-end': {args.window_end} is not after "
+                          f"--window-start {args.window_start}")
+    if not os.path.exists(args.run):
+        raise ConfigError(f"invalid parameter 'RUN': {args.run} does not exist")
+    out = args.out
+    if out is None:
+        base = os.path.dirname(os.path.abspath(args.run))
+        out = (base if os.path.basename(args.run) == "run.h5"
+               else os.path.splitext(os.path.abspath(args.run))[0] + "_tables")
+    os.makedirs(out, exist_ok=True)
+    _check_writable(os.path.join(out, "run_scalars.csv"))
+    try:
+        meta = meta_from_file(args.run, run_id=args.run_id)
+        row = analyse_run(args.run, out, meta=meta, analysis=settings,
+                          window_star=(args.window_start, args.window_end), health=health,
+                          check_identity=False)
+    except RunFileError as exc:
+        print(f"chuteflow analyse: error: {exc}", file=sys.stderr)
+        return 1
+    print(f"{out}: tables of {meta['run_id']} ({'analysed' if row['analysed'] else row['analysis_note']})")
+    return _verdict(args, args.run, health, "analyse")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -200,7 +340,28 @@ def build_parser() -> argparse.ArgumentParser:
     sm.add_argument("--no-resume", action="store_true",
                     help="start afresh even if a checkpoint of this run exists")
     sm.add_argument("--quiet", action="store_true", help="no progress bar")
+    sm.add_argument("--keep-unfit", action="store_true",
+                    help="keep a run beyond the health thresholds at --out and exit 0 (default: "
+                    "it is moved to OUT.unfit and the exit status is 3)")
     sm.set_defaults(func=cmd_simulate)
+
+    an = sub.add_parser("analyse", help="the tables of one run (the workflow's analyse rule)")
+    an.add_argument("run", metavar="RUN.h5", help="run file from 'chuteflow simulate'")
+    an.add_argument("--out", help="directory of the tables run_<name>.csv (default: the run "
+                    "file's directory for run.h5, else RUN_tables/)")
+    an.add_argument("--config", help="YAML file with 'analysis' (regimes, cutoffs, min_frames, "
+                    "...) and 'health' sections")
+    an.add_argument("--set", action="append", metavar="KEY=VALUE",
+                    help="override a parameter, e.g. analysis.n_boot=400 (repeatable)")
+    an.add_argument("--window-start", type=float, default=0.0,
+                    help="start of the analysed window in sqrt(H/g) (default 0)")
+    an.add_argument("--window-end", type=float,
+                    help="end of the analysed window in sqrt(H/g) (default: the end of the run)")
+    an.add_argument("--run-id", help="the run's name in the tables (default: the directory "
+                    "of run.h5, else the file's stem)")
+    an.add_argument("--keep-unfit", action="store_true",
+                    help="exit 0 for a run beyond the health thresholds (default: status 3)")
+    an.set_defaults(func=cmd_analyse)
     return p
 
 

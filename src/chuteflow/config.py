@@ -28,8 +28,11 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import difflib
 import hashlib
 import json
+import math
+import re
 from dataclasses import dataclass, field, fields
 from typing import Any, Mapping
 
@@ -39,6 +42,8 @@ SOLVER_METHODS = ("nlgs", "nncg", "nesterov")
 ADHESION_ONSETS = ("contact", "wet_thickness")
 OPEN_CONTACT_BOUNDS = ("end_of_step", "next_prediction")
 MAX_STEPS = 100_000_000  # 2e4 s of flow at the paper's Δt, 200× the paper's runs
+MAX_GRAINS = 10_000_000  # 2000× the paper's 5280 free grains
+MAX_LENGTH_D = 100_000.0  # box length in d: 1250× the paper's 80 d (the bottom is one grain per d)
 
 
 # keys renamed since an earlier version: refused with the new name (config class -> old -> new)
@@ -64,6 +69,68 @@ def merge_config(base: Mapping[str, Any], override: Mapping[str, Any]) -> dict:
     return out
 
 
+# A number as text: YAML 1.1 (PyYAML) reads 1e-5 (no dot) as a string, and Snakemake's --config
+# passes every value of a nested mapping as a string ('0.0001'); both are read as numbers.
+# Only plain decimal forms count: not inf / nan / 1_000 / 0x10, which stay strings and are refused.
+_NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
+_INTEGER = re.compile(r"[-+]?\d+")
+
+
+def number_from_text(value):
+    """``value`` as an int or float when it is a str spelling a finite decimal number
+    (``"1e-5"``, ``"0.0001"``, ``"5000"``: ints stay ints), else ``value`` unchanged."""
+    if isinstance(value, str):
+        text = value.strip()
+        if _INTEGER.fullmatch(text):
+            return int(text)
+        if _NUMBER.fullmatch(text):
+            return float(text)
+    return value
+
+
+_YAML_WORDS = {"true": True, "True": True, "TRUE": True, "false": False, "False": False,
+               "FALSE": False, "null": None, "Null": None, "NULL": None, "~": None}
+
+
+def scalars_from_text(data, skip=("description",)):
+    """A copy of ``data`` (nested mappings and lists) with every str that spells a number, a
+    boolean or null read as one (:func:`number_from_text`; true/false, null/~ as YAML 1.2
+    reads them): Snakemake's ``--config`` gives every scalar of a nested mapping as a string.
+    The values of keys in ``skip`` stay as they are."""
+    if isinstance(data, Mapping):
+        return {k: (v if k in skip else scalars_from_text(v, skip)) for k, v in data.items()}
+    if isinstance(data, list):
+        return [scalars_from_text(v, skip) for v in data]
+    if isinstance(data, str):
+        if data in _YAML_WORDS:
+            return _YAML_WORDS[data]
+        return number_from_text(data)
+    return data
+
+
+def non_finite_numbers(data, where=""):
+    """The dotted paths (``presets.smoke.fits.gdot_max``) of every NaN or infinite float in
+    nested mappings and lists."""
+    out = []
+    if isinstance(data, Mapping):
+        for k, v in data.items():
+            out += non_finite_numbers(v, f"{where}.{k}" if where else str(k))
+    elif isinstance(data, (list, tuple)):
+        for i, v in enumerate(data):
+            out += non_finite_numbers(v, f"{where}.{i}" if where else str(i))
+    elif isinstance(data, float) and not math.isfinite(data):
+        out.append(where)
+    return out
+
+
+def close_matches(key: str, known) -> str:
+    """' (did you mean X?)' for the known names closest to ``key`` (difflib), or ''."""
+    near = difflib.get_close_matches(str(key), [str(k) for k in known], n=3, cutoff=0.6)
+    if not near:
+        return ""
+    return " (did you mean " + " or ".join(repr(n) for n in near) + "?)"
+
+
 def _check(cond: bool, key: str, msg: str) -> None:
     if not cond:
         raise ConfigError(f"invalid parameter '{key}': {msg}")
@@ -80,23 +147,31 @@ def _from_dict(cls, data: Mapping[str, Any] | None, where: str, sections=None):
             raise ConfigError(f"parameter '{old}' in {where} was renamed '{new}': {RENAMED_WHY[new]}")
     unknown = sorted(set(data) - set(known))
     if unknown:
+        hints = "; ".join(f"'{k}'{_where_else(k, where) or close_matches(k, known)}"
+                          for k in unknown)
         raise ConfigError(
-            f"unknown parameter(s) in {where}: {', '.join(unknown)} "
-            f"(known: {', '.join(sorted(known))})"
+            f"unknown parameter(s) in {where}: {hints} (known: {', '.join(sorted(known))})"
         )
     kwargs = {}
     for name, value in data.items():
         default = known[name].default
+        if isinstance(default, (int, float)) and not isinstance(default, bool):
+            value = number_from_text(value)
+            if isinstance(value, float) and not math.isfinite(value):
+                raise ConfigError(f"invalid parameter '{name}' in {where}: must be a finite "
+                                  f"number, got {value!r}")
         if isinstance(default, bool):
             if not isinstance(value, bool):
                 raise ConfigError(f"invalid parameter '{name}': expected true/false, got {value!r}")
         elif isinstance(default, int) and not isinstance(default, bool):
             if isinstance(value, bool) or not isinstance(value, (int, float)) or int(value) != value:
-                raise ConfigError(f"invalid parameter '{name}': expected an integer, got {value!r}")
+                raise ConfigError(f"invalid parameter '{name}': expected an integer, got "
+                                  f"{value!r}{_spelling(value)}")
             value = int(value)
         elif isinstance(default, float):
             if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ConfigError(f"invalid parameter '{name}': expected a number, got {value!r}")
+                raise ConfigError(f"invalid parameter '{name}': expected a number, got "
+                                  f"{value!r}{_spelling(value)}")
             value = float(value)
         elif isinstance(default, str):
             if not isinstance(value, str):
@@ -105,6 +180,23 @@ def _from_dict(cls, data: Mapping[str, Any] | None, where: str, sections=None):
     obj = cls(**kwargs, **sections)
     obj.validate()
     return obj
+
+
+def _spelling(value) -> str:
+    """How to write a number that was given as a string that is not one."""
+    if isinstance(value, str):
+        return " (write a plain decimal number, e.g. 1.0e-5, 0.00001 or 5000)"
+    return ""
+
+
+def _where_else(key: str, where: str) -> str:
+    """' (it is a parameter of section X: write X.key)' when ``key`` belongs to another
+    section of the configuration, else ''."""
+    homes = [name for name, cls in _ALL_SECTIONS.items()
+             if name != where and key in {f.name for f in fields(cls)}]
+    if not homes:
+        return ""
+    return " (a parameter of " + " or ".join(f"'{h}': write {h}.{key}" for h in homes) + ")"
 
 
 @dataclass(frozen=True)
@@ -154,8 +246,11 @@ class GeometryConfig:
         return self.size_ratio * self.d_min
 
     def validate(self) -> None:
-        _check(self.n_free >= 1, "n_free", f"must be ≥ 1, got {self.n_free}")
-        _check(self.length_d >= 4.0, "length_d", f"must be ≥ 4 diameters, got {self.length_d}")
+        _check(1 <= self.n_free <= MAX_GRAINS, "n_free",
+               f"must be in [1, {MAX_GRAINS:.0e}] (the paper: 5280), got {self.n_free}")
+        _check(4.0 <= self.length_d <= MAX_LENGTH_D, "length_d",
+               f"must be in [4, {MAX_LENGTH_D:.0e}] diameters (the paper: 80), got "
+               f"{self.length_d}")
         _check(self.d_mean > 0, "d_mean", f"must be > 0 m, got {self.d_mean}")
         _check(self.size_ratio >= 1.0, "size_ratio",
                f"d_max/d_min must be ≥ 1 (d_max < d_min is impossible), got {self.size_ratio}")
@@ -436,7 +531,91 @@ class RunConfig:
         return config_hash(self.to_dict())
 
 
+@dataclass(frozen=True)
+class HealthConfig:
+    """Thresholds of a run's numerical health: not part of a run's identity (not in its
+    configuration or hash), so changing them reruns no simulation, only the verdicts.
+
+    Measured by :func:`chuteflow.analysis.health.run_health` from the run file's per-step
+    diagnostics; a run beyond any of them is *unfit*: its scalar table says so (column ``fit``),
+    the CLI exits non-zero, the fits leave it out and name it. Values from the stress benchmark
+    (benchmarks/stress.py; README "Stress": 330 and 1320 grains, the paper's Δt and beyond):
+
+    max_overlap_d       largest overlap of any contact, in d. Measured worst at the paper's Δt
+                        1.2e-2 d (ten grains crossing the boundary at 50 √(g d)), 5.3e-2 d at
+                        Δt × 5 on the 64 d layer; Δt × 50 on the smoke layer gives 0.62 d.
+                        0.1 d: twice the worst measured scene
+    max_capped_fraction fraction of the steps that end at the sweep cap (solver.max_iterations).
+                        Measured: 9–27 % in the flowing scenes at 64 d from rest, 40 % at Δt × 5,
+                        ≤ 0.15 % on the 16 d layer. 0.5: above every measured scene
+    max_residual        the largest per-step residual (the solver's max norm of the last sweep's
+                        change, relative to the rms of W·r). A converged step ends below tol
+                        in the Quad norm; a capped step of the dt scan (docs/guarantees.md)
+                        stays below 1 at Δt ≤ 5 × 2e-4 s. 10: ten times that
+    dt_warn_ratio, dt_refuse_ratio  the step's distance scale √(g H) Δt / d (H the layer's
+                        height: the speed a grain reaches falling over the layer, times Δt, in
+                        d), checked before a run starts (:func:`time_step_ratio`): above
+                        dt_warn_ratio a warning, above dt_refuse_ratio a refusal. The paper:
+                        0.071 (64 d), the quick layer 0.035. Measured (stress): 0.177 (Δt × 5,
+                        16 d) overlaps 3.6e-4 d; 0.354 (Δt × 5, 64 d) 5.3e-2 d and 40 % of the
+                        steps at the sweep cap; the smoke layer at Δt × 50, 1.2: 0.62 d.
+                        Warning above 0.18, refusal above 0.5
+    """
+
+    max_overlap_d: float = 0.1
+    max_capped_fraction: float = 0.5
+    max_residual: float = 10.0
+    dt_warn_ratio: float = 0.18
+    dt_refuse_ratio: float = 0.5
+
+    def validate(self) -> None:
+        for k in ("max_overlap_d", "max_residual", "dt_warn_ratio", "dt_refuse_ratio"):
+            _check(getattr(self, k) > 0, k, f"must be > 0, got {getattr(self, k)}")
+        _check(0 < self.max_capped_fraction <= 1, "max_capped_fraction",
+               f"must be in (0, 1], got {self.max_capped_fraction}")
+        _check(self.dt_warn_ratio <= self.dt_refuse_ratio, "dt_warn_ratio",
+               f"must be ≤ dt_refuse_ratio ({self.dt_refuse_ratio}), got {self.dt_warn_ratio}")
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+def health_from_dict(data: Mapping[str, Any] | None) -> HealthConfig:
+    """Build and validate a :class:`HealthConfig`; unknown keys are refused."""
+    return _from_dict(HealthConfig, data, "health")
+
+
+def time_step_ratio(dt: float, d_mean: float, g: float, height: float) -> float:
+    """√(g H) Δt / d: how far, in mean diameters d, a grain moving at the speed of a fall over
+    the layer's height H goes in one step (Δt in s, d and H in m, g in m/s²)."""
+    return math.sqrt(g * height) * dt / d_mean
+
+
+def check_time_step(dt: float, d_mean: float, g: float, height: float,
+                    health: HealthConfig | None = None) -> str | None:
+    """Refuse (ConfigError naming dt) a time step beyond ``health.dt_refuse_ratio``; return a
+    warning line for one beyond ``health.dt_warn_ratio``, else None (see :class:`HealthConfig`;
+    units as :func:`time_step_ratio`)."""
+    health = health or HealthConfig()
+    ratio = time_step_ratio(dt, d_mean, g, height)
+    safe = health.dt_warn_ratio * d_mean / math.sqrt(g * height)
+    if ratio > health.dt_refuse_ratio:
+        raise ConfigError(
+            f"invalid parameter 'dt': Δt = {dt:g} s is unsafe for grains of d = {d_mean:g} m on "
+            f"a layer of H = {height / d_mean:.3g} d: a grain falling over the layer moves "
+            f"{ratio:.3g} d a step (√(g H) Δt / d), beyond the refusal limit "
+            f"{health.dt_refuse_ratio:g} (health.dt_refuse_ratio); take Δt ≤ {safe:.3g} s")
+    if ratio > health.dt_warn_ratio:
+        return (f"warning: Δt = {dt:g} s moves a falling grain {ratio:.3g} d a step "
+                f"(√(g H) Δt / d), beyond the measured safe {health.dt_warn_ratio:g} "
+                f"(health.dt_warn_ratio); expect large overlaps; Δt ≤ {safe:.3g} s is safe")
+    return None
+
+
 _SECTIONS = {"contact": ContactLawConfig, "solver": SolverConfig, "regime": RegimeConfig}
+# every section, by the dotted name a CLI --set or a config file writes it with
+_ALL_SECTIONS = {"geometry": GeometryConfig, "run": RunConfig, "health": HealthConfig, "run.contact": ContactLawConfig,
+                 "run.solver": SolverConfig, "run.regime": RegimeConfig}
 
 
 def geometry_from_dict(data: Mapping[str, Any] | None) -> GeometryConfig:
@@ -453,7 +632,7 @@ def run_from_dict(data: Mapping[str, Any] | None) -> RunConfig:
         value = data.pop(name, None)
         if value is not None and not isinstance(value, Mapping):
             raise ConfigError(f"invalid parameter '{name}': expected a mapping")
-        sections[name] = _from_dict(cls, value, name)
+        sections[name] = _from_dict(cls, value, f"run.{name}")
     return _from_dict(RunConfig, data, "run", sections)
 
 

@@ -23,6 +23,8 @@ rule analyse:
         meta=lambda wc: {k: RUNS[wc.rid][k] for k in ("run_id", "geometry", "study", "theta_deg", "bog", "e", "start_from")},
         analysis=lambda wc: analysis_settings(wc.rid),
         window_star=lambda wc: RUNS[wc.rid]["window_star"],
+        # the thresholds of the numerical health (config `health`): the verdict only
+        health=HEALTH.to_dict(),
     log:
         f"{RESULTS}/logs/analyse/{{rid}}.log",
     benchmark:

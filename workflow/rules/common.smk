@@ -13,25 +13,48 @@ from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
 
 from chuteflow.analysis.plug import DEFAULT_CUTOFFS
-from chuteflow.config import (ConfigError, drop_inert_solver_keys, geometry_from_dict,
-                              merge_config, run_from_dict)
+from chuteflow.config import (ConfigError, check_time_step, close_matches,
+                              drop_inert_solver_keys, geometry_from_dict, health_from_dict,
+                              merge_config, non_finite_numbers, run_from_dict,
+                              scalars_from_text)
 
 
 def _schema_error(exc):
-    """The jsonschema message with the path of the offending key, e.g. presets.smoke.run.n_steps."""
+    """The jsonschema message with the path of the offending key, e.g. presets.smoke.run.n_steps;
+    an unknown key is named with the known keys closest to it."""
     cause = exc
     while cause is not None and not hasattr(cause, "absolute_path"):
         cause = cause.__cause__ or cause.__context__
     if cause is not None:
         where = ".".join(str(p) for p in cause.absolute_path) or "<top level>"
+        if cause.validator == "additionalProperties" and isinstance(cause.instance, dict):
+            known = cause.schema.get("properties", {})
+            extra = [k for k in cause.instance if k not in known]
+            hints = "; ".join(f"'{k}'{close_matches(k, known)}" for k in extra)
+            return (f"invalid config value at '{where}': unknown key(s) {hints} (known: "
+                    f"{', '.join(sorted(known))})")
         return f"invalid config value at '{where}': {cause.message}"
     return str(exc)
 
 
+# Snakemake's --config gives every scalar of a nested mapping as a string ('0.0001', 'true'):
+# numbers, booleans and null written so are read as such (chuteflow.config.scalars_from_text),
+# before the schema checks their types. A value of the config file is already typed: unchanged.
+config.update(scalars_from_text(dict(config)))
 try:
     validate(config, "../schemas/config.schema.yaml")
 except WorkflowError as exc:
     raise WorkflowError(_schema_error(exc)) from None
+# the schema's bounds let NaN through (every comparison with NaN is false) and infinities
+# through its one-sided bounds: every number of the configuration must be finite
+_NON_FINITE = non_finite_numbers(dict(config))
+if _NON_FINITE:
+    raise WorkflowError(f"invalid config value at '{_NON_FINITE[0]}': must be a finite number"
+                        + (f" (also: {', '.join(_NON_FINITE[1:])})" if _NON_FINITE[1:] else ""))
+try:  # thresholds of the numerical health (not part of any run's identity)
+    HEALTH = health_from_dict(config.get("health"))
+except ConfigError as exc:
+    raise WorkflowError(f"invalid config value in 'health': {exc}") from None
 
 if config["preset"] not in config["presets"]:
     raise WorkflowError(
@@ -128,6 +151,23 @@ def run_id(theta, bog, e, geometry, from_flow=False):
     return f"{rid}_{FROM_FLOW}" if from_flow else rid
 
 
+_DT_WARNED = set()
+
+
+def _check_dt(where, run, geometry, rid):
+    """Refuse (or warn of) a time step unsafe for the grains' sizes and speeds, before any job
+    (chuteflow.config.check_time_step), with the layer height estimated from the geometry as
+    the runtime model does (H ~ 0.98 N / (L/d) d; the packing does not exist yet)."""
+    height = 0.98 * geometry["n_free"] / geometry["length_d"] * geometry["d_mean"]
+    try:
+        warning = check_time_step(run["dt"], geometry["d_mean"], geometry["g"], height, HEALTH)
+    except ConfigError as exc:
+        raise WorkflowError(f"invalid config value at '{where}.dt' (run {rid}): {exc}") from None
+    if warning and (where, run["dt"]) not in _DT_WARNED:
+        _DT_WARNED.add((where, run["dt"]))
+        print(f"{where}.dt: {warning}", file=sys.stderr)
+
+
 def _expand_campaign():
     runs = {}
     for k, block in enumerate(P["campaign"]):
@@ -179,6 +219,7 @@ def _expand_campaign():
                     run_where = (f"presets.{PRESET}.run" + (f" with {where}.run" if "run" in block
                                                              else ""))
                     cfg = _chuteflow_check(run_where, run_from_dict, cfg).to_dict()
+                    _check_dt(run_where, cfg, GEOMETRIES[geo], rid)
                     runs[rid] = dict(run_id=rid, geometry=geo, theta_deg=float(theta),
                                      bog=float(bog), e=float(e), run=cfg,
                                      window_star=window, study=study, start_from=start,
@@ -224,6 +265,31 @@ RUNS, SELECTION_NOTE = _select_runs(_expand_campaign(), config.get("runs"))
 RUN_IDS = sorted(RUNS)
 CAMPAIGN_IDS = [r for r in RUN_IDS if RUNS[r]["study"] == "campaign"]
 RESTITUTION_IDS = [r for r in RUN_IDS if RUNS[r]["study"] == "restitution"]
+
+
+def _check_packings():
+    """A packing that exists but cannot be read (damaged, truncated, its grains' checksum
+    failing) is named at once, with the finished runs made from it: they are kept (the packing
+    is an ancient() input of rule simulate), and the runs still to make from it would fail."""
+    from chuteflow.engine.packing import read_packing
+
+    for geo in sorted(GEOMETRIES):
+        path = f"{RESULTS}/packings/{geo}.h5"
+        if not os.path.exists(path):
+            continue
+        try:
+            read_packing(path)
+        except (OSError, ValueError) as exc:
+            made = [r for r in RUN_IDS if RUNS[r]["geometry"] == geo
+                    and os.path.exists(f"{RESULTS}/runs/{r}/run.h5")]
+            todo = [r for r in RUN_IDS if RUNS[r]["geometry"] == geo and r not in made]
+            print(f"warning: {exc}\nwarning: {len(made)} finished run(s) made from it are "
+                  f"kept, not rerun: {', '.join(made) or 'none'}; {len(todo)} still to make "
+                  f"from it: {', '.join(todo) or 'none'} (rebuilding the packing reruns none "
+                  f"of the finished ones)", file=sys.stderr)
+
+
+_check_packings()
 
 # The tables of one run (rule analyse). Every run gets all of them; a run that is not analysed
 # (regime not in analysis.regimes, or a window too short) gets its scalar row with the regime, the

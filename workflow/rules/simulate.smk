@@ -6,9 +6,17 @@
 # run does lives in chuteflow.engine.run (tests/test_workflow.py holds the script's checksum).
 
 
+# The packing is an ancient() input: its modification time never reruns a finished simulation.
+# A packing rebuilt, touched, copied or damaged after its runs were made would otherwise make
+# Snakemake delete each of their run.h5 files (hours to days of work) before rerunning them;
+# what a run depends on is the packing's geometry, a tracked parameter (params.geometry), whose
+# change still reruns them, and the run checks the packing it reads (its geometry hash and its
+# grains' checksum) before writing anything.
+
+
 rule simulate:
     input:
-        packing=lambda wc: f"{RESULTS}/packings/{RUNS[wc.rid]['geometry']}.h5",
+        packing=lambda wc: ancient(f"{RESULTS}/packings/{RUNS[wc.rid]['geometry']}.h5"),
         # the source run of a block with start_from (its last frame is the initial state)
         start=lambda wc: ([f"{RESULTS}/runs/{RUNS[wc.rid]['start_from']}/run.h5"]
                           if RUNS[wc.rid]["start_from"] else []),

@@ -27,6 +27,19 @@ properties:
     type: object
     minProperties: 1
     additionalProperties: {$ref: "#/$defs/preset"}
+  health:
+    type: object
+    additionalProperties: false
+    description: >-
+      thresholds of a run's numerical health (chuteflow.config.HealthConfig), not part of any
+      run's identity: a run beyond them is unfit (its scalar row says so, the fits leave it out
+      and name it); the time-step limits are checked before any job
+    properties:
+      max_overlap_d: {$ref: "#/$defs/positive"}
+      max_capped_fraction: {type: number, exclusiveMinimum: 0, maximum: 1}
+      max_residual: {$ref: "#/$defs/positive"}
+      dt_warn_ratio: {$ref: "#/$defs/positive"}
+      dt_refuse_ratio: {$ref: "#/$defs/positive"}
   figures:
     type: object
     additionalProperties: false
@@ -51,8 +64,8 @@ $defs:
     type: object
     additionalProperties: false
     properties:
-      n_free: {type: integer, minimum: 1}
-      length_d: {type: number, minimum: 4}
+      n_free: {type: integer, minimum: 1, maximum: 10000000}
+      length_d: {type: number, minimum: 4, maximum: 100000}
       d_mean: {$ref: "#/$defs/positive"}
       size_ratio: {type: number, minimum: 1}
       rho: {$ref: "#/$defs/positive"}

@@ -302,13 +302,15 @@ class Frames:
         their contact rows are read from disk."""
         import h5py
 
+        from .health import RunFileError
+
         path = Path(path)
         try:
             with h5py.File(path, "r") as f:
                 _validate_structure(f, path, contacts)
                 return cls._read(f, path, t_min, t_max, contacts)
         except OSError as exc:  # an unreadable file, or an HDF5 checksum that fails
-            raise ValueError(f"{path}: cannot read the run file: {exc}") from exc
+            raise RunFileError(f"{path}: cannot read the run file: {exc}") from exc
 
     @classmethod
     def _read(cls, f, path, t_min, t_max, contacts) -> "Frames":

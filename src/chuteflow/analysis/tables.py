@@ -22,6 +22,7 @@ SCALAR_UNITS = {
     "V_half_change": "1", "V_drift_sigma": "standard errors",
     "sigma_half_change": "1", "sigma_drift_sigma": "standard errors",
     "theta_deg": "deg", "Bo_g": "1",
+    "largest_overlap_d": "d", "capped_fraction": "1", "largest_residual": "1",
 }
 PROFILE_COLUMN_UNITS = {
     "y_star": "d (above the layer origin)", "y_over_H": "1", "n_samples": "count",

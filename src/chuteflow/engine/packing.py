@@ -17,6 +17,7 @@ Construction
 """
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import os
@@ -30,6 +31,19 @@ from ..config import ContactLawConfig, GeometryConfig, SolverConfig, geometry_fr
 from .scene import ContactDynamics, Scene
 
 PACKING_FORMAT = "chuteflow-packing"
+GRAIN_FIELDS = ("x", "y", "radius", "fixed")
+
+
+def grains_sha256(arrays) -> str:
+    """sha256 over the bytes of the packing's grain arrays (x, y, radius, fixed, in that
+    order, each as written: float64, bool): stored as the attribute ``grains_sha256``."""
+    h = hashlib.sha256()
+    for name in GRAIN_FIELDS:
+        a = np.ascontiguousarray(arrays[name])
+        h.update(name.encode())
+        h.update(str(a.dtype).encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
 
 
 @dataclass
@@ -138,9 +152,25 @@ def make_packing(geom: GeometryConfig, progress: bool = False) -> Packing:
 
 
 def write_packing(packing: Packing, path: str | os.PathLike) -> None:
-    """Write atomically (``path.tmp`` then rename)."""
+    """Write atomically (``path.tmp`` then rename; an interrupted write leaves no ``.tmp``).
+    Every grain dataset carries a Fletcher32 checksum, and the attribute ``grains_sha256``
+    (:func:`grains_sha256`) the sha256 of them all, which :func:`read_packing` checks."""
     path = os.fspath(path)
     tmp = path + ".tmp"
+    try:
+        _write_packing(packing, tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        raise
+
+
+def _write_packing(packing: Packing, tmp: str) -> None:
+    arrays = {"x": np.asarray(packing.x, dtype=np.float64),
+              "y": np.asarray(packing.y, dtype=np.float64),
+              "radius": np.asarray(packing.radius, dtype=np.float64),
+              "fixed": np.arange(len(packing.x)) >= packing.n_free}
     with h5py.File(tmp, "w") as f:
         f.attrs["format"] = PACKING_FORMAT
         f.attrs["format_version"] = 1
@@ -153,17 +183,26 @@ def write_packing(packing: Packing, path: str | os.PathLike) -> None:
         f.attrs["height"] = packing.height
         f.attrs["units_json"] = json.dumps({"x": "m", "y": "m", "radius": "m", "L": "m",
                                             "height": "m"})
+        f.attrs["grains_sha256"] = grains_sha256(arrays)
         g = f.create_group("grains")
-        g["x"] = packing.x
-        g["y"] = packing.y
-        g["radius"] = packing.radius
-        g["fixed"] = np.arange(len(packing.x)) >= packing.n_free
-    os.replace(tmp, path)
+        for name in GRAIN_FIELDS:
+            g.create_dataset(name, data=arrays[name], chunks=True, fletcher32=True)
 
 
 def read_packing(path: str | os.PathLike, expect: GeometryConfig | None = None) -> Packing:
-    """Read a packing; if ``expect`` is given, refuse one of another geometry (ValueError)."""
-    with h5py.File(path, "r") as f:
+    """Read a packing; if ``expect`` is given, refuse one of another geometry (ValueError).
+
+    A file that cannot be opened or read (truncated, a chunk failing its Fletcher32 checksum),
+    or whose grains do not match its ``grains_sha256``, is a ValueError naming the file (and the
+    dataset) and what to do. Packings written before the checksum existed have no
+    ``grains_sha256`` and are read as they are."""
+    try:
+        f = h5py.File(path, "r")
+    except OSError as exc:
+        raise ValueError(f"packing {path} cannot be opened ({exc}): it is damaged or "
+                         f"truncated; rebuild it (delete it and rerun `chuteflow pack` or the "
+                         f"workflow's packing rule)") from None
+    with f:
         if f.attrs.get("format") != PACKING_FORMAT:
             raise ValueError(f"{path} is not a chuteflow packing file")
         geom = geometry_from_dict(json.loads(f.attrs["geometry_json"]))
@@ -173,6 +212,18 @@ def read_packing(path: str | os.PathLike, expect: GeometryConfig | None = None) 
             raise ValueError(
                 f"packing {path} was built for another geometry; differing parameters "
                 f"(file, expected): {diff}")
-        g = f["grains"]
-        return Packing(geom, g["x"][()], g["y"][()], g["radius"][()], int(f.attrs["n_free"]),
-                       float(f.attrs["L"]), float(f.attrs["height"]))
+        arrays = {}
+        for name in GRAIN_FIELDS:
+            try:
+                arrays[name] = f[f"grains/{name}"][()]
+            except (OSError, KeyError) as exc:
+                raise ValueError(f"packing {path}: dataset 'grains/{name}' cannot be read "
+                                 f"({exc}); rebuild the packing (delete it and rerun)") from None
+        stored = f.attrs.get("grains_sha256")
+        if stored is not None and grains_sha256(arrays) != stored:
+            raise ValueError(f"packing {path}: its grains (grains/x, y, radius, fixed) do not "
+                             f"match their checksum (attribute grains_sha256): the file was "
+                             f"changed after it was written; rebuild the packing (delete it "
+                             f"and rerun)")
+        return Packing(geom, arrays["x"], arrays["y"], arrays["radius"],
+                       int(f.attrs["n_free"]), float(f.attrs["L"]), float(f.attrs["height"]))

@@ -21,8 +21,10 @@ import json
 import math
 import os
 import shutil
+import signal
 import socket
 import sys
+import threading
 import time
 from dataclasses import dataclass
 
@@ -30,7 +32,8 @@ import h5py
 import numpy as np
 
 from .. import __version__
-from ..config import GeometryConfig, RunConfig, config_hash, drop_inert_solver_keys
+from ..config import (ConfigError, GeometryConfig, RunConfig, check_time_step, config_hash,
+                      drop_inert_solver_keys)
 from .packing import Packing, read_packing
 from .regime import classify, stop_reached
 from .scene import ContactDynamics, set_threads
@@ -118,6 +121,50 @@ def _full_config(cfg: RunConfig, packing: Packing, start: dict | None = None) ->
     return out
 
 
+def run_hashes(full_config: dict) -> tuple[str, str]:
+    """(config hash, trajectory hash) of a run's full configuration (``run``, ``geometry``,
+    ``packing_hash`` and, for a run started from another, ``start_from``).
+
+    The config hash identifies the physics: the thread count does not change the results, nor
+    does the slab correction's interval while the correction is off (the steps are those of the
+    solver without it, bit for bit, so runs made before it existed keep their hash). The
+    trajectory's hash leaves out what does not change the steps a run is made of — its length
+    (n_steps, end_star), the checkpoint interval, the precision stop (its target and where its
+    average starts) — so a checkpoint of the same trajectory can be resumed by a longer (or more
+    precise) run, or one that checkpoints at another interval. tests/data/run_hashes.json pins
+    the config hash of every run of every preset."""
+    hashed = json.loads(json.dumps(full_config))
+    drop_inert_solver_keys(hashed["run"]["solver"])
+    if not hashed["run"]["regime"].get("end_star", 0.0):  # no end: runs keep their hash
+        hashed["run"]["regime"].pop("end_star", None)
+    config = config_hash(hashed)
+    hashed["run"].pop("n_steps", None)
+    hashed["run"].pop("checkpoint_every", None)
+    hashed["run"]["regime"].pop("target_rel_error", None)
+    hashed["run"]["regime"].pop("average_from_star", None)
+    hashed["run"]["regime"].pop("end_star", None)
+    return config, config_hash(hashed)
+
+
+def _read_whole(name, obj):
+    """h5py visititems callback: read a dataset whole (an unreadable one raises OSError)."""
+    if isinstance(obj, h5py.Dataset):
+        obj[()]
+    return None
+
+
+def _process_start(pid: int):
+    """The start time of process ``pid`` (clock ticks since boot, /proc/<pid>/stat field 22),
+    or None where /proc does not tell: with the pid it names one process, so that a pid reused
+    by another process is not taken for a lock's owner."""
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            text = fh.read()
+        return int(text.rsplit(")", 1)[1].split()[19])
+    except (OSError, ValueError, IndexError):
+        return None
+
+
 def _alive(pid: int) -> bool:
     """Whether process ``pid`` exists on this host."""
     try:
@@ -191,24 +238,16 @@ class Simulation:
         if start_from is not None:
             self._start, start_info = read_start_state(start_from, self.packing, start_frame)
         self.full_config = _full_config(cfg, self.packing, start_info)
-        # the hash identifies the physics: the thread count does not change the results, nor
-        # does the slab correction's interval while the correction is off (the steps are those
-        # of the solver without it, bit for bit, so runs made before it existed keep their hash)
-        hashed = json.loads(json.dumps(self.full_config))
-        drop_inert_solver_keys(hashed["run"]["solver"])
-        if not hashed["run"]["regime"].get("end_star", 0.0):  # no end: runs keep their hash
-            hashed["run"]["regime"].pop("end_star", None)
-        self.hash = config_hash(hashed)
-        # the trajectory's hash: neither the run's length (n_steps, end_star), the checkpoint
-        # interval nor the precision stop (its target and where its average starts) changes the steps it is
-        # made of, so a checkpoint of the same trajectory can be resumed by a longer (or more
-        # precise) run, or one that checkpoints at another interval
-        hashed["run"].pop("n_steps", None)
-        hashed["run"].pop("checkpoint_every", None)
-        hashed["run"]["regime"].pop("target_rel_error", None)
-        hashed["run"]["regime"].pop("average_from_star", None)
-        hashed["run"]["regime"].pop("end_star", None)
-        self.trajectory_hash = config_hash(hashed)
+        self.hash, self.trajectory_hash = run_hashes(self.full_config)
+        # a time step unsafe for the grains' sizes and speeds: a warning before the run starts
+        # (the CLI and the workflow refuse it first, with the configuration's health limits)
+        try:
+            warning = check_time_step(cfg.dt, self.packing.geometry.d_mean,
+                                      self.packing.geometry.g, self.packing.height)
+        except ConfigError as exc:
+            warning = f"warning: {exc}"
+        if warning:
+            print(f"{self.out_path}: {warning}", file=sys.stderr)
         self.lock_path = self.out_path + ".lock"
         geom = self.packing.geometry
         th = math.radians(cfg.theta_deg)
@@ -290,6 +329,22 @@ class Simulation:
         path = os.path.join(self.parts, "checkpoint.h5")
         if not os.path.exists(path):
             return None
+        try:
+            return self._resume_from(path, foreign)
+        except (OSError, KeyError) as exc:  # a truncated or damaged checkpoint or segment
+            why = f"it cannot be read: {exc}"
+            if foreign == "refuse":
+                raise ValueError(f"{path}: the checkpoint of this run is damaged ({why}); run "
+                                 f"again with --no-resume (or delete {self.parts}) to start "
+                                 f"afresh") from None
+            print(f"discarding the checkpoint in {self.parts} ({why}); starting afresh",
+                  file=sys.stderr)
+            self._t_rec, self._mean_v, self._n_contacts = [], [], []
+            return None
+
+    def _resume_from(self, path, foreign):
+        """:meth:`_try_resume` of an existing checkpoint; an unreadable checkpoint or segment
+        is an OSError or KeyError (h5py's), which that method turns into a message."""
         with h5py.File(path, "r") as f:
             a = f.attrs
             same = a["config_hash"] == self.hash
@@ -328,6 +383,9 @@ class Simulation:
         for k in range(nseg):
             if not os.path.exists(os.path.join(self.parts, f"segment_{k:05d}.h5")):
                 return None
+        for k in range(nseg):  # every segment is read whole: a damaged one is found now
+            with h5py.File(os.path.join(self.parts, f"segment_{k:05d}.h5"), "r") as f:
+                f.visititems(_read_whole)
         self.engine.set_state(state)
         for k in range(nseg):  # the regime detector needs the recorded mean velocities
             with h5py.File(os.path.join(self.parts, f"segment_{k:05d}.h5"), "r") as f:
@@ -366,27 +424,35 @@ class Simulation:
             self._release_lock()
 
     def _acquire_lock(self):
-        me = f"{os.getpid()} {socket.gethostname()}"
+        """Take ``<out>.lock``, which records "pid host start" (start: the owner's start time,
+        :func:`_process_start`). A lock is live while a process of that pid runs on this host
+        with that start time; a lock of a gone owner, or of a pid now reused by another process
+        (another start time), is taken over. A lock of another host is refused."""
+        me_start = _process_start(os.getpid())
+        me = f"{os.getpid()} {socket.gethostname()} {'' if me_start is None else me_start}"
         for _ in range(2):
             try:
                 fd = os.open(self.lock_path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
             except FileExistsError:
                 try:
                     with open(self.lock_path) as f:
-                        pid_s, _, host = f.read().strip().partition(" ")
-                    pid = int(pid_s)
-                except (OSError, ValueError):
-                    pid, host = -1, ""
-                if host == socket.gethostname() and pid > 0 and _alive(pid):
-                    raise ValueError(f"{self.out_path} is being written by another run "
-                                     f"(pid {pid}, lock {self.lock_path}); refused")
+                        parts = f.read().split()
+                    pid, host = int(parts[0]), parts[1] if len(parts) > 1 else ""
+                    start = int(parts[2]) if len(parts) > 2 else None
+                except (OSError, ValueError, IndexError):
+                    pid, host, start = -1, "", None
                 if host and host != socket.gethostname():
                     raise ValueError(f"{self.out_path} is locked by a run on host {host} "
                                      f"(pid {pid}); delete {self.lock_path} if it is gone")
+                owner = pid > 0 and _alive(pid) and (start is None
+                                                     or _process_start(pid) in (start, None))
+                if host == socket.gethostname() and owner:
+                    raise ValueError(f"{self.out_path} is being written by another run "
+                                     f"(pid {pid}, lock {self.lock_path}); refused")
                 os.remove(self.lock_path)  # the owner is gone: take the lock over
                 continue
             with os.fdopen(fd, "w") as f:
-                f.write(me + "\n")
+                f.write(me.strip() + "\n")
             return
         raise ValueError(f"could not take the lock {self.lock_path}")
 
@@ -537,6 +603,16 @@ class Simulation:
             a["stop_reason"] = stop_reason
             a["n_steps_done"] = step
             a["unconverged_steps"] = int(np.sum(diag[:, 0] >= cfg.solver.max_iterations))
+            # the numerical health (chuteflow.analysis.health, from the diagnostics below; the
+            # analysis computes the same from them for files made before these attributes)
+            from ..analysis.health import health_measures
+            col = {name: c for c, name in enumerate(DIAGNOSTICS)}
+            health = health_measures(diag[:, col["largest_overlap"]], diag[:, col["iterations"]],
+                                     diag[:, col["residual"]], geom.d_mean,
+                                     cfg.solver.max_iterations)
+            a["health_largest_overlap_d"] = health["largest_overlap_d"]
+            a["health_capped_fraction"] = health["capped_fraction"]
+            a["health_largest_residual"] = health["largest_residual"]
             start = self.full_config.get("start_from")
             a["start"] = "rest" if start is None else "run"
             a["start_from_hash"] = "" if start is None else start["config_hash"]
@@ -574,20 +650,56 @@ class Simulation:
                           int(np.sum(diag[:, 0] >= cfg.solver.max_iterations)), wall)
 
 
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
 def simulate(packing_path, cfg: RunConfig, out_path, expect_geometry=None, progress=False,
              resume=True, start_from=None, stop_requested=None,
-             foreign_checkpoint="refuse", log="stderr") -> RunSummary | None:
+             foreign_checkpoint="refuse", log="stderr",
+             stop_on_signal=True) -> RunSummary | None:
     """Run ``cfg`` on a packing and write ``out_path`` (see :class:`Simulation`); None when
     ``stop_requested`` stopped it. ``log``: a text stream for progress lines
     (:meth:`Simulation.run`), "stderr" (the default: sys.stderr at the time of the call, which
-    the workflow's simulate rule redirects to its log) or None for none."""
+    the workflow's simulate rule redirects to its log) or None for none.
+
+    ``stop_on_signal`` (with no ``stop_requested``, in the main thread: the workflow's rule):
+    SIGINT and SIGTERM stop the run at its next chunk boundary (``record_every`` steps, never
+    inside a write), its last checkpoint kept, no lock or ``.tmp`` left; then one line on
+    stderr and SystemExit(128 + the signal's number: 130, 143), without a traceback."""
     if isinstance(log, str):
         if log != "stderr":
             raise ValueError(f"log must be a text stream, 'stderr' or None, got {log!r}")
         log = sys.stderr
-    return Simulation(packing_path, cfg, out_path, expect_geometry,
-                      start_from=start_from).run(progress=progress, resume=resume,
-                                                 stop_requested=stop_requested,
-                                                 foreign_checkpoint=foreign_checkpoint,
-                                                 log=log)
+    got = []
+    previous = {}
+    if (stop_requested is None and stop_on_signal
+            and threading.current_thread() is threading.main_thread()):
+        for sig in STOP_SIGNALS:
+            previous[sig] = signal.signal(sig, lambda signum, frame: got.append(signum))
+        stop_requested = lambda: bool(got)  # noqa: E731
+    try:
+        sim = Simulation(packing_path, cfg, out_path, expect_geometry, start_from=start_from)
+        summary = sim.run(progress=progress, resume=resume, stop_requested=stop_requested,
+                          foreign_checkpoint=foreign_checkpoint, log=log)
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    if got and summary is None:
+        step = checkpoint_step(out_path)
+        where = (f"the last checkpoint is at step {step}" if step is not None
+                 else "no checkpoint was written yet")
+        print(f"{out_path}: stopped by {signal.Signals(got[0]).name}; {where}; run again to "
+              f"resume", file=sys.stderr, flush=True)
+        raise SystemExit(128 + int(got[0]))
+    return summary
+
+
+def checkpoint_step(out_path):
+    """The step of the run's last checkpoint (``<out>.parts/checkpoint.h5``), or None."""
+    path = os.path.join(os.fspath(out_path) + ".parts", "checkpoint.h5")
+    try:
+        with h5py.File(path, "r") as f:
+            return int(f.attrs["step"])
+    except (OSError, KeyError):
+        return None
 
