@@ -31,11 +31,13 @@ results_dir: results
 # its scalar row says so (columns fit, health_note), the fits leave it out and the comparison
 # table and the figures name it. From the stress benchmark (README, "Stress"): the largest
 # overlap it measured is 5.3e-2 d (dt x 5 on a 64 d layer), the largest fraction of steps at the
-# sweep cap 40 % (the same scene). dt_*_ratio bound sqrt(g H) dt / d before any job.
+# sweep cap 40 % (the same scene); the largest residual of a time-step scan 2.1e-3. The time
+# step is checked before any job: sqrt(g H) dt / d above dt_warn_ratio is warned of, above
+# dt_refuse_ratio refused (the paper 0.071, quick 0.035; measured limits in docs/guarantees.md).
 health:
   max_overlap_d: 0.1
   max_capped_fraction: 0.5
-  max_residual: 10.0
+  max_residual: 0.25
   dt_warn_ratio: 0.18
   dt_refuse_ratio: 0.5
 

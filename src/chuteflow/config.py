@@ -549,22 +549,28 @@ class HealthConfig:
                         Measured: 9–27 % in the flowing scenes at 64 d from rest, 40 % at Δt × 5,
                         ≤ 0.15 % on the 16 d layer. 0.5: above every measured scene
     max_residual        the largest per-step residual (the solver's max norm of the last sweep's
-                        change, relative to the rms of W·r). A converged step ends below tol
-                        in the Quad norm; a capped step of the dt scan (docs/guarantees.md)
-                        stays below 1 at Δt ≤ 5 × 2e-4 s. 10: ten times that
+                        change, relative to the rms of W·r). Measured (the time-step scan below,
+                        ten scenes, Δt up to × 50, capped steps included): at most 2.1e-3; a
+                        solve stopped after 2–3 sweeps (tol = inf) leaves 0.76. 0.25: 100× the
+                        measured, a third of a solve that did not start to converge
     dt_warn_ratio, dt_refuse_ratio  the step's distance scale √(g H) Δt / d (H the layer's
-                        height: the speed a grain reaches falling over the layer, times Δt, in
-                        d), checked before a run starts (:func:`time_step_ratio`): above
+                        height: the speed of a grain falling over the layer, times Δt, in d),
+                        checked before a run starts (:func:`check_time_step`): above
                         dt_warn_ratio a warning, above dt_refuse_ratio a refusal. The paper:
-                        0.071 (64 d), the quick layer 0.035. Measured (stress): 0.177 (Δt × 5,
-                        16 d) overlaps 3.6e-4 d; 0.354 (Δt × 5, 64 d) 5.3e-2 d and 40 % of the
-                        steps at the sweep cap; the smoke layer at Δt × 50, 1.2: 0.62 d.
-                        Warning above 0.18, refusal above 0.5
+                        0.071 (H = 64 d), the quick layer 0.035, the smoke layer 0.023.
+                        Measured, the stress benchmark: 0.177 (Δt × 5, 16 d) overlaps 3.6e-4 d;
+                        0.354 (Δt × 5, 64 d) 5.3e-2 d and 40 % of the steps at the sweep cap.
+                        A time-step scan on the smoke layer (H = 7 d, 60 grains, 0.4 s from
+                        rest at (24°, 0) and (22°, 5); docs/guarantees.md): up to 0.47
+                        (Δt = 4e-3 s) the largest overlap stays ≤ 1.3e-3 d and ≤ 2 % of the
+                        steps reach the cap; at 1.17 (Δt = 1e-2 s, × 50) 0.29 d and 48 %.
+                        Warning above 0.18 (beyond it the 64 d layer degrades), refusal above
+                        0.5 (beyond every scene measured healthy)
     """
 
     max_overlap_d: float = 0.1
     max_capped_fraction: float = 0.5
-    max_residual: float = 10.0
+    max_residual: float = 0.25
     dt_warn_ratio: float = 0.18
     dt_refuse_ratio: float = 0.5
 

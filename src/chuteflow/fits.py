@@ -195,8 +195,36 @@ def local_coulomb(profiles, I_targets):
     return out
 
 
+def _fit_mask(runs):
+    """True for the runs within the health thresholds (column ``fit``; every run of a table
+    made before the column)."""
+    import pandas as pd
+
+    if "fit" not in runs:
+        return pd.Series(True, index=runs.index)
+    return runs["fit"].map(lambda v: str(v).strip().lower() not in ("false", "0", "0.0"))
+
+
 def _steady(runs):
+    """The steady runs within the health thresholds: an unfit run (column ``fit`` False,
+    chuteflow.analysis.health) is never fitted."""
+    runs = runs[_fit_mask(runs)]
     return runs[runs["regime"] == "steady"] if "regime" in runs else runs
+
+
+def unfit_runs(runs):
+    """The rows of the runs beyond the health thresholds (column ``fit`` False)."""
+    return runs[~_fit_mask(runs)]
+
+
+def left_out_note(runs) -> str:
+    """One sentence naming every run left out as numerically unfit, with why ('' if none)."""
+    bad = unfit_runs(runs)
+    if not len(bad):
+        return ""
+    why = "; ".join(f"{r.run_id} ({getattr(r, 'health_note', '')})" for r in bad.itertuples())
+    return (f"Left out as numerically unfit (health thresholds, docs/guarantees.md): {len(bad)} "
+            f"run(s): {why}.")
 
 
 def calibrate_mu_of_I(runs):

@@ -9,6 +9,7 @@ sys.stdout = sys.stderr = open(snakemake.log[0], "w", buffering=1)  # noqa: F821
 import pandas as pd  # noqa: E402
 
 from chuteflow import __version__  # noqa: E402
+from chuteflow import fits  # noqa: E402
 from chuteflow.figures import source_data, style  # noqa: E402
 
 sm = snakemake  # noqa: F821
@@ -19,12 +20,18 @@ inputs = {k: v for k, v in sm.input.items() if k not in ("code", "style_file")}
 fig = module.plot(inputs, **sm.params.options)
 
 runs = []
+left_out = ""
 if "runs" in inputs:  # the runs the figure draws on, with the hash of their configuration
     table = pd.read_csv(inputs["runs"])
     if "config_hash" in table:
         runs = [f"{r.run_id}: config {r.config_hash}" for r in table.itertuples()]
     else:
         runs = list(table["run_id"])
+    left_out = fits.left_out_note(table)
+    if left_out:  # unfit runs are drawn nowhere (chuteflow.figures.data.steady): say which
+        fig.text(0.01, 0.003, "Numerically unfit, left out of the steady-run panels: "
+                 + ", ".join(fits.unfit_runs(table)["run_id"]), fontsize=5, ha="left",
+                 va="bottom", color="0.3")
 with open(sm.params.caption) as fh:
     caption = " ".join(fh.read().split())
 files = [v for k, v in sm.input.items() if k not in ("code", "style_file")]
@@ -35,6 +42,7 @@ source_data.write(fig, sm.output.data, {
     "chuteflow": __version__,
     "inputs": flat,
     "runs": runs,
+    "left_out": left_out,
 })
 style.save(fig, {fmt: sm.output[fmt] for fmt in sm.params.style["formats"]})
 print(", ".join(sm.output))

@@ -20,6 +20,10 @@ cfg = dict(sm.params.fits)
 allruns = pd.read_csv(sm.input.runs)
 runs = allruns[allruns["study"] == "campaign"]
 print(f"{len(runs)} campaign runs")
+# a run beyond the health thresholds is never fitted (chuteflow.fits._steady), and named
+LEFT_OUT = fits.left_out_note(runs)
+if LEFT_OUT:
+    print(LEFT_OUT)
 
 result = fits.global_fits(runs, cutoffs=[float(c) for c in sm.params.cutoffs],
                           phi=cfg.get("phi"), mu_s=cfg.get("mu_s"),
@@ -45,6 +49,8 @@ def write_markdown(path, title, intro, df):
             shown[col] = shown[col].map({True: "yes", False: "no"})
     shown = shown.astype(object).where(shown.notna(), None)  # missing values as a dash
     selection = f" {sm.params.selection}" if sm.params.selection else ""
+    if LEFT_OUT:
+        selection += f" {LEFT_OUT}"
     text = (f"# {title} (preset `{sm.params.preset}`)\n\n{intro}{selection}\n\n"
             + shown.to_markdown(index=False, floatfmt=".4g", missingval="–") + "\n")
     Path(path).write_text(text)

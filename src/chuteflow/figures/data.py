@@ -25,8 +25,16 @@ def from_flow(runs):
     return runs["start"].fillna("rest").astype(str) != "rest"
 
 
+def fit(runs):
+    """Boolean Series: the run is within the health thresholds (column ``fit``; True for tables
+    made before the column). An unfit run is drawn in no figure; the figure names it."""
+    if "fit" not in runs:
+        return pd.Series(True, index=runs.index)
+    return runs["fit"].map(lambda v: str(v).strip().lower() not in ("false", "0", "0.0"))
+
+
 def steady(runs):
-    ok = (runs["regime"] == "steady") & runs["analysed"].astype(bool)
+    ok = (runs["regime"] == "steady") & runs["analysed"].astype(bool) & fit(runs)
     return runs[ok]
 
 
