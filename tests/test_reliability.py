@@ -352,3 +352,132 @@ def test_a_packing_carries_a_checksum_the_reader_checks(tiny_packing, tmp_path):
     with pytest.raises(ValueError, match=r"packing .*t\.h5.*rebuild"):
         read_packing(truncated)
     assert not Path(str(path) + ".tmp").exists()
+
+
+# ---------------------------------------------------------------- clean stops
+SHORT = dict(theta_deg=24.0, dt=2e-4, n_steps=200, record_every=20, checkpoint_every=100)
+
+
+def test_a_damaged_checkpoint_is_named_with_what_to_do(tiny_packing_file, tmp_path, capsys):
+    out = tmp_path / "run.h5"
+    cfg = run_from_dict(SHORT)
+    assert Simulation(tiny_packing_file, cfg, out).run(stop_after_steps=100) is None
+    ck = tmp_path / "run.h5.parts" / "checkpoint.h5"
+    ck.write_bytes(ck.read_bytes()[:2000])  # truncated
+    with pytest.raises(ValueError, match=r"checkpoint\.h5.*damaged.*--no-resume"):
+        Simulation(tiny_packing_file, cfg, out).run()
+    rc, err = _main(["simulate", "--packing", str(tiny_packing_file), "--out", str(out),
+                     "--quiet", "--theta", "24", "--n-steps", "200", "--record-every", "20",
+                     "--checkpoint-every", "100"], capsys)
+    assert rc == 2 and "--no-resume" in err and str(ck) in err
+    # the workflow's way (foreign_checkpoint="discard"): one line, and the run starts afresh
+    s = Simulation(tiny_packing_file, cfg, out).run(foreign_checkpoint="discard")
+    assert s is not None and s.steps_done == 200 and "discarding" in capsys.readouterr().err
+
+
+def test_a_damaged_segment_is_found_on_resume(tiny_packing_file, tmp_path):
+    out = tmp_path / "run.h5"
+    cfg = run_from_dict(SHORT)
+    Simulation(tiny_packing_file, cfg, out).run(stop_after_steps=100)
+    seg = tmp_path / "run.h5.parts" / "segment_00000.h5"
+    seg.write_bytes(seg.read_bytes()[:3000])
+    with pytest.raises(ValueError, match="--no-resume"):
+        Simulation(tiny_packing_file, cfg, out).run()
+
+
+def test_the_lock_tells_a_live_owner_from_a_reused_pid(tiny_packing_file, tmp_path):
+    import socket
+    from chuteflow.engine.run import _process_start
+    out = tmp_path / "run.h5"
+    sim = Simulation(tiny_packing_file, run_from_dict(SHORT), out)
+    other = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:
+        start = _process_start(other.pid)
+        assert start is not None
+        lock = Path(str(out) + ".lock")
+        lock.write_text(f"{other.pid} {socket.gethostname()} {start}\n")  # its live owner
+        with pytest.raises(ValueError, match="being written by another run"):
+            sim._acquire_lock()
+        lock.write_text(f"{other.pid} {socket.gethostname()} {start + 1}\n")  # a reused pid
+        sim._acquire_lock()
+        pid, host, mine = lock.read_text().split()
+        assert int(pid) == os.getpid() and host == socket.gethostname()
+        assert int(mine) == _process_start(os.getpid())
+        sim._release_lock()
+    finally:
+        other.kill()
+        other.wait()
+
+
+def _start_and_signal(argv, parts, sig, env=None):
+    """Start ``argv``, wait until its first checkpoint exists, send ``sig``; (rc, stderr)."""
+    p = subprocess.Popen(argv, stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
+                         env=dict(os.environ, PYTHONPATH=SRC, **(env or {})))
+    ck = parts / "checkpoint.h5"
+    for _ in range(6000):  # poll, no time assertion: the first checkpoint, or the process ends
+        if ck.exists() or p.poll() is not None:
+            break
+        time.sleep(0.05)
+    assert p.poll() is None, p.communicate()
+    p.send_signal(sig)
+    _, err = p.communicate(timeout=600)
+    return p.returncode, err
+
+
+LONG = ["--theta", "24", "--n-steps", "100000", "--record-every", "20",
+        "--checkpoint-every", "100", "--quiet"]
+
+
+@pytest.mark.parametrize("sig,rc", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_sigterm_and_sigint_stop_the_cli_cleanly(tiny_packing_file, tmp_path, sig, rc):
+    out = tmp_path / "run.h5"
+    code, err = _start_and_signal([sys.executable, "-m", "chuteflow.cli", "simulate",
+                                   "--packing", str(tiny_packing_file), "--out", str(out),
+                                   *LONG], Path(str(out) + ".parts"), sig)
+    assert code == rc, err
+    lines = [l for l in err.splitlines() if l.strip()]
+    assert len(lines) == 1 and signal.Signals(sig).name in lines[0], err
+    parts = Path(str(out) + ".parts")
+    assert (parts / "checkpoint.h5").exists() and not Path(str(out) + ".lock").exists()
+    assert not list(parts.glob("*.tmp")) and not out.exists()
+
+
+@pytest.mark.parametrize("sig,rc", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_the_workflow_path_stops_on_a_signal_without_a_traceback(tiny_packing_file, tmp_path,
+                                                                 sig, rc):
+    """simulate() as the workflow's rule calls it (no stop_requested): Snakemake's Ctrl-C or a
+    cluster's SIGTERM leaves one line in the rule's log, no traceback, the checkpoint kept."""
+    out = tmp_path / "run.h5"
+    code = ("import sys; from chuteflow.config import run_from_dict; "
+            "from chuteflow.engine.run import simulate; "
+            f"simulate({str(tiny_packing_file)!r}, run_from_dict(dict(theta_deg=24.0, "
+            "n_steps=100000, record_every=20, checkpoint_every=100)), "
+            f"{str(out)!r}, foreign_checkpoint='discard')")
+    got, err = _start_and_signal([sys.executable, "-c", code], Path(str(out) + ".parts"), sig)
+    assert got == rc and "Traceback" not in err and "Error" not in err, err
+    assert f"stopped by {signal.Signals(sig).name}" in err
+    assert (Path(str(out) + ".parts") / "checkpoint.h5").exists()
+    assert not Path(str(out) + ".lock").exists()
+
+
+# ---------------------------------------------------------------- chuteflow analyse
+def test_chuteflow_analyse_writes_the_workflows_tables(run_file, tmp_path, capsys):
+    rc, err = _main(["analyse", str(run_file), "--out", str(tmp_path / "cli"),
+                     "--set", "analysis.min_frames=5", "--set", "analysis.n_boot=20",
+                     "--set", "analysis.regimes=[steady,accelerating,undetermined,no_flow]"],
+                    capsys)
+    assert rc == 0, err
+    for name in RUN_TABLES:
+        assert (tmp_path / "cli" / f"run_{name}.csv").exists(), name
+    # the same code as the workflow's rule: its adapter calls analyse_run, and so gives the same
+    row = analyse_run(run_file, tmp_path / "lib",
+                      analysis={"min_frames": 5, "n_boot": 20,
+                                "regimes": ["steady", "accelerating", "undetermined", "no_flow"]})
+    a = pd.read_csv(tmp_path / "cli" / "run_scalars.csv")
+    b = pd.read_csv(tmp_path / "lib" / "run_scalars.csv")
+    pd.testing.assert_frame_equal(a, b)
+    assert "analyse_run(" in (REPO / "workflow/scripts/analyse.py").read_text()
+    assert {"largest_overlap_d", "capped_fraction", "largest_residual", "fit"} <= set(a.columns)
+    assert row["run_id"] == "run" or row["run_id"] == run_file.parent.name
+    rc, err = _main(["analyse", str(run_file), "--set", "analysis.n_bot=3"], capsys)
+    assert rc == 2 and "did you mean 'n_boot'" in err
