@@ -242,6 +242,47 @@ def test_touching_a_figure_module_reruns_only_that_figure(smoke):
     assert counts == {"figure_14": 1}, p.stdout
 
 
+def test_a_touched_or_damaged_packing_deletes_no_finished_run(smoke):
+    """The packing is an ancient() input of rule simulate. A packing script newer than the
+    packings (a fresh clone, an edit) makes Snakemake rerun the packings (its code trigger for
+    a script rule is the script's mtime), and a damaged packing is named with the runs made from
+    it; neither reruns a finished simulation, which Snakemake would delete first."""
+    wd, env = smoke
+    script = wd / "workflow" / "scripts" / "packing.py"
+    packing = wd / "results" / "smoke" / "packings" / "main.h5"
+    data, st, sst = packing.read_bytes(), packing.stat(), script.stat()
+    try:
+        os.utime(script)
+        packing.write_bytes(data[:1000])  # truncated
+        p = _smk(wd, "-n", "--config", "preset=smoke", env=env)
+    finally:
+        packing.write_bytes(data)
+        os.utime(packing, ns=(st.st_atime_ns, st.st_mtime_ns))
+        os.utime(script, ns=(sst.st_atime_ns, sst.st_mtime_ns))
+    counts = _job_counts(p.stdout)
+    assert counts.get("packing") == 2 and "simulate" not in counts, p.stdout
+    err = p.stderr
+    assert "packings/main.h5" in err and "4 finished run(s) made from it are kept" in err, err
+    assert "theta24.0_bog0_e0.00" in err
+
+
+def test_snakemake_config_strings_are_numbers_and_typos_are_named(smoke):
+    """--config parses a nested mapping with YAML's BaseLoader (every scalar a string)."""
+    wd, env = smoke
+    p = _smk(wd, "-n", "--config", "preset=smoke", "presets={smoke: {run: {dt: 0.0001}}}",
+             env=env)
+    assert _job_counts(p.stdout).get("simulate") == 5, p.stdout  # a new Δt: new runs
+    for value, words in (("{dtt: 0.0001}", "did you mean 'dt'"),
+                         ("{dt: 0.01}", "presets.smoke.run.dt"),
+                         ("{dt: .nan}", "presets.smoke.run.dt")):
+        p = _smk(wd, "-n", "--config", "preset=smoke", f"presets={{smoke: {{run: {value}}}}}",
+                 env=env, check=False)
+        assert p.returncode != 0 and words in p.stdout + p.stderr, (value, p.stderr[-2000:])
+    p = _smk(wd, "-n", "--config", "preset=smoke", "presets={smoke: {run: {dt: 0.01}}}",
+             env=env, check=False)
+    assert "unsafe" in p.stderr
+
+
 def test_editing_analysis_code_reruns_measurements_not_simulations(smoke):
     wd, env = smoke
     module = wd / "src" / "chuteflow" / "analysis" / "plug.py"
