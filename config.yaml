@@ -185,9 +185,9 @@ presets:
 
   # ------------------------------------------------------------------------------------------
   # deep: the paper's depth (H ~ 64 d) on a 4x narrower box (L = 20 d, 1320 grains; K(r) needs
-  # r up to 10 d), from rest as the paper does (issue 10), over 90000 steps of 2e-4 s =
+  # r up to 10 d), from rest as the paper does, over 90000 steps of 2e-4 s =
   # 100 sqrt(H/g) (one sqrt(H/g) is 900 steps at this depth), a frame every 450 steps
-  # (0.5 sqrt(H/g), as the paper's 500). The grid is chosen by the issue's budget (2 h on 2 cores):
+  # (0.5 sqrt(H/g), as the paper's 500). The grid is chosen for a budget of 2 h on 2 cores:
   # Bo_g = 0 at 18, 20, 22 (mu(I), Figs. 9-10), the point of Fig. 3b (20, 20), and one cohesive
   # flow, (26, 30). What it measures (docs/results.md, "The paper's depth"): which points flow
   # from rest -- (20, 20) does not -- and how the flows develop. They are not steady within
@@ -249,7 +249,7 @@ presets:
       # the default solver, as in the paper preset (its comment: the plug's polish, measured
       # on this preset's runs, is not taken)
       solver: {threads: 1}
-      # precision stop (issue 9, sec. 4): a steady run ends once V and the contact count over
+      # precision stop: a steady run ends once V and the contact count over
       # the steady window (from 255 sqrt(H/g)) are known to 2 %, without drift, so >= 295
       regime: {window_star: 20.0, min_time_star: 200.0, target_rel_error: 0.02}
     campaign:
@@ -279,7 +279,7 @@ presets:
     resources: {runtime: 2880, mem_mb: 8000}
 
   # ------------------------------------------------------------------------------------------
-  # deep_bottom: the bottom the paper leaves open, at its depth (issue 10, sec. 2). The paper's
+  # deep_bottom: the bottom the paper leaves open, at its depth. The paper's
   # bottom is "made rough with grains with the same diameter d"; chuteflow's default draws the
   # glued grains like the free ones. The deep_steady box, packing seed and run settings as its
   # runs were made (3.06e5 steps, ~340 sqrt(H/g), the window from 255 sqrt(H/g), blocks of
@@ -355,8 +355,8 @@ presets:
     # realisations; 1.5x one run's statistical error, the one quantity it misses); at (24, 20)
     # every quantity is within (H_c(0.005) +2.1 +- 1.5 %, six realisations), both on the 20 d
     # box; on this preset's own box at (24, 30) every quantity is within (H_c(0.005) +1.8 +-
-    # 1.2 %, six realisations; docs/results.md, "The issue's cohesive scene on the paper's
-    # box"). Polishing the
+    # 1.2 %, six realisations; docs/results.md, the section on the cohesive scene on the paper's
+    # box). Polishing the
     # plug (solver.polish_top_d: 25, polish_max_iterations: 100, from polish_from_star on) was
     # measured as the remedy and is not taken: against the default its effect on H_c(0.005) is
     # not resolved (+1.4 +- 1.3 % in 14 realisations at (26, 30), -0.2 +- 1.8 % in 10 at

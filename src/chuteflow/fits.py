@@ -327,7 +327,7 @@ def global_fits(runs, cutoffs=DEFAULT_CUTOFFS, phi=None, mu_s=None,
     tau_c_star skipped. k_rumpf_Z, k_rumpf_Zc: rumpf_k over the same runs, μ_s = the calibrated
     μ0 unless ``mu_s``; φ = each run's phi_bulk unless ``phi`` (the paper's constant 0.82, say);
     ``rumpf_fit``: "mean" (the mean over runs of μ_s φ Z/π, the default) or "origin" (τ_c* =
-    k Bo_g through the origin, as the other τ_c routes: the paper does not say which, issue 10).
+    k Bo_g through the origin, as the other τ_c routes: the paper does not say which).
     lambda_slip: fit_slip_length over all used runs, γ̇_b/√(g/d) < gdot_max.
     """
     if rumpf_fit not in RUMPF_FITS:
