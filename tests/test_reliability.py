@@ -481,3 +481,12 @@ def test_chuteflow_analyse_writes_the_workflows_tables(run_file, tmp_path, capsy
     assert row["run_id"] == "run" or row["run_id"] == run_file.parent.name
     rc, err = _main(["analyse", str(run_file), "--set", "analysis.n_bot=3"], capsys)
     assert rc == 2 and "did you mean 'n_boot'" in err
+
+
+def test_an_unknown_matplotlib_rc_key_is_refused_with_a_close_match(tmp_path):
+    from snakemake.exceptions import WorkflowError
+
+    def edit(cfg):
+        cfg["figures"]["rc"] = {"font.sise": 8}
+    with pytest.raises(WorkflowError, match=r"figures\.rc.*'font\.sise'.*'font\.size'"):
+        expand_preset("smoke", _write_config(tmp_path, edit))

@@ -108,6 +108,11 @@ def _figure_style():
     from chuteflow.figures.style import DEFAULTS
 
     fs = dict(DEFAULTS, **config.get("figures", {}))
+    unknown = [k for k in fs.get("rc") or {} if k not in matplotlib.rcParams]
+    if unknown:  # the schema leaves rc free-form: Matplotlib's own keys, checked here
+        raise WorkflowError(
+            "invalid config value at 'figures.rc': unknown Matplotlib rcParams "
+            + "; ".join(f"'{k}'{close_matches(k, matplotlib.rcParams.keys())}" for k in unknown))
     files = []
     if fs["style"]:
         path = Path(workflow.basedir) / fs["style"]
