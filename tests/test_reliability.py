@@ -305,6 +305,7 @@ def test_simulate_moves_an_unfit_run_aside_and_exits_3(tiny_packing_file, tmp_pa
 def test_the_fits_leave_unfit_runs_out():
     from chuteflow import fits
     runs = pd.DataFrame({"run_id": ["a", "b", "c"], "regime": ["steady"] * 3,
+                         "study": ["campaign"] * 3,
                          "analysed": [True] * 3, "fit": [True, False, True],
                          "health_note": ["", "largest overlap 0.6 d", ""]})
     assert list(fits.used_runs(runs)["run_id"]) == ["a", "c"]
@@ -312,6 +313,7 @@ def test_the_fits_leave_unfit_runs_out():
     assert list(left["run_id"]) == ["b"] and "0.6 d" in fits.left_out_note(runs)
     from chuteflow.figures import data
     assert list(data.steady(runs)["run_id"]) == ["a", "c"]
+    assert list(data.campaign(runs)["run_id"]) == ["a", "c"]
     old = runs.drop(columns=["fit", "health_note"])  # tables made before the columns
     assert len(fits.used_runs(old)) == 3 and fits.left_out_note(old) == ""
 

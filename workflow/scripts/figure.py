@@ -28,8 +28,8 @@ if "runs" in inputs:  # the runs the figure draws on, with the hash of their con
     else:
         runs = list(table["run_id"])
     left_out = fits.left_out_note(table)
-    if left_out:  # unfit runs are drawn nowhere (chuteflow.figures.data.steady): say which
-        fig.text(0.01, 0.003, "Numerically unfit, left out of the steady-run panels: "
+    if left_out:  # unfit runs are drawn nowhere (chuteflow.figures.data): say which
+        fig.text(0.01, 0.003, "Numerically unfit, left out: "
                  + ", ".join(fits.unfit_runs(table)["run_id"]), fontsize=5, ha="left",
                  va="bottom", color="0.3")
 with open(sm.params.caption) as fh:

@@ -8,13 +8,14 @@ import pandas as pd
 
 
 def campaign(runs):
-    """The runs of the θ × Bo_g campaign (column ``study``), not the restitution appendix."""
-    return runs[runs["study"] == "campaign"]
+    """The runs of the θ × Bo_g campaign (column ``study``), not the restitution appendix;
+    without the numerically unfit ones (:func:`fit`), which no figure draws."""
+    return runs[(runs["study"] == "campaign") & fit(runs)]
 
 
 def restitution(runs):
-    """The runs of the restitution appendix (Fig. 19)."""
-    return runs[runs["study"] == "restitution"]
+    """The runs of the restitution appendix (Fig. 19), without the numerically unfit ones."""
+    return runs[(runs["study"] == "restitution") & fit(runs)]
 
 
 def from_flow(runs):
@@ -27,7 +28,8 @@ def from_flow(runs):
 
 def fit(runs):
     """Boolean Series: the run is within the health thresholds (column ``fit``; True for tables
-    made before the column). An unfit run is drawn in no figure; the figure names it."""
+    made before the column). An unfit run is drawn in no figure (campaign, restitution and
+    steady leave it out); workflow/scripts/figure.py names it on the figure."""
     if "fit" not in runs:
         return pd.Series(True, index=runs.index)
     return runs["fit"].map(lambda v: str(v).strip().lower() not in ("false", "0", "0.0"))
