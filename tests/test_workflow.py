@@ -260,7 +260,9 @@ def test_a_touched_or_damaged_packing_deletes_no_finished_run(smoke):
         os.utime(packing, ns=(st.st_atime_ns, st.st_mtime_ns))
         os.utime(script, ns=(sst.st_atime_ns, sst.st_mtime_ns))
     counts = _job_counts(p.stdout)
-    assert counts.get("packing") == 2 and "simulate" not in counts, p.stdout
+    # the packing of the other geometry reruns (its script is newer), that of main is damaged
+    # and newer than its runs: without ancient() all five simulations would rerun (measured)
+    assert counts.get("packing") == 1 and "simulate" not in counts, p.stdout
     err = p.stderr
     assert "packings/main.h5" in err and "4 finished run(s) made from it are kept" in err, err
     assert "theta24.0_bog0_e0.00" in err
