@@ -173,7 +173,7 @@ def test_a_block_window_with_an_end_ends_its_runs_there(smoke):
 
 
 def test_a_moved_result_tree_is_up_to_date(smoke, tmp_path):
-    """issue 12, item 10: the code inputs are relative paths, so a checkout with its results
+    """The code inputs are relative paths, so a checkout with its results
     copied elsewhere (mtimes kept, as cp -a or rsync -a do) has nothing to rerun."""
     wd, env = smoke
     moved = tmp_path / "elsewhere" / "wf"
@@ -198,7 +198,7 @@ def _dry_run_with(smoke, edit, check=True):
 
 
 def test_checkpoint_interval_and_threads_rerun_nothing(smoke):
-    """issue 12, item 2: neither changes a result, so neither reruns a simulation."""
+    """Neither changes a result, so neither reruns a simulation."""
     def edit(cfg):
         run = cfg["presets"]["smoke"]["run"]
         run["checkpoint_every"] = run["checkpoint_every"] // 2
@@ -208,7 +208,7 @@ def test_checkpoint_interval_and_threads_rerun_nothing(smoke):
 
 
 def test_changing_the_figure_style_reruns_the_figures_only(smoke):
-    """issue 13: the config's figures section is a parameter of the figure rules only."""
+    """The config's figures section is a parameter of the figure rules only."""
     def edit(cfg):
         cfg["figures"]["rc"] = {"font.size": 11}
         cfg["figures"]["double_column_in"] = 6.5
@@ -240,6 +240,49 @@ def test_touching_a_figure_module_reruns_only_that_figure(smoke):
     counts.pop("all", None)
     counts.pop("total", None)
     assert counts == {"figure_14": 1}, p.stdout
+
+
+def test_a_touched_or_damaged_packing_deletes_no_finished_run(smoke):
+    """The packing is an ancient() input of rule simulate. A packing script newer than the
+    packings (a fresh clone, an edit) makes Snakemake rerun the packings (its code trigger for
+    a script rule is the script's mtime), and a damaged packing is named with the runs made from
+    it; neither reruns a finished simulation, which Snakemake would delete first."""
+    wd, env = smoke
+    script = wd / "workflow" / "scripts" / "packing.py"
+    packing = wd / "results" / "smoke" / "packings" / "main.h5"
+    data, st, sst = packing.read_bytes(), packing.stat(), script.stat()
+    try:
+        os.utime(script)
+        packing.write_bytes(data[:1000])  # truncated
+        p = _smk(wd, "-n", "--config", "preset=smoke", env=env)
+    finally:
+        packing.write_bytes(data)
+        os.utime(packing, ns=(st.st_atime_ns, st.st_mtime_ns))
+        os.utime(script, ns=(sst.st_atime_ns, sst.st_mtime_ns))
+    counts = _job_counts(p.stdout)
+    # the packing of the other geometry reruns (its script is newer), that of main is damaged
+    # and newer than its runs: without ancient() all five simulations would rerun (measured)
+    assert counts.get("packing") == 1 and "simulate" not in counts, p.stdout
+    err = p.stderr
+    assert "packings/main.h5" in err and "4 finished run(s) made from it are kept" in err, err
+    assert "theta24.0_bog0_e0.00" in err
+
+
+def test_snakemake_config_strings_are_numbers_and_typos_are_named(smoke):
+    """--config parses a nested mapping with YAML's BaseLoader (every scalar a string)."""
+    wd, env = smoke
+    p = _smk(wd, "-n", "--config", "preset=smoke", "presets={smoke: {run: {dt: 0.0001}}}",
+             env=env)
+    assert _job_counts(p.stdout).get("simulate") == 5, p.stdout  # a new Δt: new runs
+    for value, words in (("{dtt: 0.0001}", "did you mean 'dt'"),
+                         ("{dt: 0.01}", "presets.smoke.run.dt"),
+                         ("{dt: .nan}", "presets.smoke.run.dt")):
+        p = _smk(wd, "-n", "--config", "preset=smoke", f"presets={{smoke: {{run: {value}}}}}",
+                 env=env, check=False)
+        assert p.returncode != 0 and words in p.stdout + p.stderr, (value, p.stderr[-2000:])
+    p = _smk(wd, "-n", "--config", "preset=smoke", "presets={smoke: {run: {dt: 0.01}}}",
+             env=env, check=False)
+    assert "unsafe" in p.stderr
 
 
 def test_editing_analysis_code_reruns_measurements_not_simulations(smoke):
@@ -304,7 +347,7 @@ def test_deep_steady_runs_the_deep_points_with_the_papers_protocol(tmp_path):
     assert deep["geometries"]["main"] == steady["geometries"]["main"]
     assert steady["run"]["n_steps"] == paper["run"]["n_steps"]
     assert steady["run"]["regime"] == paper["run"]["regime"]
-    # both stop a steady run by its precision (issue 9, sec. 4) rather than at n_steps
+    # both stop a steady run by its precision rather than at n_steps
     assert 0.0 < steady["run"]["regime"]["target_rel_error"] <= 0.05
     assert steady["steady_window_start_star"] == paper["steady_window_start_star"]
 
@@ -438,7 +481,7 @@ def test_the_simulate_script_is_unchanged():
 
 
 def test_bench_is_a_target_of_its_own_and_not_part_of_all(tmp_path):
-    """`snakemake bench` (run time against error, issue "Fast and accurate"): the seeds'
+    """`snakemake bench` (run time against error): the seeds'
     packings once, one job per scene (two cores, two scenes), one job that combines them; the
     default target makes none of them."""
     wd = _copy_workflow(tmp_path / "wf")
