@@ -21,6 +21,8 @@ Layout::
 * ``machine`` (:func:`chuteflow.provenance.machine`, read where the run was published, which is
   where it was made);
 * ``regime``, ``regime_reason``, ``stop_reason``, ``n_steps_done``, ``unconverged_steps``;
+* ``health``: :func:`chuteflow.analysis.health.run_health` of the run file at the default
+  thresholds (largest overlap / d, fraction of steps at the sweep cap, largest residual, fit);
 * ``cost``: ``stepping_wall_s`` (the simulate log's intervals, summed over every resume),
   ``core_hours`` (stepping wall × threads), ``sweeps_per_step`` (mean of
   ``diagnostics/iterations``), ``contact_sweeps`` (Σ ``diagnostics/contact_visits``),
@@ -47,6 +49,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .analysis.health import run_health
 from .provenance import frame_digests, machine, read_progress
 
 __all__ = ["RUN_TABLES", "run_status", "publish_run", "publish_campaign", "published_runs",
@@ -189,6 +192,7 @@ def publish_run(results, rid: str, dest, *, preset: str, commit: str | None) -> 
         n_steps_done=int(attrs.get("n_steps_done", 0)),
         unconverged_steps=int(attrs.get("unconverged_steps", 0)),
         cost=_cost(run_dir, results, rid, attrs, diag_iter, diag_visits),
+        health=run_health(h5),
         checkpoint_every=every,
         t_star_end=round(digests[-1][1] / unit_time, 3) if digests else float("nan"),
         digests=[dict(step=s, time_s=t, sha256=d) for s, t, d in digests],
@@ -268,7 +272,8 @@ def campaign_summary(dest, table: pd.DataFrame, projected_hours: float | None = 
 
 
 CAMPAIGN_COLUMNS = ["run_id", "status", "status_reason", "regime", "stop_reason", "n_steps_done",
-                    "t_star_end", "unconverged_steps", "stepping_wall_s", "core_hours",
+                    "t_star_end", "unconverged_steps", "fit", "largest_overlap_d",
+                    "capped_fraction", "largest_residual", "stepping_wall_s", "core_hours",
                     "sweeps_per_step", "ns_per_contact_sweep", "run_h5_bytes", "config_hash",
                     "chuteflow_commit"]
 
@@ -308,6 +313,8 @@ def publish_campaign(results, dest, run_ids, *, preset: str, commit: str | None 
                        n_steps_done=prov["n_steps_done"],
                        t_star_end=prov.get("t_star_end"),
                        unconverged_steps=prov["unconverged_steps"],
+                       **{k: prov.get("health", {}).get(k) for k in
+                          ("fit", "largest_overlap_d", "capped_fraction", "largest_residual")},
                        stepping_wall_s=c["stepping_wall_s"], core_hours=c["core_hours"],
                        sweeps_per_step=round(c["sweeps_per_step"], 2),
                        ns_per_contact_sweep=round(c["ns_per_contact_sweep"], 2),
