@@ -13,7 +13,14 @@ import numba
 import numpy as np
 
 from ..config import SOLVER_METHODS, SWEEP_ORDERS, ContactLawConfig, SolverConfig
-from .solver import DIAGNOSTICS, N_DIAG, advance
+from .solver import (DIAGNOSTICS, N_DIAG, ContactLaw, Contacts, Grains, NeighbourList, Solver,
+                     State, Stepping, advance)
+
+
+def _empty_neighbour_list() -> NeighbourList:
+    """A neighbour list the next step rebuilds (engine.solver.NeighbourList)."""
+    return NeighbourList(np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0),
+                         np.zeros(0), 0.0, np.zeros(0), np.zeros(1), np.zeros(4))
 
 
 def set_threads(threads: int) -> None:
@@ -127,22 +134,10 @@ class ContactDynamics:
         self.dt = float(dt)
         self.contact = contact
         self.solver = solver
-        if solver.coarse_slab_d > 0 and contact.friction_threshold != "shifted":
-            raise ValueError(
-                "solver.coarse_slab_d > 0 needs contact.friction_threshold = 'shifted' (its "
-                "rescaling keeps an impulse admissible only in the shifted Coulomb cone), got "
-                f"{contact.friction_threshold!r}")
         self.g_abs = float(g_abs) if g_abs is not None else math.hypot(self.gx, self.gy)
         self.d_ref = float(d_ref) if d_ref is not None else 2.0 * float(np.mean(scene.radius))
         self.contacts = ContactState()
-        self._nb_i = np.zeros(0, dtype=np.int64)
-        self._nb_j = np.zeros(0, dtype=np.int64)
-        self._ref_x = np.zeros(0)
-        self._ref_y = np.zeros(0)
-        self._nb_extra = 0.0  # reach (m) of the neighbour list (built on the first step)
-        self._ref_u = np.zeros(0)     # its streaming profile (engine.partition)
-        self._prof_u = np.zeros(1)
-        self._prof_par = np.zeros(4)
+        self._nlist = _empty_neighbour_list()  # built on the first step
         self.n_rebuilds = 0
         self._mass = scene.mass
         self._inv_mass = scene.inv_mass
@@ -160,28 +155,25 @@ class ContactDynamics:
         diag = np.zeros((n_steps, N_DIAG))
         if v.threads > 1:
             set_threads(v.threads)
-        out = advance(
-            s.x, s.y, s.angle, s.vx, s.vy, s.omega,
-            s.radius, self._mass, self._inv_mass, self._inv_inertia, s.n_free, s.box_length,
-            self.gx, self.gy, self.dt, n_steps,
-            c.mu, c.e_n, c.e_t, c.bog, self.g_abs, self._rupture_factor,
-            c.friction_threshold == "shifted",
-            v.theta_mj, v.tol, v.max_iterations, v.min_iterations, v.overlap_tol_d * self.d_ref,
-            v.relaxation, v.alert_d * self.d_ref, v.verlet_skin_d * self.d_ref,
-            SWEEP_ORDERS.index(v.sweep_order), SOLVER_METHODS.index(v.method),
-            c.adhesion_onset == "wet_thickness", v.open_contact_bound == "next_prediction",
-            v.strips, self.parallel_min_contacts * v.strips if v.threads > 1 else 2 ** 62,
-            v.coarse_slab_d * self.d_ref, v.coarse_every, v.skip_open_every,
-            v.polish_top_d * self.d_ref, v.polish_tol, v.polish_max_iterations,
-            self.contacts.key, self.contacts.pn, self.contacts.pt, self.contacts.bonded,
-            self._nb_i, self._nb_j, self._ref_x, self._ref_y, self._nb_extra,
-            self._ref_u, self._prof_u, self._prof_par,
-            diag, 0,
+        contacts, nlist, nreb = advance(
+            State(s.x, s.y, s.angle, s.vx, s.vy, s.omega),
+            Grains(s.radius, self._mass, self._inv_mass, self._inv_inertia, s.n_free,
+                   s.box_length),
+            ContactLaw(c.mu, c.e_n, c.e_t, c.bog, self.g_abs, self._rupture_factor,
+                       c.friction_threshold == "shifted", c.adhesion_onset == "wet_thickness",
+                       v.open_contact_bound == "next_prediction"),
+            Stepping(self.gx, self.gy, self.dt, v.theta_mj, v.alert_d * self.d_ref,
+                     v.verlet_skin_d * self.d_ref),
+            Solver(v.tol, v.max_iterations, v.min_iterations, v.overlap_tol_d * self.d_ref,
+                   v.relaxation, SWEEP_ORDERS.index(v.sweep_order),
+                   SOLVER_METHODS.index(v.method), v.strips,
+                   self.parallel_min_contacts * v.strips if v.threads > 1 else 2 ** 62),
+            Contacts(*(getattr(self.contacts, k) for k in
+                       ("key", "pn", "pt", "bonded", "nx", "ny", "gap"))),
+            self._nlist, n_steps, diag, 0,
         )
-        (key, pn, pt, bonded, nx, ny, gap,
-         self._nb_i, self._nb_j, self._ref_x, self._ref_y, self._nb_extra,
-         self._ref_u, self._prof_u, self._prof_par, nreb) = out
-        self.contacts = ContactState(key, pn, pt, bonded, nx, ny, gap)
+        self._nlist = nlist
+        self.contacts = ContactState(*contacts)
         self.n_rebuilds += nreb
         return diag
 
@@ -221,8 +213,7 @@ class ContactDynamics:
         self.contacts = ContactState(
             np.asarray(st["c_key"], dtype=np.int64), np.asarray(st["c_pn"], dtype=np.float64),
             np.asarray(st["c_pt"], dtype=np.float64), np.asarray(st["c_bonded"], dtype=np.uint8))
-        self._nb_i = np.zeros(0, dtype=np.int64)  # force a rebuild; contacts do not depend on it
-        self._nb_j = np.zeros(0, dtype=np.int64)
+        self._nlist = _empty_neighbour_list()  # a rebuild; contacts do not depend on it
 
 
 __all__ = ["Scene", "ContactState", "ContactDynamics", "DIAGNOSTICS"]
