@@ -18,17 +18,15 @@ standard error over seeds (scipy.stats.sem). Z_c is also counted with a tensile 
 contact is tensile when fn < −ε F_c (F_c = Bo_g m_ij g) for ε ∈ {0, 1e-6, 1e-3, 1e-2}, to show how
 many tensile contacts are numerical zeros.
 
-    python benchmarks/adhesion_law.py                 # 3 seeds x 7 settings
-    python benchmarks/adhesion_law.py --seeds 1 --settings default lmgc90
+    python -m benchmarks.adhesion_law                 # 3 seeds x 7 settings
+    python -m benchmarks.adhesion_law --seeds 1 --settings default lmgc90
 
 Writes results/benchmarks/adhesion_law.csv (per run) and adhesion_law_summary.csv.
 """
 from __future__ import annotations
 
-import argparse
 import math
 import os
-import sys
 
 import h5py
 import numpy as np
@@ -38,8 +36,8 @@ from scipy import stats
 from chuteflow.config import run_from_dict
 from chuteflow.engine.run import Simulation
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from flow_states import analysed_scalars, seed_packing  # noqa: E402
+from .common import parser
+from .flow_states import analysed_scalars, seed_packing
 
 THETA, BOG = 26.0, 5.0
 RUN = dict(dt=2e-4, n_steps=18000, record_every=100, checkpoint_every=4500, theta_deg=THETA,
@@ -116,10 +114,9 @@ def summarise(runs: pd.DataFrame) -> pd.DataFrame:
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = parser(__doc__, out="", what="output folder")
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
     ap.add_argument("--settings", nargs="+", default=list(SETTINGS), choices=list(SETTINGS))
-    ap.add_argument("--out", default=os.path.join("results", "benchmarks"))
     a = ap.parse_args(argv)
     root = os.path.join(a.out, "adhesion_law")
     os.makedirs(root, exist_ok=True)

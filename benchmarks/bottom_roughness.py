@@ -1,4 +1,4 @@
-"""The bottom the paper leaves open (issue 10, section 2): glued grains drawn like the free ones
+"""The bottom the paper leaves open: glued grains drawn like the free ones
 (chuteflow's default) or all of diameter d (the paper's "grains with the same diameter d",
 geometry ``bottom: monodisperse``), on the same flows; the slip quantities u_slip, γ̇_b and
 λ_slip = u_slip / γ̇_b they set (Sec. V E, eq. 12).
@@ -7,11 +7,10 @@ The quick preset's layer (330 grains, L = 20 d), its run settings (18000 steps, 
 18 √(H/g)), at Bo_g = 0 and θ ∈ {22°, 24°, 26°}; one packing per bottom (seed 1). Writes
 results/benchmarks/bottom_roughness.csv.
 
-    python benchmarks/bottom_roughness.py --bottom polydisperse monodisperse
+    python -m benchmarks.bottom_roughness --bottom polydisperse monodisperse
 """
 from __future__ import annotations
 
-import argparse
 import math
 import os
 
@@ -22,6 +21,8 @@ from chuteflow.analysis import Frames, RunAnalysis
 from chuteflow.config import geometry_from_dict, run_from_dict
 from chuteflow.engine.packing import make_packing, write_packing
 from chuteflow.engine.run import simulate
+
+from .common import parser
 
 ROOT = os.path.join("results", "benchmarks", "bottom_roughness")
 QUANTITIES = ("u_slip_star", "gdot_b_star", "lambda_slip_star", "u_max_star", "phi_bulk", "Z")
@@ -52,11 +53,9 @@ def one(bottom: str, theta: float) -> dict:
 
 
 def main(argv=None):
-    p = argparse.ArgumentParser(description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = parser(__doc__, out="bottom_roughness.csv")
     p.add_argument("--bottom", nargs="+", default=["polydisperse", "monodisperse"])
     p.add_argument("--theta", type=float, nargs="+", default=[22.0, 24.0, 26.0])
-    p.add_argument("--out", default=os.path.join("results", "benchmarks", "bottom_roughness.csv"))
     a = p.parse_args(argv)
     os.makedirs(ROOT, exist_ok=True)
     rows = [one(b, th) for b in a.bottom for th in a.theta]

@@ -1,4 +1,4 @@
-"""The free surface on the paper's 80 d box, from a steady deep_steady flow (issue 10, "box").
+"""The free surface on the paper's 80 d box, from a steady deep_steady flow.
 
 deep_steady's flows are on a 20 d box; the paper's on 80 d. At (26°, 30) a paper-size run from
 rest gave σ 1.65× and l_x 3.35× those of the 20 d box, with the plug unchanged
@@ -19,32 +19,28 @@ rest gave σ 1.65× and l_x 3.35× those of the 20 d box, with the plug unchange
 The copies have parted when K(r) at r = L_copy (the distance between two copies, 20 d) is small
 against K(1 d): the CSV gives K(L_copy)/K(1 d) for every row (1 for copies still identical).
 
-Not the paper's protocol (a run from rest): the budget of a session does not hold one paper-size
-run per angle; say so wherever the numbers are used.
+Not the paper's protocol (a run from rest): one paper-size run per angle costs ~2.3 h of one
+core each; say so wherever the numbers are used.
 
-    python benchmarks/box_surface.py --run results/deep_steady/runs/theta22.0_bog0_e0.00/run.h5
+    python -m benchmarks.box_surface --run results/deep_steady/runs/theta22.0_bog0_e0.00/run.h5
 
 Writes (appends to) results/benchmarks/box_surface.csv: one row per (run, tile), σ/d and l_x/d
 with their bootstrap errors, u_max, H, K(L_copy)/K(1d), the window and the wall time.
 """
 from __future__ import annotations
 
-import argparse
 import math
 import os
-import sys
 import time
 
 import numpy as np
 import pandas as pd
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, HERE)
-from developed_flow import (add_state_arguments, developed_state, engine_factory,  # noqa: E402
-                            packing_of)
+from chuteflow.analysis import Frames, RunAnalysis
+from chuteflow.config import SolverConfig
 
-from chuteflow.analysis import Frames, RunAnalysis  # noqa: E402
-from chuteflow.config import SolverConfig  # noqa: E402
+from .common import parser
+from .developed_flow import add_state_arguments, developed_state, engine_factory, packing_of
 
 
 def surface_on_box(run_path, packing_path, tile, steps, record_every, skip_star, kick, seed):
@@ -89,8 +85,7 @@ def surface_on_box(run_path, packing_path, tile, steps, record_every, skip_star,
 
 
 def main(argv=None):
-    p = argparse.ArgumentParser(description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = parser(__doc__, out="box_surface.csv")
     add_state_arguments(p, tile=4, what="a finished deep_steady run file (run.h5)")
     p.add_argument("--steps", type=int, default=45000)
     p.add_argument("--record-every", type=int, default=450)
@@ -98,7 +93,6 @@ def main(argv=None):
     p.add_argument("--kick", type=float, default=0.01, help="velocity kick, in sqrt(g d)")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--no-control", action="store_true", help="skip the untiled run")
-    p.add_argument("--out", default=os.path.join("results", "benchmarks", "box_surface.csv"))
     a = p.parse_args(argv)
     if a.tile < 2 or a.steps < a.record_every or a.record_every < 1 or a.skip_star < 0:
         p.error("--tile >= 2, --steps >= --record-every >= 1, --skip-star >= 0")

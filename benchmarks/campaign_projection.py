@@ -18,53 +18,46 @@ not an expectation. This script projects what the campaign would cost, from meas
   every no-flow outcome of the 20 d box that the 80 d box has not confirmed.
 * **How long a run lasts.** A flowing run lasts what its nearest ``deep_steady`` flow lasted
   (nearest in (θ / 2°, Bo_g / 10)), in √(H/g): the precision stop where it stopped, and for a run
-  that reached the session cap (306 000 steps, 336 √(H/g)) without stopping, either (low) the time
+  that reached its cap (306 000 steps, 336 √(H/g)) without stopping, either (low) the time
   at which V's average would hold the 20 integrated autocorrelation times the stop requires, at
   the τ_int measured at the cap, or (high) the preset's n_steps (5·10⁵, 555 √(H/g)); with
-  ``--extended`` (benchmarks/extend_to_precision.py's CSV files: such runs continued until their
-  stop) where the continuation stopped, or the preset's end if it did not, in both. A pile at
+  ``--extended`` (the CSV files of benchmarks/extend_to_precision.py, at commit 0351b56: such runs
+  continued until their stop) where the continuation stopped, or the preset's end if it did not, in both. A pile at
   rest stops at the early stop (``deep_steady``'s (20°, 20): 200 √(H/g), the regime rule's
   min_time_star). The restitution runs end at 120 √(H/g) (end_star).
 * **What a step costs.** The paper's box is the 20 d box four times over (L = 80 d against 20 d,
   the same depth: 4.0× the solver's pairs, the same sweeps per step in developed flow; measured
-  on the tiled states of engine_then_and_now.py and on the paper run at (26°, 30)), so a paper
+  on tiled states of the 20 d box and on the paper run at (26°, 30)), so a paper
   run makes ``--box-factor`` (4) times the contact-sweeps of its ``deep_steady`` run per step; a
   contact-sweep costs ``--ns-per-contact-sweep`` ns (the whole step included: 24.7–24.9 ns in the
   paper run's developed stretches, 23.9–27.8 in whole ``deep_steady`` runs, one core with the other
   busy, as in a campaign running two at once; AMD EPYC, 2026-12-17), plus ``--ns-per-grain``
   per grain and step outside the solver (0.10 ms per step at 330 grains, engine_benchmark.py),
   which is what a pile at rest costs.
-* **The plug's polish.** A flowing run of a block that polishes (solver.polish_top_d, as the
-  paper preset's cohesive blocks do) pays ``--polish-factor`` times its developed work per step
-  (the contact visits of a polished step over the default's, measured at 5280 grains) from its
-  solver.polish_from_star on; a pile at rest stops (200 √(H/g)) before the polish begins. The
-  ``*_polished_steps`` columns say how many steps each run polishes.
 
-    python benchmarks/campaign_projection.py            # results/benchmarks/campaign_projection.csv
+    python -m benchmarks.campaign_projection            # results/benchmarks/campaign_projection.csv
 
 Prints the totals (core-hours; hours on 2 cores with two runs at once) for the low and the high
 projection and writes one row per run of the paper preset.
 """
 from __future__ import annotations
 
-import argparse
 import glob
 import json
 import math
 import os
-import sys
 
 import h5py
 import numpy as np
 import pandas as pd
 import yaml
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-ROOT = os.path.dirname(HERE)
-sys.path.insert(0, os.path.join(ROOT, "src"))
-from chuteflow.config import merge_config  # noqa: E402
-from chuteflow.engine.regime import PRECISION_MIN_TAU  # noqa: E402
-from chuteflow.stats import mean_and_error  # noqa: E402
+from chuteflow.engine.regime import PRECISION_MIN_TAU
+from chuteflow.stats import mean_and_error
+
+from .common import parser
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))  # the repository
 
 #: onset probes from rest at the paper's depth (docs/results.md, "Which points flow from rest at
 #: the paper's depth"; benchmarks/onset_probe.py): (Bo_g, θ in degrees, box L/d) -> flows
@@ -93,28 +86,8 @@ def paper_grid(config_path: str, preset: str) -> list[dict]:
                 for e in block["e"]:
                     runs.append(dict(theta_deg=float(th), bog=float(b), e=float(e),
                                      study=block.get("study", "campaign"),
-                                     geometry=block["geometry"],
-                                     polish_from_star=polish_from_star(p, block)))
+                                     geometry=block["geometry"]))
     return runs, p
-
-
-def polish_from_star(preset: dict, block: dict) -> float | None:
-    """When a run of ``block`` begins to polish the plug (solver.polish_from_star, in √(H/g);
-    0: from the start), or None if it does not polish (solver.polish_top_d 0): the block's run
-    section over the preset's."""
-    solver = merge_config(preset.get("run", {}), block.get("run", {})).get("solver", {})
-    if not solver.get("polish_top_d", 0.0):
-        return None
-    return float(solver.get("polish_from_star", 0.0))
-
-
-def polished_extra_work(steps: int, from_step: int, work_per_step: float,
-                        factor: float) -> float:
-    """The contact-sweeps the plug's polish adds to a run of ``steps`` steps polishing from
-    step ``from_step`` on: (factor − 1) × the developed work per step over the polished steps
-    (``factor``: the polished step's contact visits over the default's, measured in developed
-    flow)."""
-    return max(steps - from_step, 0) * work_per_step * (factor - 1.0)
 
 
 def measured_runs(runs_dir: str) -> pd.DataFrame:
@@ -227,7 +200,8 @@ def nearest(measured: pd.DataFrame, theta: float, bog: float, flowing: bool, stu
 
 
 def read_extended(measured: pd.DataFrame, paths) -> pd.DataFrame:
-    """``measured`` with the continuations of extend_to_precision.py's CSV files (``paths``)
+    """``measured`` with the continuations in the CSV files ``paths`` (columns run, t_end_star,
+    stopped, contact_sweeps_per_step, as benchmarks/extend_to_precision.py wrote them)
     joined by run name: ext_t_end_star, ext_stopped, ext_contact_sweeps_per_step (NaN where a
     run was not continued). A run continued twice is refused."""
     cols = ["run", "t_end_star", "stopped", "contact_sweeps_per_step"]
@@ -285,25 +259,18 @@ def project(grid, preset, measured, a) -> pd.DataFrame:
             if beyond != beyond:
                 beyond = src["contact_sweeps_per_step_last_fifth"]
             work = own * src["contact_sweeps_per_step"] + (steps - own) * beyond
-            polished = 0
-            if flowing and r["polish_from_star"] is not None:
-                from_step = int(math.ceil(r["polish_from_star"] * src["t_unit"] / src["dt"]))
-                polished = max(steps - from_step, 0)
-                work += polished_extra_work(steps, from_step, beyond, a.polish_factor)
             n_free = a.box_factor * src["n_free"]
             seconds = (a.box_factor * work * a.ns_per_contact_sweep
                        + steps * n_free * a.ns_per_grain) * 1e-9
             out.update({f"{case}_flows": flowing, f"{case}_like": src["run"],
                         f"{case}_steps": steps, f"{case}_t_end_star": length,
-                        f"{case}_polished_steps": polished,
                         f"{case}_core_hours": seconds / 3600.0})
         rows.append(out)
     return pd.DataFrame(rows)
 
 
 def main(argv=None):
-    p = argparse.ArgumentParser(description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = parser(__doc__, out="campaign_projection.csv")
     p.add_argument("--config", default=os.path.join(ROOT, "config.yaml"))
     p.add_argument("--preset", default="paper")
     p.add_argument("--measured", default=os.path.join("results", "deep_steady", "runs"),
@@ -318,20 +285,13 @@ def main(argv=None):
     p.add_argument("--probes", nargs="*", default=[],
                    help="more onset_probe.py CSV files (the appendix's are not read: e = 0 only)")
     p.add_argument("--extended", nargs="*", default=[],
-                   help="extend_to_precision.py CSV files: capped runs continued to their stop")
-    p.add_argument("--polish-factor", type=float, default=1.82,
-                   help="a polished step's contact visits over the default's in developed flow "
-                        "(the preset's polish, 25 d x 100: 1.82 at (26°, 30), 5280 grains; "
-                        "developed_flow.py); the runs that polish pay it from their "
-                        "solver.polish_from_star on")
+                   help="CSV files of capped runs continued to their stop (run, t_end_star, "
+                        "stopped, contact_sweeps_per_step)")
     p.add_argument("--cores", type=int, default=2)
-    p.add_argument("--out", default=os.path.join("results", "benchmarks",
-                                                 "campaign_projection.csv"))
     a = p.parse_args(argv)
-    if (a.box_factor <= 0 or a.ns_per_contact_sweep <= 0 or a.ns_per_grain < 0 or a.cores < 1
-            or a.polish_factor < 1):
+    if a.box_factor <= 0 or a.ns_per_contact_sweep <= 0 or a.ns_per_grain < 0 or a.cores < 1:
         p.error("--box-factor and --ns-per-contact-sweep must be > 0, --ns-per-grain >= 0, "
-                "--cores >= 1, --polish-factor >= 1")
+                "--cores >= 1")
     grid, preset = paper_grid(a.config, a.preset)
     measured = measured_runs(a.measured)
     if measured.empty:

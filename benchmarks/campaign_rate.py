@@ -19,7 +19,7 @@ from the finished run.h5, or, for a run still going, from the segments in ``run.
 
     ns per contact-sweep = 10⁶ · (ms per step) · (steps) / Σ_steps contact_visits
 
-    python benchmarks/campaign_rate.py --runs results/paper/runs/theta20.0_bog0_e0.00 \
+    python -m benchmarks.campaign_rate --runs results/paper/runs/theta20.0_bog0_e0.00 \
         results/paper/runs/theta24.0_bog30_e0.00 --out results/benchmarks/campaign_rate.csv
 
 The log of a run is ``<results>/<preset>/logs/simulate/<run id>.log`` (``--logs`` to name it).
@@ -32,19 +32,17 @@ killed after the line) is left out; one that starts at a resumption starts there
 """
 from __future__ import annotations
 
-import argparse
 import glob
 import os
 import re
 
-import sys
 
 import h5py
 import numpy as np
 import pandas as pd
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from flow_states import sweeps_and_visits  # noqa: E402
+from .common import parser
+from .flow_states import sweeps_and_visits
 
 START = re.compile(r"^(\d{4}-\d\d-\d\d \d\d:\d\d:\d\d) \S+: (?:resumed at step (\d+)|started)"
                    r" of (\d+)")
@@ -139,15 +137,13 @@ def interval_rates(intervals: list[dict], sweeps: np.ndarray, visits: np.ndarray
 
 
 def main(argv=None):
-    p = argparse.ArgumentParser(description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = parser(__doc__, out="campaign_rate.csv")
     p.add_argument("--runs", nargs="+", required=True, help="run folders of the workflow")
     p.add_argument("--logs", nargs="+",
                    help="their simulate logs, in the same order (default: <results>/<preset>/"
                         "logs/simulate/<run id>.log beside runs/)")
     p.add_argument("--pauses", help="CSV (run, start, end: clock times) of the times a run "
                                     "was stopped (SIGSTOP), taken off its intervals")
-    p.add_argument("--out", default=os.path.join("results", "benchmarks", "campaign_rate.csv"))
     a = p.parse_args(argv)
     if a.logs and len(a.logs) != len(a.runs):
         p.error("--logs: one log per run")

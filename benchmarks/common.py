@@ -14,14 +14,16 @@ import yaml
 OUT_DIR = os.path.join("results", "benchmarks")
 
 
-def parser(doc: str, out: str | None = None) -> argparse.ArgumentParser:
-    """An argument parser with ``doc`` (the script's docstring) as its help, and, given a file
-    name ``out``, the option ``--out`` defaulting to results/benchmarks/<out>."""
+def parser(doc: str, out: str | None = None, what: str = "output file"
+           ) -> argparse.ArgumentParser:
+    """An argument parser with ``doc`` (the script's docstring) as its help, and, given
+    ``out``, the option ``--out`` (``what`` it names) defaulting to results/benchmarks/<out>
+    (``out=""``: that folder itself)."""
     p = argparse.ArgumentParser(description=doc,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     if out is not None:
-        p.add_argument("--out", default=os.path.join(OUT_DIR, out),
-                       help="output file (default: %(default)s)")
+        p.add_argument("--out", default=os.path.join(OUT_DIR, out) if out else OUT_DIR,
+                       help=f"{what} (default: %(default)s)")
     return p
 
 

@@ -6,7 +6,7 @@ the first as the reference, and for every quantity prints value ± error for eac
 solver setting moves a quantity beyond its noise, e.g. the paper's 80 d box against deep_steady's
 20 d box at one (θ, Bo_g):
 
-    python benchmarks/compare_runs.py results/deep_steady/runs/theta26.0_bog30_e0.00 \\
+    python -m benchmarks.compare_runs results/deep_steady/runs/theta26.0_bog30_e0.00 \\
         results/paper/runs/theta26.0_bog30_e0.00 --out results/benchmarks/box_26_30.csv
 
 Units are the tables' (d, √(g d), √(g/d), dimensionless). The errors are the analysis' block
@@ -17,11 +17,12 @@ significance; a difference inside ~2 σ is called noise here.
 """
 from __future__ import annotations
 
-import argparse
 import math
 import os
 
 import pandas as pd
+
+from .common import parser
 
 QUANTITIES = ("H_star", "phi_bulk", "u_max_star", "u_slip_star", "gdot_b_star",
               "lambda_slip_star", "Hc_star_0.01", "Hc_star_0.007", "Hc_star_0.005",
@@ -65,8 +66,7 @@ def compare(rows: list[pd.Series], labels: list[str], quantities=QUANTITIES) -> 
 
 
 def main(argv=None):
-    p = argparse.ArgumentParser(description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = parser(__doc__)
     p.add_argument("runs", nargs="+", help="run folders (or run_scalars.csv files); the first is "
                    "the reference")
     p.add_argument("--labels", nargs="+", help="names of the runs in the table (default: the "

@@ -1,4 +1,4 @@
-"""The definitions the paper leaves open (issue 10, section 2), measured both ways on a preset's
+"""The definitions the paper leaves open, measured both ways on a preset's
 own runs: how much each choice moves the numbers it enters.
 
 * **The Rumpf k** (eq. 19): the mean over runs of μ_s φ Z/π (chuteflow's table), and the same
@@ -19,11 +19,10 @@ own runs: how much each choice moves the numbers it enters.
 Reads results/<preset>/tables/runs.csv and results/<preset>/runs/<id>/run.h5; writes
 results/benchmarks/definitions_<preset>.csv and prints it as a Markdown table.
 
-    python benchmarks/definitions.py --preset quick
+    python -m benchmarks.definitions --preset quick
 """
 from __future__ import annotations
 
-import argparse
 import math
 import os
 
@@ -34,6 +33,8 @@ import yaml
 
 from chuteflow import fits, model
 from chuteflow.analysis import Coordination, Frames
+
+from .common import parser
 
 PAPER_PHI, PAPER_MU_S = 0.82, 0.25
 
@@ -56,8 +57,7 @@ def _rumpf_rows(coh, Z, mu0, label):
 
 
 def main(argv=None):
-    p = argparse.ArgumentParser(description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = parser(__doc__)
     p.add_argument("--preset", default="quick")
     p.add_argument("--results", default="results")
     p.add_argument("--out", default=None)

@@ -10,59 +10,44 @@ rest), lets it run ``--warmup`` steps with the default solver (the run file keep
 impulses, and the tiles decorrelate), and then times every setting for ``--steps`` steps from
 that one state, in turn, ``--repeats`` times (the fastest kept; the VM's speed drifts).
 
-    python benchmarks/developed_flow.py --run results/deep_steady/runs/theta22.0_bog0_e0.00/run.h5
-    python benchmarks/developed_flow.py --run ... --tile 4 --settings nlgs nncg nncg_slabs2
+    python -m benchmarks.developed_flow --run results/deep_steady/runs/theta22.0_bog0_e0.00/run.h5
+    python -m benchmarks.developed_flow --run ... --tile 4 --settings nlgs nncg nesterov
 
 Writes results/benchmarks/developed_flow.csv (one row per run, tile and setting; rows of other
 runs and tiles kept) and prints it. Units as in engine.csv.
 """
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import os
-import sys
 import time
 
 import h5py
 import numpy as np
 import pandas as pd
 
-from chuteflow.config import SolverConfig, run_from_dict
+from chuteflow.config import SolverConfig, drop_removed_solver_keys, run_from_dict
 from chuteflow.engine import ContactDynamics, Scene
 from chuteflow.engine.packing import read_packing
 from chuteflow.engine.solver import DIAGNOSTICS
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from engine_benchmark import _cpu_model  # noqa: E402
-from timing import timed_steps  # noqa: E402
+from .common import machine_label, parser
+from .timing import timed_steps
 
 COL = {name: k for k, name in enumerate(DIAGNOSTICS)}
 SETTINGS = {
     "nlgs": dict(method="nlgs"),
     "nncg": dict(method="nncg"),
     "nesterov": dict(method="nesterov"),
-    "nncg_slabs2": dict(method="nncg", coarse_slab_d=2.0, coarse_every=25),
-    # the first correction after 100 or 200 sweeps: only the steps a developed flow finds hard
-    "nncg_slabs2_every50": dict(method="nncg", coarse_slab_d=2.0, coarse_every=50),
-    "nncg_slabs2_every100": dict(method="nncg", coarse_slab_d=2.0, coarse_every=100),
     "nncg_strips2x1": dict(method="nncg", strips=2, threads=1),
     "nncg_strips2x2": dict(method="nncg", strips=2, threads=2),
     # the step's work outside the sweeps: two sweeps a step (the state drifts from the flow's
     # within the timed steps, so time few of them)
     "nncg_sweeps2": dict(method="nncg", max_iterations=2, min_iterations=1),
-    "nncg_slabs2_strips2x2": dict(method="nncg", coarse_slab_d=2.0, coarse_every=25, strips=2,
-                                  threads=2),
     # tighter tolerances: what a setting closer to the converged step costs in developed flow
     "nncg_tol5e-05": dict(method="nncg", tol=5e-5),
     "nncg_tol1e-06": dict(method="nncg", tol=1e-6, max_iterations=20000),
-    # the top zone's polish (25 d, 100 zone iterations), on one strip and as the paper preset
-    # runs it (two strips), on one thread
-    "nncg_polish25": dict(method="nncg", polish_top_d=25.0, polish_tol=1e-6,
-                          polish_max_iterations=100),
-    "nncg_polish25_strips2x1": dict(method="nncg", polish_top_d=25.0, polish_tol=1e-6,
-                                    polish_max_iterations=100, strips=2, threads=1),
 }
 
 
@@ -90,6 +75,8 @@ def developed_state(run_path: str, packing_path: str, tile: int = 1):
                   rho=packing.geometry.rho,
                   angle=tiled(frame["angle"][:nf], zeros), vx=tiled(frame["vx"][:nf], zeros),
                   vy=tiled(frame["vy"][:nf], zeros), omega=tiled(frame["omega"][:nf], zeros))
+    # (a run written while the removed solver options existed holds their keys, off)
+    drop_removed_solver_keys(cfg["run"].get("solver", {}))
     run = run_from_dict(cfg["run"])
     return (scene, run.theta_deg, run.contact, packing.geometry.g, packing.geometry.d_mean,
             packing.height, run.dt)
@@ -122,15 +109,13 @@ def packing_of(run_path, packing=None):
 
 
 def main(argv=None):
-    p = argparse.ArgumentParser(description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = parser(__doc__, out="developed_flow.csv")
     add_state_arguments(p)
     p.add_argument("--warmup", type=int, default=200)
     p.add_argument("--steps", type=int, default=100)
     p.add_argument("--repeats", type=int, default=1)
     p.add_argument("--settings", nargs="+", choices=list(SETTINGS),
                    default=[k for k in SETTINGS if "_tol" not in k])
-    p.add_argument("--out", default=os.path.join("results", "benchmarks", "developed_flow.csv"))
     a = p.parse_args(argv)
     if a.tile < 1 or a.steps < 1 or a.warmup < 0:
         p.error("--tile and --steps must be >= 1, --warmup >= 0")
@@ -157,19 +142,15 @@ def main(argv=None):
                 "ms_per_step": 1e3 * wall / a.steps, "wall_s_per_simulated_s": wall / (a.steps * dt),
                 "ns_per_contact_sweep": 1e9 * wall / max(float(np.sum(it * ncs)), 1.0),
                 "mean_sweeps": float(it.mean()), "max_sweeps": int(it.max()),
-                # contact visits over the solver's contacts: a sweep of the polished zone
-                # counts its share (the sweeps above count it whole)
+                # contact visits over the solver's contacts (every sweep visits every one)
                 "mean_full_sweep_equivalents": float(np.mean(
                     diag[:, COL["contact_visits"]] / np.maximum(ncs, 1.0))),
                 "ns_per_contact_visit": 1e9 * wall / max(float(np.sum(
                     diag[:, COL["contact_visits"]])), 1.0),
-                # (a polished step stops at the cap unpolished: its sweeps are the cap's)
-                "fraction_capped": float(np.mean(
-                    it == eng.solver.max_iterations if eng.solver.polish_top_d
-                    else it >= eng.solver.max_iterations)),
+                "fraction_capped": float(np.mean(it >= eng.solver.max_iterations)),
                 "median_quad": float(np.median(diag[:, COL["quad"]])),
                 "max_violation_over_d": float(diag[:, COL["max_violation"]].max() / d),
-                "machine": f"{_cpu_model()}, {os.cpu_count()} cores",
+                "machine": machine_label(),
                 "date": time.strftime("%Y-%m-%d %H:%M"), "repeats": a.repeats,
             }
             if name not in best or row["ms_per_step"] < best[name]["ms_per_step"]:

@@ -6,12 +6,14 @@ Cases: N ≈ 330, 1320 and 5280 free grains on boxes L = 80 d √(N/5280) (H/L a
 (θ = 24°, Bo_g = 30). Each case deposits its packing and lets the flow develop for
 ``--develop-star`` √(H/g) (benchmarks/flow_states.py, cached; the state is integrated with
 ``--develop-method``), then every solver times ``--steps`` steps from that same state.
-Writes results/benchmarks/engine.csv (one row per case, solver and strips × threads) and prints it.
+Writes results/benchmarks/engine.csv (one row per case, solver and strips × threads) and prints it;
+each row holds the state digest of the free grains after its timed steps
+(chuteflow.provenance.state_digest), so that a timing before and after a change to the engine
+also tells whether the steps stayed the same bit for bit.
 
-    python benchmarks/engine_benchmark.py                          # every case
-    python benchmarks/engine_benchmark.py --cases 330,20,20,0,10,200
-    python benchmarks/engine_benchmark.py --methods nncg --parallel 1:1 2:1 2:2 --repeats 3
-    python benchmarks/engine_benchmark.py --methods nncg --coarse 0 2:20   # the slab correction
+    python -m benchmarks.engine_benchmark                          # every case
+    python -m benchmarks.engine_benchmark --cases 330,20,20,0,10,200
+    python -m benchmarks.engine_benchmark --methods nncg --parallel 1:1 2:1 2:2 --repeats 3
 
 ``--parallel strips:threads ...``: the sweep split into strips (solver.strips) and swept by that
 many threads. The virtual machine's speed drifts by up to 1.5× within minutes, so the settings
@@ -22,11 +24,8 @@ step's cost spread over the sweeps (so it includes the work outside the sweeps).
 """
 from __future__ import annotations
 
-import argparse
 import math
 import os
-import platform
-import sys
 import time
 
 import numpy as np
@@ -35,10 +34,11 @@ import pandas as pd
 from chuteflow import __version__
 from chuteflow.config import SOLVER_METHODS, SolverConfig
 from chuteflow.engine.solver import DIAGNOSTICS
+from chuteflow.provenance import state_digest
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from flow_states import flowing_state, make_engine, packing_for  # noqa: E402
-from timing import timed_steps  # noqa: E402
+from .common import machine_label, parser
+from .flow_states import flowing_state, make_engine, packing_for
+from .timing import timed_steps
 
 # (n_free, L/d, θ (deg), Bo_g, develop for (√(H/g)), steps timed)
 CASES = [(330, 20.0, 20.0, 0.0, 10.0, 500), (330, 20.0, 24.0, 30.0, 10.0, 500),
@@ -59,7 +59,6 @@ def bench(n_free, length_d, theta_deg, bog, develop_star, steps, solver, develop
     return {
         "n_free": n_free, "theta_deg": theta_deg, "bog": bog, "method": solver.method,
         "strips": solver.strips, "threads": solver.threads,
-        "coarse_slab_d": solver.coarse_slab_d, "coarse_every": solver.coarse_every,
         "L_over_d": packing.box_length / geom.d_mean, "H_over_d": packing.height / geom.d_mean,
         "developed_star": develop_star, "developed_with": develop_method, "steps_timed": steps,
         "mean_velocity_star": float(np.mean(scene.vx[:scene.n_free])
@@ -76,25 +75,13 @@ def bench(n_free, length_d, theta_deg, bog, develop_star, steps, solver, develop
         "max_violation_over_d": float(diag[:, COL["max_violation"]].max() / geom.d_mean),
         "largest_overlap_over_d": float(diag[:, COL["largest_overlap"]].max() / geom.d_mean),
         "tol": solver.tol,
+        "state_digest": state_digest(*(getattr(scene, k)[:scene.n_free] for k in
+                                       ("x", "y", "angle", "vx", "vy", "omega"))),
     }
 
 
-def _cpu_model() -> str:
-    """The processor's model name (/proc/cpuinfo), else what platform knows: the machine a
-    timing was taken on (this project's VMs change processor between sessions)."""
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
-
-
 def main(argv=None):
-    p = argparse.ArgumentParser(description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = parser(__doc__, out="engine.csv")
     p.add_argument("--cases", nargs="+", default=None,
                    help="n_free,L/d,theta,bog[,develop_star,steps] (default: all of CASES)")
     p.add_argument("--methods", nargs="+", default=list(SOLVER_METHODS))
@@ -102,17 +89,9 @@ def main(argv=None):
     p.add_argument("--develop-method", default="nlgs",
                    help="solver that develops the common flowing state")
     p.add_argument("--parallel", nargs="+", default=["1:1"], metavar="STRIPS:THREADS")
-    p.add_argument("--coarse", nargs="+", default=["0"], metavar="SLAB_D[:EVERY]",
-                   help="the slab correction (solver.coarse_slab_d, coarse_every); 0: off")
     p.add_argument("--repeats", type=int, default=1)
-    p.add_argument("--out", default=os.path.join("results", "benchmarks", "engine.csv"))
     args = p.parse_args(argv)
-    coarse = []
-    for c in args.coarse:
-        v = c.split(":")
-        coarse.append((float(v[0]), int(v[1]) if len(v) > 1 else SolverConfig().coarse_every))
-    settings = [(m, *map(int, st.split(":")), *co) for m in args.methods for st in args.parallel
-                for co in coarse]
+    settings = [(m, *map(int, st.split(":"))) for m in args.methods for st in args.parallel]
     cases = CASES
     if args.cases:
         cases = []
@@ -125,23 +104,19 @@ def main(argv=None):
     if old is not None:
         for col in ("strips", "threads"):  # rows written before the strips existed
             old[col] = old[col].fillna(1).astype(int) if col in old else 1
-        if "coarse_slab_d" not in old:  # rows written before the slab correction: off
-            old["coarse_slab_d"] = 0.0
-            old["coarse_every"] = SolverConfig().coarse_every
     rows = []
     for case in cases:
         best = {}
         for _ in range(args.repeats):
             for setting in settings:
-                method, strips, threads, slab, every = setting
+                method, strips, threads = setting
                 row = bench(*case, SolverConfig(tol=args.tol, method=method, strips=strips,
-                                                threads=threads, coarse_slab_d=slab,
-                                                coarse_every=every), args.develop_method)
+                                                threads=threads), args.develop_method)
                 if setting not in best or row["ms_per_step"] < best[setting]["ms_per_step"]:
                     best[setting] = row
         for row in best.values():
             row.update(repeats=args.repeats,
-                       machine=f"{_cpu_model()}, {os.cpu_count()} cores",
+                       machine=machine_label(),
                        chuteflow=__version__,
                        date=time.strftime("%Y-%m-%d"))
             rows.append(row)
@@ -150,7 +125,7 @@ def main(argv=None):
             new = pd.DataFrame(rows)
             if old is not None:  # keep the rows of other cases
                 key = ["n_free", "L_over_d", "theta_deg", "bog", "method", "strips", "threads",
-                       "coarse_slab_d", "coarse_every", "tol"]
+                       "tol"]
                 keep = old.merge(new[key].drop_duplicates(), on=key, how="left",
                                  indicator=True)["_merge"] == "left_only"
                 new = pd.concat([old[keep.to_numpy()], new], ignore_index=True)

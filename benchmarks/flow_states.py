@@ -6,11 +6,10 @@ reference solver (NLGS, Quad < 1.666e-4) for ``develop_star`` √(H/g). It is ca
 ``results/benchmarks/states/`` by a hash of everything that made it, as an HDF5 file holding the
 engine state (positions m, velocities m/s, rad/s, contact impulses N·s/m and bonds).
 
-    python benchmarks/flow_states.py --n-free 1320 --length-d 20 --theta 20 --bog 0 --develop-star 5
+    python -m benchmarks.flow_states --n-free 1320 --length-d 20 --theta 20 --bog 0 --develop-star 5
 """
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import os
@@ -24,6 +23,8 @@ from chuteflow.config import (ContactLawConfig, GeometryConfig, SolverConfig, co
                               geometry_from_dict)
 from chuteflow.engine import ContactDynamics
 from chuteflow.engine.packing import make_packing, read_packing, write_packing
+
+from .common import parser
 
 CACHE = os.path.join("results", "benchmarks")
 DT = 2.0e-4
@@ -131,8 +132,7 @@ def flowing_state(n_free: int, length_d: float, theta_deg: float, bog: float,
 
 
 def main(argv=None):
-    p = argparse.ArgumentParser(description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = parser(__doc__)
     p.add_argument("--n-free", type=int, required=True)
     p.add_argument("--length-d", type=float, required=True)
     p.add_argument("--theta", type=float, required=True, help="incline angle (deg)")

@@ -13,10 +13,10 @@ window near the end of each run:
 
 (27 000 steps is 30 √(H/g) on the 64 d layer: those flows are still accelerating.)
 
-    python benchmarks/lx_size_study.py                        # every layer, ~2 h on one core
-    python benchmarks/lx_size_study.py --layers L40_H16        # one layer
-    python benchmarks/lx_size_study.py --layers L40_H32 &     # split over two cores, then
-    python benchmarks/lx_size_study.py --layers L20_H64       # rerun without --layers: cached
+    python -m benchmarks.lx_size_study                        # every layer, ~2 h on one core
+    python -m benchmarks.lx_size_study --layers L40_H16        # one layer
+    python -m benchmarks.lx_size_study --layers L40_H32 &     # split over two cores, then
+    python -m benchmarks.lx_size_study --layers L20_H64       # rerun without --layers: cached
 
 Writes results/benchmarks/lx_size_study.csv (one row per run: l_x, σ, u_max, I_mid with their
 bootstrap errors) and prints it. Runs are cached under results/benchmarks/lx_size_study/; a
@@ -24,7 +24,6 @@ cached run is reused only if its config_hash is the one this script would run.
 """
 from __future__ import annotations
 
-import argparse
 import math
 import os
 
@@ -36,6 +35,8 @@ from chuteflow.analysis import Frames, RunAnalysis
 from chuteflow.config import geometry_from_dict, run_from_dict
 from chuteflow.engine.packing import make_packing, write_packing
 from chuteflow.engine.run import Simulation
+
+from .common import parser
 
 # name -> (geometry, angles in degrees, n_steps, analysed window start in √(H/g))
 LAYERS = {
@@ -80,9 +81,8 @@ def one_run(layer, theta, root):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = parser(__doc__, out="", what="output folder")
     ap.add_argument("--layers", nargs="+", default=list(LAYERS), choices=list(LAYERS))
-    ap.add_argument("--out", default="results/benchmarks")
     args = ap.parse_args(argv)
     root = os.path.join(args.out, "lx_size_study")
     os.makedirs(root, exist_ok=True)

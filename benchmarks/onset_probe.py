@@ -14,17 +14,15 @@ It does not say whether a flow is steady or accelerating (that takes a full run)
 side of the onset the point is on, at the cost of a few minutes per flowing point and about one
 per pile that stays at rest.
 
-    python benchmarks/onset_probe.py --points 0,16 15,20 30,24 50,26
-    python benchmarks/onset_probe.py --n-free 1114 --seed 2 --e 0.5 --points 30,24.5  # appendix
+    python -m benchmarks.onset_probe --points 0,16 15,20 30,24 50,26
+    python -m benchmarks.onset_probe --n-free 1114 --seed 2 --e 0.5 --points 30,24.5  # appendix
 
 Writes results/benchmarks/onset_probe.csv (one row per point) and prints it.
 """
 from __future__ import annotations
 
-import argparse
 import math
 import os
-import sys
 import time
 
 import numpy as np
@@ -32,8 +30,8 @@ import pandas as pd
 
 from chuteflow.config import ContactLawConfig, SolverConfig
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from flow_states import make_engine, packing_for  # noqa: E402
+from .common import parser
+from .flow_states import make_engine, packing_for
 
 FLOWS_V_STAR = 0.5
 FLOWS_AFTER_STAR = 5.0
@@ -80,15 +78,13 @@ def probe(packing, theta_deg: float, bog: float, max_star: float, e: float = 0.0
 
 
 def main(argv=None):
-    p = argparse.ArgumentParser(description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = parser(__doc__, out="onset_probe.csv")
     p.add_argument("--points", nargs="+", required=True, help="Bo_g,theta(deg) pairs")
     p.add_argument("--n-free", type=int, default=1320)
     p.add_argument("--length-d", type=float, default=20.0)
     p.add_argument("--seed", type=int, default=1, help="packing seed (deep_steady's appendix: 2)")
     p.add_argument("--e", type=float, default=0.0, help="restitution e_n = e_t")
     p.add_argument("--max-star", type=float, default=40.0)
-    p.add_argument("--out", default=os.path.join("results", "benchmarks", "onset_probe.csv"))
     a = p.parse_args(argv)
     points = []
     for spec in a.points:

@@ -12,14 +12,12 @@ Scenes: the quick preset's layer (330 grains, 16 d), from rest, with the quick p
 rule, for ``--n-steps`` steps (default 45000 = 100 √(H/g), 2.5× the quick preset's runs), for
 each seed (an independent packing). Writes results/benchmarks/precision_stop.csv.
 
-    python benchmarks/precision_stop.py --seeds 1 2 3
+    python -m benchmarks.precision_stop --seeds 1 2 3
 """
 from __future__ import annotations
 
-import argparse
 import math
 import os
-import sys
 import time
 
 import h5py
@@ -30,8 +28,8 @@ from chuteflow.config import RegimeConfig, run_from_dict
 from chuteflow.engine.regime import precision_reached
 from chuteflow.engine.run import simulate
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from flow_states import analysed_scalars, seed_packing  # noqa: E402
+from .common import parser
+from .flow_states import analysed_scalars, seed_packing
 
 ROOT = os.path.join("results", "benchmarks", "precision_stop")
 QUANTITIES = ("u_max_star", "u_slip_star", "gdot_b_star", "phi_bulk", "I_mid", "Z", "Zc",
@@ -69,14 +67,12 @@ def stop_time(path: str, target: float, average_from: float):
 
 
 def main(argv=None):
-    p = argparse.ArgumentParser(description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = parser(__doc__, out="precision_stop.csv")
     p.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
     p.add_argument("--scenes", nargs="+", default=["22,0", "26,7.5"], help="theta,bog")
     p.add_argument("--n-steps", type=int, default=45000)
     p.add_argument("--targets", type=float, nargs="+", default=[0.02, 0.03, 0.05])
     p.add_argument("--average-from", type=float, default=18.0, help="√(H/g)")
-    p.add_argument("--out", default=os.path.join("results", "benchmarks", "precision_stop.csv"))
     a = p.parse_args(argv)
     os.makedirs(ROOT, exist_ok=True)
     rows = []

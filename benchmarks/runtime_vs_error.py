@@ -20,8 +20,8 @@ bootstrap errors of the runs, which are independent trajectories after the first
 and also relative to the reference. Cost: wall seconds per simulated second (one core; the other
 core may be busy, as noted in the CSV's machine column), the fastest of the seeds.
 
-    python benchmarks/runtime_vs_error.py                       # every setting, 3 seeds
-    python benchmarks/runtime_vs_error.py --scenes noncohesive --seeds 1
+    python -m benchmarks.runtime_vs_error                       # every setting, 3 seeds
+    python -m benchmarks.runtime_vs_error --scenes noncohesive --seeds 1
     snakemake --cores 2 bench                                   # the same, a scene per core
 
 
@@ -32,12 +32,10 @@ the reference; :func:`summary`) and the figure results/bench/runtime_vs_error.pn
 """
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import os
 import platform
-import sys
 
 import h5py
 import numpy as np
@@ -46,8 +44,8 @@ import pandas as pd
 from chuteflow.config import run_from_dict
 from chuteflow.engine.run import Simulation
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from flow_states import analysed_scalars, seed_packing  # noqa: E402
+from .common import parser
+from .flow_states import analysed_scalars, seed_packing
 
 QUANTITIES = ["u_max_star", "u_slip_star", "gdot_b_star", "phi_bulk", "I_mid", "Z", "Zc",
               "Hc_star_0.01", "Hc_star_0.007", "Hc_star_0.005", "sigma_eta_star"]
@@ -77,11 +75,8 @@ SETTINGS = {
     # the time step (the same simulated time and frame times: steps and record_every scaled)
     "nncg_dt1e-04": dict(method="nncg", dt=1e-4),
     "nncg_dt4e-04": dict(method="nncg", dt=4e-4),
-    # skipping the open contacts between iterations over every contact (solver.skip_open_every)
-    "nncg_skip4": dict(method="nncg", skip_open_every=4),
-    "nncg_skip4_tol1e-04": dict(method="nncg", tol=1e-4, skip_open_every=4),
     "nncg_tol1e-04": dict(method="nncg", tol=1e-4),
-    # session 15: the issue's other knobs, one at a time around the default (nncg, 1.666e-4)
+    # the other knobs of the step, one at a time around the default (nncg, 1.666e-4)
     "nncg_dt8e-04": dict(method="nncg", dt=8e-4),
     "nncg_thmj0.5": dict(method="nncg", theta_mj=0.5),   # the Moreau–Jean θ (default 1)
     "nncg_cap100": dict(method="nncg", max_iterations=100),   # the sweep cap (default 1000)
@@ -199,7 +194,7 @@ def summary(err: pd.DataFrame, level: float = 0.95) -> pd.DataFrame:
 
     With n quantities whose errors z = difference/σ (bootstrap σ) are N(0, 1) for a setting
     that changes nothing, "|z| < 1 on every quantity" happens with probability ~0.68^n (1.4 %
-    for n = 11, if independent): the issue's literal 1σ rule fails a perfect setting almost
+    for n = 11, if independent): a literal 1σ rule fails a perfect setting almost
     always. So beside it (``within_1sigma_or_1pct``: |z| ≤ 1 or |relative error| ≤ 1 % on every
     quantity) this gives two tests at ``level``: the largest |z| against the Šidák threshold
     z* = Φ⁻¹(1 − (1 − level^(1/n))/2) (2.83 for n = 11 at 95 %), and χ² = Σ z² against the χ²
@@ -262,8 +257,7 @@ def figure(err: pd.DataFrame, path: str):
                                   ("nncg, Δt (s)", "^", "nncg_dt"),
                                   ("nncg, θ_MJ", "v", "nncg_thmj"),
                                   ("nncg, sweep cap", "D", "nncg_cap"),
-                                  ("nncg, sweep order", "P", "nncg_order"),
-                                  ("nncg, skip open contacts", "X", "nncg_skip")):
+                                  ("nncg, sweep order", "P", "nncg_order")):
             w = worst[[name.startswith(sel) for name in worst.index]].sort_values("cost")
             if w.empty:
                 continue
@@ -309,7 +303,7 @@ def figure(err: pd.DataFrame, path: str):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = parser(__doc__)
     ap.add_argument("--scenes", nargs="+", default=list(SCENES), choices=list(SCENES))
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
     ap.add_argument("--settings", nargs="+", default=list(SETTINGS), choices=list(SETTINGS))

@@ -10,10 +10,10 @@ paired difference radius − diameter; the summary gives, per (θ, Bo_g), the me
 seeds with its standard error (scipy.stats.sem) and, for comparison, the seed-to-seed standard
 deviation of the diameter runs.
 
-    python benchmarks/rupture_length_basis.py               # 3 seeds x 2 cases x 2 bases
-    python benchmarks/rupture_length_basis.py --seeds 1 2   # fewer
-    python benchmarks/rupture_length_basis.py --cases 22,2.5 &   # split over two cores, then
-    python benchmarks/rupture_length_basis.py --cases 26,7.5     # rerun without --cases: cached
+    python -m benchmarks.rupture_length_basis               # 3 seeds x 2 cases x 2 bases
+    python -m benchmarks.rupture_length_basis --seeds 1 2   # fewer
+    python -m benchmarks.rupture_length_basis --cases 22,2.5 &   # split over two cores, then
+    python -m benchmarks.rupture_length_basis --cases 26,7.5     # rerun without --cases: cached
 
 Writes results/benchmarks/rupture_length_basis.csv (one row per run) and
 results/benchmarks/rupture_length_basis_summary.csv, and prints the summary. Runs are cached
@@ -21,9 +21,7 @@ under results/benchmarks/rupture_length_basis/ (a rerun only analyses).
 """
 from __future__ import annotations
 
-import argparse
 import os
-import sys
 
 import h5py
 import numpy as np
@@ -33,8 +31,8 @@ from scipy import stats
 from chuteflow.config import run_from_dict
 from chuteflow.engine.run import Simulation
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from flow_states import analysed_scalars, seed_packing  # noqa: E402
+from .common import parser
+from .flow_states import analysed_scalars, seed_packing
 
 QUANTITIES = ["u_max_star", "u_slip_star", "gdot_b_star", "phi_bulk", "I_mid", "Z", "Zc",
               "sigma_eta_star", "l_x_star"]
@@ -81,11 +79,10 @@ def summarise(runs: pd.DataFrame) -> pd.DataFrame:
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = parser(__doc__, out="", what="output folder")
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
     ap.add_argument("--cases", nargs="+", default=[f"{t:g},{b:g}" for t, b in CASES],
                     help="theta,bog pairs (default: %(default)s)")
-    ap.add_argument("--out", default="results/benchmarks")
     args = ap.parse_args(argv)
     root = os.path.join(args.out, "rupture_length_basis")
     os.makedirs(root, exist_ok=True)

@@ -3,8 +3,8 @@
 The quick layer's flow test (runtime_vs_error.py) runs 330 grains on 16 d. A setting meant for
 the paper's depth is compared here on it: for each finished run given (``--runs``, e.g. the
 ``deep_steady`` runs: 1320 grains, L = 20 d, H ≈ 64 d, developed after ~300 √(H/g)), every
-setting (``--settings``, the names of engine_then_and_now.py: ``nncg``, ``nlgs``,
-``<method>[_skip<k>][_tol<x>]`` and more, its SETTING_FORM) runs ``--steps`` steps from the
+setting (``--settings``, named as benchmarks.common.setting_keys reads them: ``nncg``, ``nlgs``,
+``nesterov``, ``<method>[_tol<x>][_cap<n>][_relax<r>]``) runs ``--steps`` steps from the
 run's last frame (``start_from``) with the run's own configuration otherwise (no early stop, no precision stop), and is analysed
 by chuteflow.analysis.RunAnalysis from ``--skip-star`` √(H/g) after its start on. The first
 setting is the reference of the comparison: for each quantity, the difference of every other
@@ -18,8 +18,8 @@ setting and quantity, the mean relative difference from the reference over the r
 with its standard error from their scatter: the pairs share a start, so this scatter is that of
 the trajectories themselves, which no run's bootstrap error sees.
 
-    python benchmarks/settings_at_depth.py --runs results/deep_steady/runs/theta22.0_bog0_e0.00 \\
-        --settings nncg nncg_skip4 --steps 54000
+    python -m benchmarks.settings_at_depth --runs results/deep_steady/runs/theta22.0_bog0_e0.00 \\
+        --settings nncg nesterov --steps 54000
 
 Runs are cached under ``--runs-dir`` (default results/benchmarks/settings_at_depth/runs; each
 checkpoints every ``--checkpoint-every`` steps and logs a progress line there to stderr; a killed
@@ -29,7 +29,6 @@ each run (one core) is kept beside it.
 """
 from __future__ import annotations
 
-import argparse
 import copy
 import json
 import math
@@ -40,10 +39,10 @@ import h5py
 import numpy as np
 import pandas as pd
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, HERE)
-from engine_then_and_now import SETTING, SETTING_FORM, setting_keys  # noqa: E402
-from flow_states import analysed_scalars, sweeps_and_visits  # noqa: E402
+from chuteflow.config import drop_removed_solver_keys
+
+from .common import SETTING, SETTING_FORM, parser, setting_keys
+from .flow_states import analysed_scalars, sweeps_and_visits
 
 QUANTITIES = ["u_max_star", "u_slip_star", "gdot_b_star", "phi_bulk", "I_mid", "Z", "Zc",
               "Hc_star_0.01", "Hc_star_0.007", "Hc_star_0.005", "sigma_eta_star"]
@@ -58,6 +57,8 @@ def setting_run_config(run_cfg: dict, setting: str, steps: int, checkpoint_every
     change the steps (it is not in the trajectory's hash, engine/run.py). ``run_cfg`` is left
     as it was."""
     cfg = copy.deepcopy(run_cfg)
+    # (a run written while the removed solver options existed holds their keys, off)
+    drop_removed_solver_keys(cfg.setdefault("solver", {}))
     cfg["n_steps"] = steps
     cfg["solver"].update(setting_keys(setting))
     cfg["regime"].update(early_stop=False, target_rel_error=0.0, average_from_star=0.0)
@@ -152,10 +153,9 @@ def over_realisations(rows: pd.DataFrame) -> pd.DataFrame:
 
 
 def main(argv=None):
-    p = argparse.ArgumentParser(description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = parser(__doc__, out="settings_at_depth.csv")
     p.add_argument("--runs", nargs="+", required=True, help="finished run folders (run.h5)")
-    p.add_argument("--settings", nargs="+", default=["nncg", "nncg_skip4"],
+    p.add_argument("--settings", nargs="+", default=["nncg", "nesterov"],
                    help="the first is the reference")
     p.add_argument("--steps", type=int, default=54000)
     p.add_argument("--skip-star", type=float, default=5.0,
@@ -169,8 +169,6 @@ def main(argv=None):
     p.add_argument("--packing", help="the runs' packing file (default: <preset>/packings/main.h5)")
     p.add_argument("--runs-dir", default=os.path.join("results", "benchmarks",
                                                       "settings_at_depth", "runs"))
-    p.add_argument("--out", default=os.path.join("results", "benchmarks",
-                                                 "settings_at_depth.csv"))
     a = p.parse_args(argv)
     if len(a.settings) < 2:
         p.error("--settings: a reference and at least one setting to compare")

@@ -11,27 +11,25 @@ setting errs one way: the mean over the free grains of vx − vx_ref (in √(gd)
 error of the free grains' kinetic energy (translation + rotation), each averaged over the states
 with its standard error (a bias shows as a mean several standard errors from zero).
 
-    python benchmarks/step_accuracy.py --case 330,20,22,0,10
-    python benchmarks/step_accuracy.py --case 1320,20,20,0,5 --states 5
-    python benchmarks/step_accuracy.py --case 1320,20,20,0,5 --settings nncg_tol1.666e-04 nncg_slabs2_tol1.666e-04
+    python -m benchmarks.step_accuracy --case 330,20,22,0,10
+    python -m benchmarks.step_accuracy --case 1320,20,20,0,5 --states 5
+    python -m benchmarks.step_accuracy --case 1320,20,20,0,5 --settings nncg_tol1.666e-04 nncg_tol1e-04
 
 Writes results/benchmarks/step_accuracy_<case>.csv (one row per setting) and prints it.
 """
 from __future__ import annotations
 
-import argparse
 import math
 import os
-import sys
 
 import numpy as np
 import pandas as pd
 
 from chuteflow.config import SolverConfig
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from flow_states import flowing_state, make_engine, packing_for  # noqa: E402
-from timing import timed_steps  # noqa: E402
+from .common import parser
+from .flow_states import flowing_state, make_engine, packing_for
+from .timing import timed_steps
 
 SETTINGS = {
     "nlgs_tol1.666e-04": dict(method="nlgs", tol=1.666e-4),
@@ -40,12 +38,6 @@ SETTINGS = {
     "nncg_tol1.666e-04": dict(method="nncg", tol=1.666e-4),
     "nncg_tol1e-03": dict(method="nncg", tol=1e-3),
     "nncg_tol1e-05": dict(method="nncg", tol=1e-5, max_iterations=20000),
-    # the slab correction (solver.coarse_slab_d): slabs of 2 d, every 25 iterations
-    "nncg_slabs2_tol1.666e-04": dict(method="nncg", tol=1.666e-4, coarse_slab_d=2.0,
-                                     coarse_every=25),
-    # skipping open contacts (solver.skip_open_every)
-    "nncg_skip4_tol1.666e-04": dict(method="nncg", tol=1.666e-4, skip_open_every=4),
-    "nncg_skip4_tol1e-04": dict(method="nncg", tol=1e-4, skip_open_every=4),
     "nncg_tol1e-04": dict(method="nncg", tol=1e-4),
 }
 CONVERGED = dict(method="nncg", tol=1e-10, overlap_tol_d=1e-10, max_iterations=200000)
@@ -66,12 +58,11 @@ def _kinetic(eng, v):
 
 
 def main(argv=None):
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = parser(__doc__, out="", what="output folder")
     p.add_argument("--case", default="330,20,22,0,10",
                    help="n_free,L/d,theta,bog,develop_star (default %(default)s)")
     p.add_argument("--states", type=int, default=10)
     p.add_argument("--stride", type=int, default=20)
-    p.add_argument("--out", default=os.path.join("results", "benchmarks"))
     p.add_argument("--settings", nargs="+", choices=list(SETTINGS), default=list(SETTINGS),
                    help="the settings to compare (default: all)")
     a = p.parse_args(argv)

@@ -18,16 +18,14 @@ For each scene: finite state, largest overlap and largest violation (in d), mean
 sweeps, fraction of steps at the sweep cap, and the largest grain displacement (in d).
 Writes results/benchmarks/stress.csv and prints it.
 
-    python benchmarks/stress.py                 # every scene, 330 grains
-    python benchmarks/stress.py --scenes rest --n-free 1320 --length-d 20
+    python -m benchmarks.stress                 # every scene, 330 grains
+    python -m benchmarks.stress --scenes rest --n-free 1320 --length-d 20
 """
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import math
 import os
-import sys
 import time
 
 import numpy as np
@@ -37,8 +35,8 @@ from chuteflow.config import ContactLawConfig, SolverConfig
 from chuteflow.engine import ContactDynamics
 from chuteflow.engine.solver import DIAGNOSTICS
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from flow_states import packing_for  # noqa: E402
+from .common import parser
+from .flow_states import packing_for
 
 COL = {name: k for k, name in enumerate(DIAGNOSTICS)}
 # name: (θ, Bo_g, e, Δt, steps factor, geometry overrides, perturbation)
@@ -113,13 +111,12 @@ def run_scene(name, n_free, length_d, steps, method, seed=1):
 
 
 def main(argv=None):
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = parser(__doc__, out="stress.csv")
     p.add_argument("--scenes", nargs="+", default=list(SCENES), choices=list(SCENES))
     p.add_argument("--n-free", type=int, default=330)
     p.add_argument("--length-d", type=float, default=20.0)
     p.add_argument("--steps", type=int, default=2000)
     p.add_argument("--method", default=SolverConfig().method)
-    p.add_argument("--out", default=os.path.join("results", "benchmarks", "stress.csv"))
     a = p.parse_args(argv)
     rows = []
     for name in a.scenes:

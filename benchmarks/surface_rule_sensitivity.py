@@ -7,15 +7,14 @@ column of width w (w = 1 d and 2 d), h = max(y_i + r_i) over the attached grains
 pooled over the analysed window of each run (from runs.csv). It reads the workflow's run files;
 it simulates nothing.
 
-    python benchmarks/surface_rule_sensitivity.py                 # results/quick
-    python benchmarks/surface_rule_sensitivity.py --preset depth
+    python -m benchmarks.surface_rule_sensitivity                 # results/quick
+    python -m benchmarks.surface_rule_sensitivity --preset depth
 
 Writes results/benchmarks/surface_rule_sensitivity_<preset>.csv (one row per run; σ in d) and
 prints it.
 """
 from __future__ import annotations
 
-import argparse
 import math
 import os
 
@@ -25,6 +24,8 @@ import pandas as pd
 
 from chuteflow.analysis import Frames
 from chuteflow.analysis.surface import attached_grains
+
+from .common import parser
 
 WIDTHS_D = (1.0, 2.0)
 
@@ -48,7 +49,7 @@ def column_top_sigma(frames: Frames, width_d: float, detach_gap_d: float = 0.25)
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = parser(__doc__)
     ap.add_argument("--preset", default="quick")
     ap.add_argument("--results", default="results")
     args = ap.parse_args(argv)

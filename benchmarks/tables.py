@@ -1,18 +1,19 @@
 """Markdown tables of the benchmark results, for the README (so that no number is copied by hand).
 
-    python benchmarks/tables.py engine          # results/benchmarks/engine.csv
-    python benchmarks/tables.py step_accuracy   # results/benchmarks/step_accuracy_*.csv
-    python benchmarks/tables.py runtime_vs_error
-    python benchmarks/tables.py adhesion_law
-    python benchmarks/tables.py stress
+    python -m benchmarks.tables engine          # results/benchmarks/engine.csv
+    python -m benchmarks.tables step_accuracy   # results/benchmarks/step_accuracy_*.csv
+    python -m benchmarks.tables runtime_vs_error
+    python -m benchmarks.tables adhesion_law
+    python -m benchmarks.tables stress
 """
 from __future__ import annotations
 
 import glob
 import os
-import sys
 
 import pandas as pd
+
+from .common import parser
 
 B = os.path.join("results", "benchmarks")
 
@@ -25,13 +26,10 @@ def engine() -> str:
     e["capped"] = (100 * e.fraction_capped).round(0).astype(int).astype(str) + " %"
     for col in ("strips", "threads"):  # rows written before the strips existed
         e[col] = e[col].fillna(1).astype(int) if col in e else 1
-    if "coarse_slab_d" not in e:  # rows written before the slab correction: off
-        e["coarse_slab_d"], e["coarse_every"] = 0.0, 20
-    e = e.sort_values(["n_free", "H_over_d", "theta_deg", "bog", "method", "coarse_slab_d",
-                       "strips", "threads"])
+    if "coarse_slab_d" in e:  # rows of a removed solver option (the slab correction) left out
+        e = e[e["coarse_slab_d"].fillna(0.0) == 0.0]
+    e = e.sort_values(["n_free", "H_over_d", "theta_deg", "bog", "method", "strips", "threads"])
     e["method"] = (e["method"]
-                   + [f", slabs {c:g} d every {k}" if c > 0 else ""
-                      for c, k in zip(e.coarse_slab_d, e.coarse_every)]
                    + [f", {s} strips × {t} thread{'s' if t > 1 else ''}"
                       if s > 1 or t > 1 else "" for s, t in zip(e.strips, e.threads)])
     cols = {"case": "N free", "θ, Bo_g": "θ, Bo_g", "method": "solver",
@@ -81,7 +79,15 @@ def stress() -> str:
               "ms_per_step"]].to_markdown(index=False, floatfmt=".3g")
 
 
+TABLES = {"engine": engine, "step_accuracy": step_accuracy, "runtime_vs_error": runtime_vs_error,
+          "adhesion_law": adhesion_law, "stress": stress}
+
+
+def main(argv=None):
+    p = parser(__doc__)
+    p.add_argument("table", choices=list(TABLES))
+    print(TABLES[p.parse_args(argv).table]())
+
+
 if __name__ == "__main__":
-    print({"engine": engine, "step_accuracy": step_accuracy,
-           "runtime_vs_error": runtime_vs_error, "adhesion_law": adhesion_law,
-           "stress": stress}[sys.argv[1]]())
+    main()

@@ -1,5 +1,5 @@
-"""The one timing idiom of the speed benchmarks (no chuteflow import, so that
-engine_then_and_now.py's worker can use it with any commit's engine)."""
+"""The one timing idiom of the speed benchmarks (no chuteflow import: it times any engine with
+the ``set_state`` and ``step`` of chuteflow.engine.ContactDynamics)."""
 import time
 
 

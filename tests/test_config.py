@@ -143,21 +143,39 @@ def test_merge_config_merges_sections_at_every_depth_and_copies():
 
 
 def test_inert_solver_keys_are_dropped_only_while_inert():
+    """threads, and the keys of the removed solver options at their off values (the
+    configuration of a run written while they existed) leave a run's identity; a removed
+    option that is on stays (run_from_dict refuses it)."""
     from chuteflow.config import drop_inert_solver_keys
     off = {"threads": 2, "coarse_slab_d": 0.0, "coarse_every": 25, "skip_open_every": 0,
-           "polish_top_d": 0.0, "polish_tol": 1e-5, "polish_max_iterations": 500, "tol": 1e-4}
+           "polish_top_d": 0.0, "polish_tol": 1e-5, "polish_max_iterations": 500,
+           "polish_from_star": 0.0, "tol": 1e-4}
     assert drop_inert_solver_keys(off) == {"tol": 1e-4}
     on = {"threads": 2, "coarse_slab_d": 2.0, "coarse_every": 25, "skip_open_every": 4,
           "polish_top_d": 20.0, "polish_tol": 1e-5, "polish_max_iterations": 50}
-    assert drop_inert_solver_keys(on) == {"coarse_slab_d": 2.0, "coarse_every": 25,
-                                          "skip_open_every": 4, "polish_top_d": 20.0,
-                                          "polish_tol": 1e-5, "polish_max_iterations": 50}
+    assert drop_inert_solver_keys(dict(on)) == {k: v for k, v in on.items() if k != "threads"}
+    # the defaults' dictionary has none of them: a run's hash is that of a run written before
+    assert not set(run_from_dict({}).to_dict()["solver"]) & {
+        "coarse_slab_d", "coarse_every", "skip_open_every", "polish_top_d", "polish_tol",
+        "polish_max_iterations", "polish_from_star"}
 
 
-def test_the_schema_knows_the_engines_solver_methods_and_the_polish_needs_nncg():
+@pytest.mark.parametrize("key, option", [
+    ("coarse_slab_d", "the slab correction"), ("coarse_every", "the slab correction"),
+    ("skip_open_every", "skipping open contacts"), ("polish_top_d", "the plug polish"),
+    ("polish_tol", "the plug polish"), ("polish_max_iterations", "the plug polish"),
+    ("polish_from_star", "the plug polish")])
+def test_a_removed_solver_option_is_refused_naming_the_key_as_removed(key, option):
+    """A configuration that sets a removed option's key, even at its old off value, gets an
+    error naming the key and the option as removed, not a silent default."""
+    with pytest.raises(ConfigError, match=f"parameter '{key}' in solver was removed: "
+                                      f"{option} is no longer a solver option"):
+        run_from_dict({"solver": {key: 0}})
+
+
+def test_the_schema_knows_the_engines_solver_methods():
     """The schema's solver.method is the engine's list (config.SOLVER_METHODS, whose index the
-    engine reads), every one of them is accepted, an unknown one is refused by name, and the
-    top zone's polish, written for NNCG's direction, refuses the other methods."""
+    engine reads), every one of them is accepted, and an unknown one is refused by name."""
     from chuteflow.config import SOLVER_METHODS
     sections, _ = _sections()
     assert sections["solver"][1]["method"]["enum"] == list(SOLVER_METHODS)
@@ -165,6 +183,3 @@ def test_the_schema_knows_the_engines_solver_methods_and_the_polish_needs_nncg()
         assert run_from_dict({"solver": {"method": method}}).solver.method == method
     with pytest.raises(ConfigError, match="method"):
         run_from_dict({"solver": {"method": "apgd"}})
-    for method in ("nlgs", "nesterov"):
-        with pytest.raises(ConfigError, match="polish_top_d"):
-            run_from_dict({"solver": {"method": method, "polish_top_d": 20.0}})

@@ -1,4 +1,4 @@
-"""Analytic scenes, each against its closed-form answer (issue 2, Verification)."""
+"""Analytic scenes, each against its closed-form answer."""
 import dataclasses
 import math
 
@@ -17,17 +17,10 @@ TIGHT = SolverConfig(tol=1e-13, max_iterations=20000, overlap_tol_d=1e-12)
 _METHOD = {"name": "nlgs"}
 
 
-SLABS = "nncg_slabs"  # NNCG with the slab correction at every iteration, slabs of 1 d
-SKIP = "nncg_skip_open"  # NNCG leaving the open contacts out of every other iteration
-POLISH = "nncg_polish"  # NNCG polishing the top 2 d after each converged step
-
-
-@pytest.fixture(autouse=True, params=[*SOLVER_METHODS, SLABS, SKIP, POLISH])
+@pytest.fixture(autouse=True, params=list(SOLVER_METHODS))
 def solver_method(request):
-    """Every analytic scene is solved by each contact solver (issue 9: the new solver passes
-    every analytic test as the reference NLGS does), by NNCG with the slab correction, and by
-    NNCG skipping open contacts (solver.skip_open_every = 1), and by NNCG polishing the top
-    2 d of each scene after every converged step (solver.polish_top_d = 2)."""
+    """Every analytic scene is solved by each contact solver: nncg and nesterov pass every
+    analytic test as the reference NLGS does."""
     _METHOD["name"] = request.param
     yield request.param
     _METHOD["name"] = "nlgs"
@@ -35,19 +28,7 @@ def solver_method(request):
 
 def engine(scene, gravity=(0.0, -G), contact=None, solver=TIGHT, dt=DT):
     contact = contact or ContactLawConfig()
-    if _METHOD["name"] == SLABS:
-        # (the correction needs the shifted friction threshold; other scenes run without it)
-        slab = 1.0 if contact.friction_threshold == "shifted" else 0.0
-        solver = dataclasses.replace(solver, method="nncg", coarse_slab_d=slab, coarse_every=1)
-    elif _METHOD["name"] == SKIP:
-        solver = dataclasses.replace(solver, method="nncg", skip_open_every=1)
-    elif _METHOD["name"] == POLISH:
-        # (the polish needs the top-down order; a scene in another order runs without it)
-        top_down = solver.sweep_order == "top_down"
-        solver = dataclasses.replace(solver, method="nncg", polish_top_d=2.0 if top_down else 0.0,
-                                     polish_tol=solver.tol)
-    else:
-        solver = dataclasses.replace(solver, method=_METHOD["name"])
+    solver = dataclasses.replace(solver, method=_METHOD["name"])
     return ContactDynamics(scene, gravity, dt, contact, solver, d_ref=2 * R, g_abs=G)
 
 

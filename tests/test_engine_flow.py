@@ -472,56 +472,6 @@ def _assert_in_balance_and_admissible(sc, eng, v_before, gravity, d, bog, dt=2e-
     assert np.all(np.abs(ct["ft"]) <= mu * (ct["fn"] + fc) * (1 + 1e-9) + 1e-15)
 
 
-def _assert_steps_in_balance(tiny_packing, bog, solver, fewer_visits=False):
-    """Five steps of ``solver`` from the flowing state: after each, every grain in balance and
-    every impulse admissible (:func:`_assert_in_balance_and_admissible`); with
-    ``fewer_visits``, the sweeps visited fewer contacts than sweeps × pairs."""
-    state, _, gravity, d = _flowing(tiny_packing, bog)
-    sc = tiny_packing.scene()
-    eng = ContactDynamics(sc, gravity, 2e-4, ContactLawConfig(bog=bog), solver, d_ref=d,
-                          g_abs=9.8)
-    eng.set_state(state)
-    for _ in range(5):
-        v_before = (sc.vx.copy(), sc.vy.copy(), sc.omega.copy())
-        diag = eng.step(1)[0]
-        if fewer_visits:
-            assert diag[VISITS] < diag[SWEEPS] * diag[PAIRS]
-        _assert_in_balance_and_admissible(sc, eng, v_before, gravity, d, bog)
-
-
-@pytest.mark.parametrize("bog", [0.0, 3.0])
-def test_slab_correction_keeps_every_grain_in_balance_and_every_impulse_admissible(
-        tiny_packing, bog):
-    """The slab correction (solver.coarse_slab_d) rescales impulses and moves velocities by
-    M⁻¹ Hᵀ ΔP: stopped after a few sweeps (mid-iteration, corrected at every iteration), each
-    grain still satisfies m Δv = m g Δt + Σ H P (to rounding) and every impulse lies in the
-    shifted Coulomb cone with P_n ≥ −A."""
-    _assert_steps_in_balance(tiny_packing, bog,
-                             SolverConfig(coarse_slab_d=1.0, coarse_every=1, max_iterations=6,
-                                          min_iterations=6, tol=1e-30))
-
-
-@pytest.mark.parametrize("method", SOLVER_METHODS)
-@pytest.mark.parametrize("bog", [0.0, 3.0])
-def test_slab_correction_changes_the_path_not_the_solution(tiny_packing, method, bog):
-    """One step from a flowing state solved to Quad < 1e-12 with and without the slab
-    correction gives the same velocities (to 1e-8 √(gd)), by a different path."""
-    state, _, gravity, d = _flowing(tiny_packing, bog)
-    out = []
-    for slab in (0.0, 2.0):
-        sc = tiny_packing.scene()
-        eng = ContactDynamics(sc, gravity, 2e-4, ContactLawConfig(bog=bog),
-                              SolverConfig(method=method, tol=1e-12, max_iterations=100000,
-                                           overlap_tol_d=1e-12, coarse_slab_d=slab,
-                                           coarse_every=3), d_ref=d, g_abs=9.8)
-        eng.set_state(state)
-        diag = eng.step(1)[0]
-        assert diag[0] < 100000 and diag[2] < 1e-12
-        out.append((np.c_[sc.vx, sc.vy, sc.omega * sc.radius], diag[0]))
-    np.testing.assert_allclose(out[1][0], out[0][0], rtol=0, atol=1e-8 * math.sqrt(9.8 * d))
-    assert out[1][1] != out[0][1]
-
-
 VISITS = DIAGNOSTICS.index("contact_visits")
 SWEEPS = DIAGNOSTICS.index("iterations")
 PAIRS = DIAGNOSTICS.index("n_solver_contacts")
@@ -529,54 +479,25 @@ PAIRS = DIAGNOSTICS.index("n_solver_contacts")
 
 @pytest.mark.parametrize("method", SOLVER_METHODS)
 @pytest.mark.parametrize("bog", [0.0, 3.0])
-def test_skipping_open_contacts_changes_the_path_not_the_solution(tiny_packing, method, bog):
-    """One step from a flowing state solved to Quad < 1e-12 with and without skipping the open
-    contacts (solver.skip_open_every) gives the same velocities (to 1e-8 √(gd)) and impulses
-    (to 1e-7 of the largest); the skipping sweeps visit fewer contacts, and without it every
-    sweep visits every pair of the solver's list."""
+def test_a_step_stopped_at_the_cap_keeps_every_grain_in_balance_and_every_impulse_admissible(
+        tiny_packing, method, bog):
+    """Five steps from the flowing state, each stopped at a cap of 9 sweeps (mid-iteration for
+    nncg and nesterov, whose momentum moves impulses and velocities together): after each,
+    every grain satisfies m Δv = m g Δt + Σ H P (to rounding), every impulse lies in the
+    shifted Coulomb cone with P_n ≥ −A, and the sweeps visited every pair of the solver's list
+    (contact_visits = sweeps × pairs)."""
     state, _, gravity, d = _flowing(tiny_packing, bog)
-    out = {}
-    for every in (0, 3):
-        sc = tiny_packing.scene()
-        eng = ContactDynamics(sc, gravity, 2e-4, ContactLawConfig(bog=bog),
-                              SolverConfig(method=method, tol=1e-12, max_iterations=100000,
-                                           overlap_tol_d=1e-12, skip_open_every=every),
-                              d_ref=d, g_abs=9.8)
-        eng.set_state(state)
+    sc = tiny_packing.scene()
+    eng = ContactDynamics(sc, gravity, 2e-4, ContactLawConfig(bog=bog),
+                          SolverConfig(method=method, max_iterations=9, min_iterations=9,
+                                       tol=1e-30), d_ref=d, g_abs=9.8)
+    eng.set_state(state)
+    for _ in range(5):
+        v_before = (sc.vx.copy(), sc.vy.copy(), sc.omega.copy())
         diag = eng.step(1)[0]
-        assert diag[SWEEPS] < 100000 and diag[2] < 1e-12
-        out[every] = (np.c_[sc.vx, sc.vy, sc.omega * sc.radius], eng.contacts.pn, diag)
-    np.testing.assert_allclose(out[3][0], out[0][0], rtol=0, atol=1e-8 * math.sqrt(9.8 * d))
-    pn_ref = out[0][1]
-    np.testing.assert_allclose(out[3][1], pn_ref, rtol=0, atol=1e-7 * np.abs(pn_ref).max())
-    full, skip = out[0][2], out[3][2]
-    assert full[VISITS] == full[SWEEPS] * full[PAIRS]
-    assert skip[VISITS] < 0.9 * skip[SWEEPS] * skip[PAIRS]  # open pairs were left out
-
-
-@pytest.mark.parametrize("method", SOLVER_METHODS)
-def test_skipping_open_contacts_keeps_every_grain_in_balance_and_every_impulse_admissible(
-        tiny_packing, method):
-    """Stopped at the cap mid-iteration (every 1: alternate full and skipping iterations),
-    each grain still satisfies m Δv = m g Δt + Σ H P (to rounding): a skipped contact's
-    impulse and its share of the velocities move together. The step's last iteration, at the
-    cap, visits every contact, so every impulse lies in the shifted Coulomb cone."""
-    _assert_steps_in_balance(tiny_packing, 3.0,
-                             SolverConfig(method=method, skip_open_every=1, max_iterations=9,
-                                          min_iterations=9, tol=1e-30), fewer_visits=True)
-
-
-def test_skip_open_every_must_be_a_nonnegative_integer():
-    for bad in (-1, 1.5, True):
-        with pytest.raises(ValueError, match="skip_open_every"):
-            SolverConfig(skip_open_every=bad).validate()
-
-
-def test_slab_correction_needs_the_shifted_friction_threshold(tiny_packing):
-    with pytest.raises(ValueError, match="coarse_slab_d.*shifted"):
-        ContactDynamics(tiny_packing.scene(), (0.0, -9.8), 2e-4,
-                        ContactLawConfig(friction_threshold="normal"),
-                        SolverConfig(coarse_slab_d=4.0), d_ref=tiny_packing.geometry.d_mean)
+        assert diag[SWEEPS] == 9 and diag[PAIRS] > 0
+        assert diag[VISITS] == diag[SWEEPS] * diag[PAIRS]
+        _assert_in_balance_and_admissible(sc, eng, v_before, gravity, d, bog)
 
 
 def test_order_by_height_sorts_as_a_stable_argsort():
@@ -589,93 +510,3 @@ def test_order_by_height_sorts_as_a_stable_argsort():
         up = _order_by_height(h, False)
         np.testing.assert_array_equal(up, np.argsort(h, kind="stable"))
         np.testing.assert_array_equal(_order_by_height(h, True), up[::-1])
-
-
-@pytest.mark.parametrize("strips", [1, 2])
-@pytest.mark.parametrize("bog", [0.0, 3.0])
-def test_polishing_the_top_zone_keeps_every_grain_in_balance_and_every_impulse_admissible(
-        tiny_packing, bog, strips):
-    """The top zone's polish (solver.polish_top_d) stopped at its cap mid-iteration (after a
-    momentum step over the zone alone) and closed by the iteration over every contact: each
-    grain still satisfies m Δv = m g Δt + Σ H P (to rounding), every impulse lies in the shifted
-    Coulomb cone, and the zone's sweeps visit fewer contacts than full sweeps would; on one
-    strip and on two (the zone swept strip by strip)."""
-    _assert_steps_in_balance(tiny_packing, bog,
-                             SolverConfig(tol=1e-2, polish_top_d=2.0, polish_tol=1e-30,
-                                          polish_max_iterations=3, strips=strips),
-                             fewer_visits=True)
-
-
-@pytest.mark.parametrize("strips", [1, 2])
-@pytest.mark.parametrize("bog", [0.0, 3.0])
-def test_polishing_the_top_zone_changes_the_path_not_the_problem(tiny_packing, bog, strips):
-    """From one flowing state, one step at a loose tolerance (Quad < 1e-2) whose polished zone
-    holds the whole layer, polished to Quad < 1e-13, ends on the converged step (Quad < 1e-12):
-    the same velocities to 1e-8 √(gd) and impulses to 1e-7 of the largest (the polish solves
-    the step's own problem); off, its keys leave the step that of the solver without the
-    option, bit for bit. On one strip and on two."""
-    state, _, gravity, d = _flowing(tiny_packing, bog)
-    out = {}
-    for name, kw in (("converged", dict(tol=1e-12, max_iterations=100000, overlap_tol_d=1e-12)),
-                     ("loose", dict(tol=1e-2)),
-                     ("loose_off", dict(tol=1e-2, polish_tol=1e-10, polish_max_iterations=7)),
-                     ("polished", dict(tol=1e-2, overlap_tol_d=1e-12, polish_top_d=1000.0,
-                                       polish_tol=1e-13, polish_max_iterations=100000))):
-        sc = tiny_packing.scene()
-        eng = ContactDynamics(sc, gravity, 2e-4, ContactLawConfig(bog=bog),
-                              SolverConfig(strips=strips, **kw), d_ref=d, g_abs=9.8)
-        eng.set_state(state)
-        diag = eng.step(1)[0]
-        out[name] = (np.c_[sc.vx, sc.vy, sc.omega * sc.radius], eng.contacts.pn.copy(), diag)
-    v_ref, pn_ref, _ = out["converged"]
-    v, pn, diag = out["polished"]
-    assert diag[2] < 1e-12  # the closing full iteration's Quad
-    np.testing.assert_allclose(v, v_ref, rtol=0, atol=1e-8 * math.sqrt(9.8 * d))
-    np.testing.assert_allclose(pn, pn_ref, rtol=0, atol=1e-7 * np.abs(pn_ref).max())
-    assert np.abs(out["loose"][0] - v_ref).max() > 1e-6 * math.sqrt(9.8 * d)  # loose is not
-    np.testing.assert_array_equal(out["loose_off"][0], out["loose"][0])
-    np.testing.assert_array_equal(out["loose_off"][1], out["loose"][1])
-
-
-def test_polishing_the_top_zone_is_refused_where_it_does_not_apply():
-    for kw in (dict(method="nlgs"), dict(sweep_order="bottom_up"), dict(sweep_order="key")):
-        with pytest.raises(ValueError, match="polish_top_d"):
-            SolverConfig(polish_top_d=5.0, **kw).validate()
-    for bad, key in ((dict(polish_top_d=-1.0), "polish_top_d"), (dict(polish_tol=0.0), "polish_tol"),
-                     (dict(polish_max_iterations=0), "polish_max_iterations"),
-                     (dict(polish_max_iterations=2.5), "polish_max_iterations")):
-        with pytest.raises(ValueError, match=key):
-            SolverConfig(**bad).validate()
-
-
-def test_polishing_the_top_zone_on_strips_in_parallel_gives_the_serial_result_bit_for_bit(
-        tiny_packing):
-    """With two strips the zone is swept strip by strip; two threads sweeping them at once make
-    the same 30 polished steps as one, bit for bit."""
-    state, _, gravity, d = _flowing(tiny_packing, 3.0)
-    runs = []
-    for threads in (1, 2):
-        sc, eng = _strip_engine(tiny_packing, state, gravity, d, strips=2, threads=threads,
-                                polish_top_d=2.0, polish_tol=1e-8, polish_max_iterations=5)
-        diag = eng.step(30)
-        runs.append((np.c_[sc.x, sc.y, sc.vx, sc.vy, sc.omega], eng.contacts.pn, diag))
-    for a, b in zip(runs[0], runs[1]):
-        np.testing.assert_array_equal(a, b)
-
-
-def test_top_zone_keeps_each_strips_contacts_in_sweep_order():
-    """Known input: 7 contacts in two strips and the crossing group, heights 0..1 m; the zone
-    within 0.35 m of the top (1.0 m) holds the contacts at heights >= 0.65 m, strip by strip,
-    with their bounds into the zone's index; one strip gives the same contacts."""
-    from chuteflow.engine.solver import _top_zone
-    height = np.array([1.0, 0.2, 0.7, 0.9, 0.1, 0.65, 0.3])
-    order = np.array([0, 2, 1, 3, 4, 5, 6])            # strip 0: 0 2 1 | strip 1: 3 4 | 5 6
-    bounds = np.array([0, 3, 5, 7])
-    idx, zb = _top_zone(order, bounds, height, 0.35)
-    np.testing.assert_array_equal(idx, [0, 1, 3, 5])  # heights 1.0 0.7 | 0.9 | 0.65
-    np.testing.assert_array_equal(zb, [0, 2, 3, 4])
-    idx1, zb1 = _top_zone(order, np.array([0, 7, 7]), height, 0.35)
-    np.testing.assert_array_equal(idx1, [0, 1, 3, 5])
-    np.testing.assert_array_equal(zb1, [0, 4, 4])
-    idx0, zb0 = _top_zone(order, bounds, height, 0.0)
-    assert idx0.size == 0 and zb0 is bounds

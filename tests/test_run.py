@@ -12,7 +12,7 @@ import h5py
 import numpy as np
 import pytest
 
-from chuteflow.config import RegimeConfig, config_hash, run_from_dict
+from chuteflow.config import RegimeConfig, config_hash, drop_inert_solver_keys, run_from_dict
 from chuteflow.engine.regime import certain_regime, classify, end_reached, precision_reached
 from chuteflow.engine.run import Simulation, simulate
 
@@ -792,75 +792,31 @@ def test_a_full_disk_is_one_line_and_leaves_no_file(tiny_packing_file, tiny_file
     assert not list(tiny_filesystem.glob("**/*.tmp"))
 
 
-def _run_hashes(packing_file, out, solver):
-    """(config hash, trajectory hash) of a PRECISE run with these solver keys."""
-    sim = Simulation(packing_file, run_from_dict(dict(PRECISE, solver=solver)), out)
-    return sim.hash, sim.trajectory_hash
+#: the solver keys of the removed options at the values every run written while they existed
+#: held (their defaults, off)
+REMOVED_AT_OFF = {"coarse_slab_d": 0.0, "coarse_every": 25, "skip_open_every": 0,
+                  "polish_top_d": 0.0, "polish_tol": 1e-5, "polish_max_iterations": 500,
+                  "polish_from_star": 0.0}
 
 
-def test_the_slab_correction_enters_the_hashes_only_when_on(tiny_packing_file, tmp_path):
-    """Off (coarse_slab_d = 0), its interval changes nothing, and a run keeps the hashes of the
-    solver without the option (a checkpoint made before it existed still resumes); on, it
-    changes the path of the iteration, so both hashes change."""
-    def hashes(solver, name):
-        return _run_hashes(tiny_packing_file, tmp_path / f"{name}.h5", solver)
-
-    off = hashes({}, "off")
-    assert hashes({"coarse_every": 7}, "off7") == off
-    on = hashes({"coarse_slab_d": 2.0}, "on")
-    assert on[0] != off[0] and on[1] != off[1]
-    assert hashes({"coarse_slab_d": 2.0, "coarse_every": 7}, "on7") != on
-    # the pre-option hash: the same configuration without the two keys
+def test_a_run_keeps_the_hashes_of_a_run_written_while_the_removed_options_existed(
+        tiny_packing_file, tmp_path):
+    """A run's configuration as written while the slab correction, the skipping of open
+    contacts and the plug polish were options (their keys in it, off) hashes, with the inert
+    keys dropped as the run drops them, to today's config hash and trajectory hash: every run
+    and checkpoint made then is still found and resumed."""
     sim = Simulation(tiny_packing_file, run_from_dict(PRECISE), tmp_path / "plain.h5")
-    legacy = json.loads(json.dumps(sim.full_config))
-    for k in ("threads", "coarse_slab_d", "coarse_every"):
-        legacy["run"]["solver"].pop(k)
-    legacy["run"]["solver"].pop("skip_open_every")  # a later key, inert at 0
-    for k in ("polish_top_d", "polish_tol", "polish_max_iterations",
-              "polish_from_star"):  # later keys, inert at 0
-        legacy["run"]["solver"].pop(k)
-    legacy["run"]["regime"].pop("end_star")  # a later key, inert at 0
-    assert config_hash(legacy) == off[0]
-
-
-def test_skipping_open_contacts_enters_the_hashes_only_when_on(tiny_packing_file, tmp_path):
-    """Off (skip_open_every = 0, the default) a run keeps the hashes of the solver without the
-    option, so runs and checkpoints made before it existed are still found and resumed; on, it
-    changes the path of the iteration, so both hashes change, and k = 4 is not k = 2."""
-    def hashes(solver, name):
-        return _run_hashes(tiny_packing_file, tmp_path / f"{name}.h5", solver)
-
-    off = hashes({}, "off")
-    assert hashes({"skip_open_every": 0}, "off0") == off
-    on = hashes({"skip_open_every": 4}, "on")
-    assert on[0] != off[0] and on[1] != off[1]
-    assert hashes({"skip_open_every": 2}, "on2") != on
-    sim = Simulation(tiny_packing_file, run_from_dict(PRECISE), tmp_path / "plain.h5")
-    legacy = json.loads(json.dumps(sim.full_config))
-    legacy["run"]["solver"].pop("threads")
-    assert legacy["run"]["solver"].pop("skip_open_every") == 0
-    if not legacy["run"]["solver"]["coarse_slab_d"]:
-        legacy["run"]["solver"].pop("coarse_slab_d")
-        legacy["run"]["solver"].pop("coarse_every")
-    for k in ("polish_top_d", "polish_tol", "polish_max_iterations",
-              "polish_from_star"):  # later keys, inert at 0
-        legacy["run"]["solver"].pop(k)
-    legacy["run"]["regime"].pop("end_star")
-    assert config_hash(legacy) == off[0]
-
-
-def test_polishing_the_top_zone_enters_the_hashes_only_when_on(tiny_packing_file, tmp_path):
-    """Off (polish_top_d = 0, the default) a run keeps the hashes of the solver without the
-    option, whatever its tolerance and cap; on, both hashes change, and with them the zone's
-    tolerance does."""
-    def hashes(solver, name):
-        return _run_hashes(tiny_packing_file, tmp_path / f"{name}.h5", solver)
-
-    off = hashes({}, "off")
-    assert hashes({"polish_tol": 1e-7, "polish_max_iterations": 9}, "off_keys") == off
-    on = hashes({"polish_top_d": 5.0}, "on")
-    assert on[0] != off[0] and on[1] != off[1]
-    assert hashes({"polish_top_d": 5.0, "polish_tol": 1e-7}, "on_tol") != on
+    assert not set(sim.full_config["run"]["solver"]) & set(REMOVED_AT_OFF)
+    then = json.loads(json.dumps(sim.full_config))
+    then["run"]["solver"].update(REMOVED_AT_OFF)
+    drop_inert_solver_keys(then["run"]["solver"])
+    then["run"]["regime"].pop("end_star")  # inert at 0
+    assert config_hash(then) == sim.hash
+    for k in ("n_steps", "checkpoint_every"):
+        then["run"].pop(k)
+    for k in ("target_rel_error", "average_from_star"):
+        then["run"]["regime"].pop(k, None)
+    assert config_hash(then) == sim.trajectory_hash
 
 
 def test_a_segment_written_before_a_diagnostics_column_gets_nan_in_it():
@@ -879,54 +835,3 @@ def test_a_segment_written_before_a_diagnostics_column_gets_nan_in_it():
     np.testing.assert_array_equal(_diagnostics_columns(now), now)
     assert _diagnostics_columns(np.zeros((0, n - 1))).shape == (0, n)
     assert np.concatenate([got, now]).shape == (5, n)
-
-
-def _polish_from(tiny_packing_file, tmp_path, step):
-    """RUN with the top zone's polish from the time of step ``step`` on (solver.polish_from_star)."""
-    sim = Simulation(tiny_packing_file, run_from_dict(RUN), tmp_path / "probe.h5")
-    star = step * RUN["dt"] / sim.t_unit
-    return run_from_dict(dict(RUN, solver=dict(polish_top_d=2.0, polish_tol=1e-9,
-                                               polish_max_iterations=5, polish_from_star=star)))
-
-
-def test_the_polish_begins_at_polish_from_star_and_a_run_resumes_across_it(
-        reference_run, tiny_packing_file, tmp_path):
-    """solver.polish_from_star at the time of step 275 (mid-chunk: frames every 50 steps): the
-    first 275 steps are those of the run without the polish, bit for bit (diagnostics and
-    frames), and from the 276th on the steps visit more contacts than the unpolished run's
-    (the zone's sweeps) and move the grains elsewhere; killed before the switch (at 250, its
-    checkpoint at 200) or after it (at 400), the run resumes to the same file."""
-    cfg = _polish_from(tiny_packing_file, tmp_path, 275)
-    out = tmp_path / "polished.h5"
-    sim = Simulation(tiny_packing_file, cfg, out)
-    assert sim._polish_from_step == 275
-    sim.run()
-    ref, got = _read_all(reference_run[0]), _read_all(out)
-    for k in ("iterations", "contact_visits", "quad"):
-        np.testing.assert_array_equal(got[f"diagnostics/{k}"][:275],
-                                      ref[f"diagnostics/{k}"][:275], err_msg=k)
-    assert got["diagnostics/contact_visits"][275] > ref["diagnostics/contact_visits"][275]
-    np.testing.assert_array_equal(got["frames/x"][:6], ref["frames/x"][:6])  # steps 0..250
-    assert np.any(got["frames/x"][6:] != ref["frames/x"][6:])
-    for kill in (250, 400):
-        part = tmp_path / f"killed{kill}.h5"
-        assert Simulation(tiny_packing_file, cfg, part).run(stop_after_steps=kill) is None
-        Simulation(tiny_packing_file, cfg, part).run()
-        again = _read_all(part)
-        for k, v in got.items():
-            if k != "attrs":
-                np.testing.assert_array_equal(again[k], v, err_msg=f"{k} (killed at {kill})")
-
-
-def test_polish_from_star_enters_the_hashes_only_when_the_polish_is_on_and_it_is_not_0(
-        tiny_packing_file, tmp_path):
-    def hashes(solver, name):
-        return _run_hashes(tiny_packing_file, tmp_path / f"{name}.h5", solver)
-
-    assert hashes({"polish_from_star": 3.0}, "off_from") == hashes({}, "off")
-    on = hashes({"polish_top_d": 5.0}, "on")
-    assert hashes({"polish_top_d": 5.0, "polish_from_star": 0.0}, "on_from0") == on
-    later = hashes({"polish_top_d": 5.0, "polish_from_star": 3.0}, "on_from3")
-    assert later[0] != on[0] and later[1] != on[1]
-    with pytest.raises(ValueError, match="polish_from_star"):
-        run_from_dict(dict(RUN, solver=dict(polish_top_d=5.0, polish_from_star=-1.0)))

@@ -1,12 +1,9 @@
 """The solver's inner kernels on known synthetic inputs (engine.solver): the sweep with and
-without its norms, and the NNCG momentum step against its formulas."""
+without its norms, the NNCG momentum step against its formulas, and the convergence norms."""
 import numpy as np
 import pytest
 
 from chuteflow.engine import solver as S
-
-NO_IDX = np.zeros(0, dtype=np.uint32)
-
 
 def _contacts(seed, n_grains=12, n_contacts=30, pairs=None):
     """Random but admissible packed contacts: unit normals, positive masses and Delassus
@@ -52,8 +49,8 @@ def test_a_sweep_without_norms_moves_the_same_and_sums_nothing(forward, accumula
     for norms in (True, False):
         v, p = vel.copy(), s_p.copy()
         dp = np.full((nc, 2), 0.25)  # accumulate adds to what is there
-        sums = S._sweep(v, s_i, s_j, s_f, p, dp, 0.3, shifted, relaxation, forward, accumulate,
-                        norms, 0, nc, NO_IDX, False)
+        sums = S._sweep(v, (s_i, s_j, s_f, p), dp, (0.3, shifted, relaxation), forward,
+                        accumulate, norms, 0, nc)
         out[norms] = (v, p, dp, sums)
     for a, b in zip(out[True][:3], out[False][:3]):
         np.testing.assert_array_equal(a, b)  # the same iterate, to the bit
@@ -66,8 +63,8 @@ def test_the_sweep_norms_are_the_sums_of_the_local_changes():
     vel, s_i, s_j, s_f, s_p = _contacts(2)
     nc = s_i.shape[0]
     dp = np.zeros((nc, 2))
-    sum_dv2, sum_wr2, max_dv, _ = S._sweep(vel, s_i, s_j, s_f, s_p, dp, 0.3, True, 1.0, True,
-                                           False, True, 0, nc, NO_IDX, False)
+    sum_dv2, sum_wr2, max_dv, _ = S._sweep(vel, (s_i, s_j, s_f, s_p), dp, (0.3, True, 1.0),
+                                           True, False, True, 0, nc)
     w = s_f[:, [S.F_WNN, S.F_WTT]]
     dv2 = ((w * dp) ** 2).sum(axis=1)
     assert sum_dv2 == pytest.approx(dv2.sum(), rel=1e-12)
@@ -94,24 +91,10 @@ def test_the_momentum_step_follows_its_formulas_and_restarts_the_pair_at_vel():
     np.testing.assert_array_equal(vel_start, vel)  # the next pair starts here
 
 
-def test_the_slab_correction_stays_inside_its_slabs_when_a_grain_starts_in_the_top_one():
-    """Grain 2 touches only the top slab (lo = 1) while grain 1 spans both (two slots): its
-    second slot would index slab 2 of two. Run as plain Python (numpy checks every index) the
-    correction must stay inside its arrays, and the compiled kernel must give the same result."""
-    pairs = [(0, 1), (1, 2)]
-    vel, s_i, s_j, s_f, s_p = _contacts(4, n_grains=3, pairs=pairs)
-    slab = np.array([0, 1])
-    lo = np.array([0, 0, 1])
-    n_slabs, n_slots = 2, 2
-    inv_m = np.array([1.0, 1.5, 0.8])
-    radius = 0.5
-    inv_i = inv_m / (0.5 * radius ** 2)
-    out = []
-    for kernel in (S._slab_correction.py_func, S._slab_correction):
-        v, p = vel.copy(), s_p.copy()
-        V = np.zeros((3, n_slots, 3))
-        tau = kernel(v, s_i, s_j, s_f, p, 0.3, slab, n_slabs, lo, inv_m, inv_i, V)
-        out.append((v, p, tau))
-    np.testing.assert_allclose(out[1][0], out[0][0], rtol=1e-12, atol=1e-14)
-    np.testing.assert_allclose(out[1][1], out[0][1], rtol=1e-12, atol=1e-14)
-    assert 0.0 < out[0][2] <= 1.0 and np.all(np.isfinite(out[0][0]))
+def test_the_convergence_norms_of_a_sweep_follow_their_definitions():
+    """Quad = √(Σ|W ΔP|² / Σ|W P|²) and the max norm √(max |W ΔP|²) / √(Σ|W P|² / nc) on known
+    sums; no impulse and no change is converged (0, 0), a change without impulse is not."""
+    quad, residual = S._quad_and_residual(4.0, 16.0, 1.0, 4)
+    assert quad == 0.5 and residual == 0.5
+    assert S._quad_and_residual(0.0, 0.0, 0.0, 3) == (0.0, 0.0)
+    assert S._quad_and_residual(1.0, 0.0, 1.0, 3) == (np.inf, np.inf)

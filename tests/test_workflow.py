@@ -377,13 +377,14 @@ def _set_blocks_too_long_for_the_precision_stop(smoke):
     smoke["analysis"]["block_factor"] = 5.0   # 3 blocks x 5 tau_int x 2 = 30 > 20
 
 
-def _set_polish_after_the_window(smoke):
-    smoke["campaign"][0]["run"] = {"solver": {"polish_top_d": 2.0, "polish_from_star": 1e6}}
+def _set_a_removed_solver_option(smoke):
+    smoke["campaign"][0]["run"] = {"solver": {"polish_top_d": 2.0}}
 
 
 @pytest.mark.parametrize("change, expect", [
     (_set_n_steps, "presets.smoke.run.n_steps"),
-    (_set_polish_after_the_window, "presets.smoke.campaign.0.run.solver.polish_from_star"),
+    (_set_a_removed_solver_option,
+     "presets.smoke.campaign.0.run.solver.polish_top_d': the plug polish was removed"),
     (_set_plug_height, "presets.smoke.analysis.plug.height"),
     (_set_rumpf_fit, "presets.smoke.fits.rumpf_fit"),
     (_set_blocks_too_long_for_the_precision_stop, "presets.smoke.analysis.block_factor"),

@@ -1,6 +1,6 @@
-# The paper preset's run section (config.yaml, presets.paper.run) at the issue's (24 deg, Bo_g 30), for a
-# developed flow on the paper's own box (docs/results.md, "The issue's two scenes on the paper's own
-# box"): 109 000 steps = 121 sqrt(H/g) from rest, no precision stop, one thread and one strip.
+# The paper preset's run section (config.yaml, presets.paper.run) at (24 deg, Bo_g 30), for a
+# developed flow on the paper's own box (docs/results.md): 109 000 steps = 121 sqrt(H/g) from
+# rest, no precision stop, one thread and one strip.
 #   chuteflow simulate --packing results/paper/packings/main.h5 --config benchmarks/configs/paper_run_24_30.yaml \
 #       --out results/benchmarks/paper_box/runs/theta24.0_bog30_e0.00/run.h5
 run:

@@ -43,6 +43,17 @@ MAX_STEPS = 100_000_000  # 2e4 s of flow at the paper's Δt, 200× the paper's r
 
 # keys renamed since an earlier version: refused with the new name (config class -> old -> new)
 RENAMED = {"SolverConfig": {"theta": "theta_mj"}}
+#: solver options that were measured, set aside and removed (their code is at commit 0351b56):
+#: each option's keys and the value that turned it off (None: a key that only mattered while
+#: the option was on)
+REMOVED_SOLVER_OPTIONS = {
+    "the slab correction": {"coarse_slab_d": 0.0, "coarse_every": None},
+    "skipping open contacts": {"skip_open_every": 0},
+    "the plug polish": {"polish_top_d": 0.0, "polish_tol": None, "polish_max_iterations": None,
+                        "polish_from_star": None},
+}
+REMOVED = {"SolverConfig": {k: option for option, keys in REMOVED_SOLVER_OPTIONS.items()
+                            for k in keys}}
 RENAMED_WHY = {"theta_mj": "the Moreau–Jean θ of the time stepping (the incline angle is "
                            "theta_deg)"}
 
@@ -78,6 +89,13 @@ def _from_dict(cls, data: Mapping[str, Any] | None, where: str, sections=None):
     for old, new in RENAMED.get(cls.__name__, {}).items():
         if old in data:
             raise ConfigError(f"parameter '{old}' in {where} was renamed '{new}': {RENAMED_WHY[new]}")
+    removed = sorted(set(data) & set(REMOVED.get(cls.__name__, {})))
+    if removed:
+        name = removed[0]
+        raise ConfigError(
+            f"parameter '{name}' in {where} was removed: {REMOVED[cls.__name__][name]} is no "
+            "longer a solver option (no preset used it; its code and measurements are at "
+            "commit 0351b56). Delete the key")
     unknown = sorted(set(data) - set(known))
     if unknown:
         raise ConfigError(
@@ -250,34 +268,6 @@ class SolverConfig:
                     at the end of the step is ≥ 0; "next_prediction", u_n⁺ ≥ −g_m/Δt, LMGC90's
                     (docs/contact-law.md, D3), so that the next step's predicted gap is ≥ 0. The
                     two coincide at θ = 1
-    coarse_slab_d   the slab correction (engine.solver, "Slab correction"): every coarse_every
-                    iterations the impulses of each horizontal slab of this thickness (in d_mean)
-                    are rescaled at once by a small Galerkin solve; 0 (default): off. Needs the
-                    shifted friction threshold (contact.friction_threshold, the default). It
-                    changes the path of the iteration, not the problem or its stopping test
-    coarse_every    iterations between two slab corrections, the first after as many (an nncg
-                    iteration is two sweeps); a step converged sooner is not corrected
-    skip_open_every skipping open contacts (engine.solver, "Skipping open contacts"): after an
-                    iteration over every contact, the contacts that stayed at their open bound
-                    (P_n = −A, P_t = 0, unchanged) are left out of the next skip_open_every
-                    iterations; a step converges only on an iteration over every contact, so
-                    the stopping test is the same. 0 (default): off, every sweep visits every
-                    contact. It changes the path of the iteration, not the problem
-    polish_top_d    polishing the top zone (engine.solver, "Polishing the top zone"): after a
-                    converged step, nncg iterations over the contacts within this depth (in
-                    d_mean) of the highest contact alone, until their own Quad < polish_tol or
-                    polish_max_iterations, then one iteration over every contact. 0 (default):
-                    off. Needs nncg and the top-down order; with strips, the zone is swept strip
-                    by strip like the step. It changes the path of the iteration (and the point
-                    it stops at), not the problem
-    polish_tol      the zone's Quad tolerance
-    polish_max_iterations  zone iterations (two sweeps each) at most
-    polish_from_star  a run polishes from this time on, in √(H/g) of its packing (the regime's
-                    times), and not before: a steady run's flow is measured from
-                    steady_window_start_star, and a flow adjusts to its solver within a few
-                    √(H/g) (docs/results.md, "Where the solver's error sits"), so the steps
-                    before need not pay for the polish. 0 (default): every step. Applied by the
-                    run (engine.run.Simulation); an engine stepped on its own polishes every step
     method          the contact solver: "nncg" (default; the nonsmooth nonlinear conjugate
                     gradient of Silcowitz, Niebe & Erleben 2010 over symmetric Gauss–Seidel
                     sweeps) or "nlgs" (nonlinear Gauss–Seidel, LMGC90's, the reference); both
@@ -301,13 +291,6 @@ class SolverConfig:
     method: str = "nncg"
     open_contact_bound: str = "end_of_step"
     strips: int = 1
-    coarse_slab_d: float = 0.0
-    coarse_every: int = 25
-    skip_open_every: int = 0
-    polish_top_d: float = 0.0
-    polish_tol: float = 1.0e-5
-    polish_max_iterations: int = 500
-    polish_from_star: float = 0.0
 
     def validate(self) -> None:
         _check(0.5 <= self.theta_mj <= 1.0, "theta_mj",
@@ -323,25 +306,6 @@ class SolverConfig:
         _check(self.threads >= 1, "threads", "must be ≥ 1")
         _check(isinstance(self.strips, int) and 1 <= self.strips <= 64, "strips",
                f"must be an integer in [1, 64], got {self.strips!r}")
-        _check(self.coarse_slab_d == 0 or self.coarse_slab_d >= 1.0, "coarse_slab_d",
-               f"must be 0 (off) or a slab thickness >= 1 d, got {self.coarse_slab_d}")
-        _check(isinstance(self.coarse_every, int) and self.coarse_every >= 1, "coarse_every",
-               f"must be an integer >= 1, got {self.coarse_every!r}")
-        _check(isinstance(self.skip_open_every, int) and not isinstance(self.skip_open_every, bool)
-               and self.skip_open_every >= 0, "skip_open_every",
-               f"must be an integer >= 0 (0: off), got {self.skip_open_every!r}")
-        _check(self.polish_top_d >= 0, "polish_top_d",
-               f"must be >= 0 (0: off), got {self.polish_top_d}")
-        _check(self.polish_tol > 0, "polish_tol", f"must be > 0, got {self.polish_tol}")
-        _check(self.polish_from_star >= 0, "polish_from_star",
-               f"must be >= 0 (0: from the start), got {self.polish_from_star}")
-        _check(isinstance(self.polish_max_iterations, int)
-               and not isinstance(self.polish_max_iterations, bool)
-               and self.polish_max_iterations >= 1, "polish_max_iterations",
-               f"must be an integer >= 1, got {self.polish_max_iterations!r}")
-        _check(self.polish_top_d == 0 or (self.method == "nncg"
-                                          and self.sweep_order == "top_down"), "polish_top_d",
-               "polishing the top zone needs method nncg and sweep_order top_down")
         _check(self.open_contact_bound in OPEN_CONTACT_BOUNDS, "open_contact_bound",
                f"must be one of {', '.join(OPEN_CONTACT_BOUNDS)}, got "
                f"{self.open_contact_bound!r}")
@@ -457,26 +421,26 @@ def run_from_dict(data: Mapping[str, Any] | None) -> RunConfig:
     return _from_dict(RunConfig, data, "run", sections)
 
 
+def drop_removed_solver_keys(solver: dict) -> dict:
+    """Remove, in place, the keys of the solver options that were removed (REMOVED_SOLVER_KEYS)
+    where they hold their off value, as in the configuration of every run written while the
+    options existed (their steps are those of the solver without them). A removed option set
+    on stays, for run_from_dict to refuse. Returns ``solver``."""
+    for keys in REMOVED_SOLVER_OPTIONS.values():
+        off = all(solver.get(k, v) == v for k, v in keys.items() if v is not None)
+        if off:
+            for k in keys:
+                solver.pop(k, None)
+    return solver
+
+
 def drop_inert_solver_keys(solver: dict) -> dict:
     """Remove, in place, the solver keys that do not change a run's steps: ``threads`` (the
-    result does not depend on it), the slab correction's keys while it is off, and
-    ``skip_open_every`` while it is 0 (off: the steps of the solver without the option, so runs
-    made before a key existed keep their hash and their tracked parameters), the polish's keys
-    while it is off, and ``polish_from_star`` while it is 0 (every step polished). Returns it."""
+    result does not depend on it) and the removed options' keys at their off values
+    (:func:`drop_removed_solver_keys`), so that a run keeps its hash and its tracked parameters
+    whether its configuration was written before or after their removal. Returns it."""
     solver.pop("threads", None)
-    if not solver.get("coarse_slab_d", 0.0):
-        solver.pop("coarse_slab_d", None)
-        solver.pop("coarse_every", None)
-    if not solver.get("skip_open_every", 0):
-        solver.pop("skip_open_every", None)
-    if not solver.get("polish_top_d", 0.0):
-        solver.pop("polish_top_d", None)
-        solver.pop("polish_tol", None)
-        solver.pop("polish_max_iterations", None)
-        solver.pop("polish_from_star", None)
-    if not solver.get("polish_from_star", 0.0):  # from the start: the steps before the key
-        solver.pop("polish_from_star", None)
-    return solver
+    return drop_removed_solver_keys(solver)
 
 
 def config_hash(data: Mapping[str, Any]) -> str:

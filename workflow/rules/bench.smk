@@ -1,4 +1,4 @@
-# Run time against error (issue "Fast and accurate", section 1): `snakemake --cores 2 bench`.
+# Run time against error: `snakemake --cores 2 bench`.
 # Not part of `all` and not a test: it measures the solver settings on the quick layer (330
 # grains, 3 packings x 2 scenes, benchmarks/runtime_vs_error.py, whose docstring gives the
 # design): ~25 min of one core per scene on the AMD EPYC of 2026-12-17 (the whole target 14.5 min
@@ -21,7 +21,7 @@ rule bench_packings:
     conda:
         "../envs/chuteflow.yaml"
     shell:
-        "python benchmarks/runtime_vs_error.py --packings-only --seeds {params.seeds} "
+        "python -m benchmarks.runtime_vs_error --packings-only --seeds {params.seeds} "
         "--runs-dir {params.runs_dir} --out {params.runs_dir} > {log} 2>&1"
 
 
@@ -42,7 +42,7 @@ rule bench_scene:
     conda:
         "../envs/chuteflow.yaml"
     shell:
-        "python benchmarks/runtime_vs_error.py --scenes {wildcards.scene} --seeds {params.seeds} "
+        "python -m benchmarks.runtime_vs_error --scenes {wildcards.scene} --seeds {params.seeds} "
         "--runs-dir {params.runs_dir} --out {params.out} > {log} 2>&1"
 
 
@@ -61,4 +61,4 @@ rule bench:
     conda:
         "../envs/chuteflow.yaml"
     shell:
-        "python benchmarks/runtime_vs_error.py --combine {input} --out {params.out} > {log} 2>&1"
+        "python -m benchmarks.runtime_vs_error --combine {input} --out {params.out} > {log} 2>&1"

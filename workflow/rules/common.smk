@@ -13,7 +13,7 @@ from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
 
 from chuteflow.analysis.plug import DEFAULT_CUTOFFS
-from chuteflow.config import (ConfigError, drop_inert_solver_keys, geometry_from_dict,
+from chuteflow.config import (REMOVED, ConfigError, drop_inert_solver_keys, geometry_from_dict,
                               merge_config, run_from_dict)
 
 
@@ -28,6 +28,28 @@ def _schema_error(exc):
     return str(exc)
 
 
+def _refuse_removed_solver_keys(cfg):
+    """A WorkflowError naming the first key of a removed solver option (config.REMOVED) in a
+    preset's run section or a campaign block's, before the schema reports it as unknown."""
+    removed = REMOVED["SolverConfig"]
+    for name, preset in (cfg.get("presets") or {}).items():
+        if not isinstance(preset, dict):
+            continue
+        runs = [(f"presets.{name}.run", preset.get("run"))]
+        runs += [(f"presets.{name}.campaign.{k}.run", block.get("run"))
+                 for k, block in enumerate(preset.get("campaign") or [])
+                 if isinstance(block, dict)]
+        for where, run in runs:
+            solver = run.get("solver") if isinstance(run, dict) else None
+            for key in solver if isinstance(solver, dict) else ():
+                if key in removed:
+                    raise WorkflowError(
+                        f"invalid config value at '{where}.solver.{key}': {removed[key]} was "
+                        "removed from the solver (no preset used it; its code and measurements "
+                        "are at commit 0351b56); delete the key")
+
+
+_refuse_removed_solver_keys(config)
 try:
     validate(config, "../schemas/config.schema.yaml")
 except WorkflowError as exc:
@@ -164,15 +186,6 @@ def _expand_campaign():
                         # a window with an end is the last moments of the flow (the paper's
                         # appendix: [100, 120]): the run ends there
                         cfg.setdefault("regime", {})["end_star"] = window[1]
-                    polish_from = cfg.get("solver", {}).get("polish_from_star", 0.0)
-                    if cfg.get("solver", {}).get("polish_top_d", 0.0) and polish_from > window[0]:
-                        key = (f"{where}.run" if "polish_from_star" in
-                               block.get("run", {}).get("solver", {})
-                               else f"presets.{PRESET}.run")
-                        raise WorkflowError(
-                            f"invalid config value at '{key}.solver.polish_from_star': "
-                            f"{polish_from:g} is after the start of run {rid}'s analysed window "
-                            f"({window[0]:g} sqrt(H/g)), whose first steps would be unpolished")
                     if cfg.get("regime", {}).get("target_rel_error", 0) > 0:
                         # the precision stop averages where the analysis does (one source)
                         cfg["regime"]["average_from_star"] = window[0]

@@ -103,13 +103,6 @@ $defs:
           verlet_skin_d: {$ref: "#/$defs/positive"}
           threads: {type: integer, minimum: 1}
           strips: {type: integer, minimum: 1, maximum: 64}
-          coarse_slab_d: {type: number, minimum: 0}
-          coarse_every: {type: integer, minimum: 1}
-          skip_open_every: {type: integer, minimum: 0}
-          polish_top_d: {type: number, minimum: 0}
-          polish_tol: {$ref: "#/$defs/positive"}
-          polish_max_iterations: {type: integer, minimum: 1}
-          polish_from_star: {type: number, minimum: 0}
           method: {enum: [nlgs, nncg, nesterov]}
           open_contact_bound: {enum: [end_of_step, next_prediction]}
           sweep_order: {enum: [top_down, bottom_up, key]}

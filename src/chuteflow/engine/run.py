@@ -15,7 +15,6 @@ the same output bit for bit as an uninterrupted run. At the end the segments are
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import io
 import json
 import math
@@ -191,9 +190,9 @@ class Simulation:
         if start_from is not None:
             self._start, start_info = read_start_state(start_from, self.packing, start_frame)
         self.full_config = _full_config(cfg, self.packing, start_info)
-        # the hash identifies the physics: the thread count does not change the results, nor
-        # does the slab correction's interval while the correction is off (the steps are those
-        # of the solver without it, bit for bit, so runs made before it existed keep their hash)
+        # the hash identifies the physics: the thread count does not change the results, and the
+        # keys of removed solver options, off in every run written while they existed, leave it
+        # (config.drop_inert_solver_keys), so every run keeps its hash
         hashed = json.loads(json.dumps(self.full_config))
         drop_inert_solver_keys(hashed["run"]["solver"])
         if not hashed["run"]["regime"].get("end_star", 0.0):  # no end: runs keep their hash
@@ -216,22 +215,9 @@ class Simulation:
         self.scene = self.packing.scene()
         self.t_unit = math.sqrt(self.packing.height / geom.g)   # √(H/g), s
         self.v_unit = math.sqrt(geom.g * geom.d_mean)            # √(g d), m/s
-        # the top zone's polish from solver.polish_from_star on: the steps before it are those
-        # of the solver without the polish, from the first step at or after that time
-        self._polish_from_step = 0
-        self._unpolished = cfg.solver
-        if cfg.solver.polish_top_d > 0 and cfg.solver.polish_from_star > 0:
-            self._polish_from_step = math.ceil(
-                round(cfg.solver.polish_from_star * self.t_unit / cfg.dt, 9))
-            self._unpolished = dataclasses.replace(cfg.solver, polish_top_d=0.0)
         self.engine = ContactDynamics(
             self.scene, (geom.g * math.sin(th), -geom.g * math.cos(th)), cfg.dt,
-            cfg.contact, self._solver_after(0), d_ref=geom.d_mean, g_abs=geom.g)
-
-    def _solver_after(self, step: int):
-        """The solver of the steps after ``step``: the run's, without the top zone's polish
-        before solver.polish_from_star (its first step, ``_polish_from_step``)."""
-        return self.cfg.solver if step >= self._polish_from_step else self._unpolished
+            cfg.contact, cfg.solver, d_ref=geom.d_mean, g_abs=geom.g)
 
     # ---------------------------------------------------------------- recording buffers
     def _new_buffers(self):
@@ -441,9 +427,6 @@ class Simulation:
         log_wall, log_step = time.time(), step
         while step < cfg.n_steps and early is None:
             n = min(cfg.record_every - step % cfg.record_every, cfg.n_steps - step)
-            if step < self._polish_from_step:  # (a chunk ends where the polish begins)
-                n = min(n, self._polish_from_step - step)
-            self.engine.solver = self._solver_after(step)
             self._diag.append(self.engine.step(n))
             step += n
             steps_this_call += n
