@@ -14,15 +14,15 @@ import yaml
 OUT_DIR = os.path.join("results", "benchmarks")
 
 
-def parser(doc: str, out: str | None = None, what: str = "output file"
-           ) -> argparse.ArgumentParser:
+def parser(doc: str, out: str | None = None, what: str = "output file",
+           root: str = OUT_DIR) -> argparse.ArgumentParser:
     """An argument parser with ``doc`` (the script's docstring) as its help, and, given
-    ``out``, the option ``--out`` (``what`` it names) defaulting to results/benchmarks/<out>
-    (``out=""``: that folder itself)."""
+    ``out``, the option ``--out`` (``what`` it names) defaulting to <root>/<out> (``out=""``:
+    the folder ``root`` itself; root: results/benchmarks unless told)."""
     p = argparse.ArgumentParser(description=doc,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     if out is not None:
-        p.add_argument("--out", default=os.path.join(OUT_DIR, out) if out else OUT_DIR,
+        p.add_argument("--out", default=os.path.join(root, out) if out else root,
                        help=f"{what} (default: %(default)s)")
     return p
 

@@ -1,5 +1,6 @@
 """Engine speed: ms per step, ns per contact-sweep, sweeps per step and the residual reached,
-for each contact solver (``nlgs``, the reference, and ``nncg``) from one common flowing state.
+for each contact solver (``nncg``, ``nesterov`` and ``nlgs``, the reference) from one common flowing
+state.
 
 Cases: N ≈ 330, 1320 and 5280 free grains on boxes L = 80 d √(N/5280) (H/L as in the paper) and
 1320 grains on L = 20 d (the paper's depth, H ≈ 64 d), at (θ = 20°, Bo_g = 0) and, where given,

@@ -303,14 +303,13 @@ def figure(err: pd.DataFrame, path: str):
 
 
 def main(argv=None):
-    ap = parser(__doc__)
+    ap = parser(__doc__, out="", what="output folder", root=os.path.join("results", "bench"))
     ap.add_argument("--scenes", nargs="+", default=list(SCENES), choices=list(SCENES))
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
     ap.add_argument("--settings", nargs="+", default=list(SETTINGS), choices=list(SETTINGS))
     ap.add_argument("--steps", type=int, default=9000, help="steps per run (from the source)")
     ap.add_argument("--skip-star", type=float, default=2.0,
                     help="start of the analysed window, √(H/g) after the start")
-    ap.add_argument("--out", default=os.path.join("results", "bench"))
     ap.add_argument("--runs-dir", default=None,
                     help="where the runs and packings are cached (default: <out>/runs)")
     ap.add_argument("--packings-only", action="store_true",

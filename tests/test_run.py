@@ -625,7 +625,7 @@ def test_start_from_refuses_a_run_of_another_packing(reference_run, tmp_path):
     (24.0, 10.0, 0.5, "e_n"),
 ])
 def test_a_run_file_in_another_runs_slot_is_refused(reference_run, theta, bog, e, key):
-    """The analysis checks the file against the run it stands for (issue 12, item 3): the
+    """The analysis checks the file against the run it stands for: the
     reference run is θ = 24°, Bo_g = 10, e = 0."""
     from chuteflow.analysis import check_run_identity
 
@@ -635,7 +635,7 @@ def test_a_run_file_in_another_runs_slot_is_refused(reference_run, theta, bog, e
         check_run_identity(path, theta, bog, e)
 
 
-# ---------------------------------------------------------------- ownership and resume (issue 12)
+# ---------------------------------------------------------------- ownership and resume
 def test_a_live_owner_locks_the_output_and_a_dead_one_is_taken_over(tiny_packing_file, tmp_path):
     out = tmp_path / "run.h5"
     lock = tmp_path / "run.h5.lock"
@@ -728,7 +728,7 @@ def test_a_run_killed_while_assembling_an_early_stop_ends_where_it_would_have(
 
 
 def test_missing_or_corrupt_data_is_refused_by_name(reference_run, tmp_path):
-    """issue 12, item 4: a run file without its contacts, or with a corrupted chunk of
+    """A run file without its contacts, or with a corrupted chunk of
     frames/time (every dataset has a Fletcher32 checksum), is refused naming the file and
     what is wrong; the intact file reads."""
     import shutil
@@ -778,7 +778,7 @@ def tiny_filesystem(tmp_path):
 
 
 def test_a_full_disk_is_one_line_and_leaves_no_file(tiny_packing_file, tiny_filesystem):
-    """issue 12, item 6: no space left: exit ≠ 0, one line naming the path, no traceback, no
+    """No space left: exit ≠ 0, one line naming the path, no traceback, no
     crash, and no file that looks complete."""
     out = tiny_filesystem / "run.h5"
     res = _cli("simulate", "--packing", str(tiny_packing_file), "--out", str(out), "--theta",

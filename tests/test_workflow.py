@@ -173,7 +173,7 @@ def test_a_block_window_with_an_end_ends_its_runs_there(smoke):
 
 
 def test_a_moved_result_tree_is_up_to_date(smoke, tmp_path):
-    """issue 12, item 10: the code inputs are relative paths, so a checkout with its results
+    """The code inputs are relative paths, so a checkout with its results
     copied elsewhere (mtimes kept, as cp -a or rsync -a do) has nothing to rerun."""
     wd, env = smoke
     moved = tmp_path / "elsewhere" / "wf"
@@ -198,7 +198,7 @@ def _dry_run_with(smoke, edit, check=True):
 
 
 def test_checkpoint_interval_and_threads_rerun_nothing(smoke):
-    """issue 12, item 2: neither changes a result, so neither reruns a simulation."""
+    """Neither changes a result, so neither reruns a simulation."""
     def edit(cfg):
         run = cfg["presets"]["smoke"]["run"]
         run["checkpoint_every"] = run["checkpoint_every"] // 2
@@ -208,7 +208,7 @@ def test_checkpoint_interval_and_threads_rerun_nothing(smoke):
 
 
 def test_changing_the_figure_style_reruns_the_figures_only(smoke):
-    """issue 13: the config's figures section is a parameter of the figure rules only."""
+    """The config's figures section is a parameter of the figure rules only."""
     def edit(cfg):
         cfg["figures"]["rc"] = {"font.size": 11}
         cfg["figures"]["double_column_in"] = 6.5
@@ -304,7 +304,7 @@ def test_deep_steady_runs_the_deep_points_with_the_papers_protocol(tmp_path):
     assert deep["geometries"]["main"] == steady["geometries"]["main"]
     assert steady["run"]["n_steps"] == paper["run"]["n_steps"]
     assert steady["run"]["regime"] == paper["run"]["regime"]
-    # both stop a steady run by its precision (issue 9, sec. 4) rather than at n_steps
+    # both stop a steady run by its precision rather than at n_steps
     assert 0.0 < steady["run"]["regime"]["target_rel_error"] <= 0.05
     assert steady["steady_window_start_star"] == paper["steady_window_start_star"]
 
@@ -439,7 +439,7 @@ def test_the_simulate_script_is_unchanged():
 
 
 def test_bench_is_a_target_of_its_own_and_not_part_of_all(tmp_path):
-    """`snakemake bench` (run time against error, issue "Fast and accurate"): the seeds'
+    """`snakemake bench` (run time against error): the seeds'
     packings once, one job per scene (two cores, two scenes), one job that combines them; the
     default target makes none of them."""
     wd = _copy_workflow(tmp_path / "wf")
