@@ -98,3 +98,10 @@ def test_the_convergence_norms_of_a_sweep_follow_their_definitions():
     assert quad == 0.5 and residual == 0.5
     assert S._quad_and_residual(0.0, 0.0, 0.0, 3) == (0.0, 0.0)
     assert S._quad_and_residual(1.0, 0.0, 1.0, 3) == (np.inf, np.inf)
+
+
+def test_the_kernels_method_numbers_are_the_configs_method_order():
+    """advance reads solver.method as its index in config.SOLVER_METHODS."""
+    from chuteflow.config import SOLVER_METHODS
+    assert (S.NLGS, S.NNCG, S.NESTEROV) == tuple(SOLVER_METHODS.index(m)
+                                                 for m in ("nlgs", "nncg", "nesterov"))
