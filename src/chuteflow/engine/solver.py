@@ -58,7 +58,7 @@ After each sweep, with ΔU_c = W ΔP_c the change of the local velocity of conta
 The step has converged when quad < tol AND max_violation < overlap_tol (m), after at least
 ``min_iterations`` sweeps; otherwise it stops at ``max_iterations`` (and the diagnostics say so).
 
-Two solvers share these sweeps and this test (``solver.method``):
+Three solvers share these sweeps and this test (``solver.method``):
 
 * ``nlgs``: plain sweeps, the direction alternating — the reference;
 * ``nncg``: the nonsmooth nonlinear conjugate gradient (Silcowitz, Niebe & Erleben 2010) with a
@@ -79,10 +79,10 @@ Two solvers share these sweeps and this test (``solver.method``):
   Quad 2.4e-5, tests/test_engine_flow.py), with it a run of restarts is plain symmetric
   Gauss–Seidel, which converges. The velocities move with the impulses (v is affine in P), and the
   test is NNCG's, before the momentum, so a converged step is again a sweep's fixed point.
-  Against NNCG (docs/results.md, "Nesterov's momentum on the engine's own sweep pair"): half
-  the sweeps where a step is hard (a developing deep flow: 211 against 427 at 5280 grains),
-  about the same where it is easy (developed flow: 0.89–0.99×), and the cohesive plug's error
-  of a developed step halved in 1.15–1.7× fewer sweeps.
+  Against NNCG (measured, docs/results.md): half the sweeps where a step is hard (a developing
+  deep flow: 211 against 427 at 5280 grains), about the same where it is easy (developed flow:
+  0.89–0.99×), and the cohesive plug's error of a developed step halved in 1.15–1.7× fewer
+  sweeps.
 Strips (``solver.strips``, two threads and more)
 ------------------------------------------------
 With strips = k > 1 the box is cut into k vertical strips of width L/k; a contact whose two
