@@ -21,9 +21,9 @@ not an expectation. This script projects what the campaign would cost, from meas
   that reached its cap (306 000 steps, 336 √(H/g)) without stopping, either (low) the time
   at which V's average would hold the 20 integrated autocorrelation times the stop requires, at
   the τ_int measured at the cap, or (high) the preset's n_steps (5·10⁵, 555 √(H/g)); with
-  ``--extended`` (the CSV files of benchmarks/extend_to_precision.py, at commit 0351b56: such runs
-  continued until their stop) where the continuation stopped, or the preset's end if it did not, in both. A pile at
-  rest stops at the early stop (``deep_steady``'s (20°, 20): 200 √(H/g), the regime rule's
+  ``--extended`` (the CSV files of benchmarks/extend_to_precision.py, at commit 0351b56: such
+  runs continued until their stop) where the continuation stopped, or the preset's end if it did
+  not, in both. A pile at rest stops at the early stop (``deep_steady``'s (20°, 20): 200 √(H/g), the regime rule's
   min_time_star). The restitution runs end at 120 √(H/g) (end_star).
 * **What a step costs.** The paper's box is the 20 d box four times over (L = 80 d against 20 d,
   the same depth: 4.0× the solver's pairs, the same sweeps per step in developed flow; measured

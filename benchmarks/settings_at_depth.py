@@ -5,8 +5,8 @@ the paper's depth is compared here on it: for each finished run given (``--runs`
 ``deep_steady`` runs: 1320 grains, L = 20 d, H ≈ 64 d, developed after ~300 √(H/g)), every
 setting (``--settings``, named as benchmarks.common.setting_keys reads them: ``nncg``, ``nlgs``,
 ``nesterov``, ``<method>[_tol<x>][_cap<n>][_relax<r>]``) runs ``--steps`` steps from the
-run's last frame (``start_from``) with the run's own configuration otherwise (no early stop, no precision stop), and is analysed
-by chuteflow.analysis.RunAnalysis from ``--skip-star`` √(H/g) after its start on. The first
+run's last frame (``start_from``) with the run's own configuration otherwise (no early stop, no
+precision stop), and is analysed by chuteflow.analysis.RunAnalysis from ``--skip-star`` √(H/g) after its start on. The first
 setting is the reference of the comparison: for each quantity, the difference of every other
 setting from it in units of σ = √(err² + err_ref²) (the runs' block-bootstrap errors), and
 relative to it. Both runs start from one state, so they are one realisation each; the σ are

@@ -1,7 +1,6 @@
 """The tools of benchmarks/ on known inputs (what a run's analysis table would hold)."""
 import json
 import math
-import os
 
 import numpy as np
 import pandas as pd
