@@ -429,7 +429,7 @@ def _nesterov_momentum(vel, s_p, s_f, dp, p_last, v_last, theta, grew):
     return theta_new
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _iterate(vel, packed, dp, rule, bounds, part, parallel, pair, it, max_iterations):
     """One iteration of the solver from sweep ``it`` on: one sweep, the direction alternating
     (``nlgs``), or, ``pair``, a forward sweep and a backward one that adds its change to dp, so
@@ -447,7 +447,7 @@ def _iterate(vel, packed, dp, rule, bounds, part, parallel, pair, it, max_iterat
     return it, sums
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _quad_and_residual(sum_dv2, sum_wr2, max_dv, nc):
     """The convergence norms of a sweep (module docstring) from its sums: (Quad, max norm)."""
     if sum_wr2 > 0.0:
@@ -621,7 +621,7 @@ def _grain_slots(x, n_strips, box_length):
     return slot
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _needs_new_list(state, grains, stepping, nlist, r_max):
     """Whether the neighbour list must be rebuilt before the step: it is empty, or a pair it
     does not hold could come within the step's contact reach (partition.list_margin, with the
@@ -632,12 +632,15 @@ def _needs_new_list(state, grains, stepping, nlist, r_max):
         return False
     if nlist.nb_i.shape[0] == 0:
         return True
-    prof_par = nlist.prof_par
+    # (the arrays out of the structure before the loop: an array taken from a named tuple
+    # inside a loop costs a reference count update at every use)
+    ref_x, ref_y, ref_u, prof_par = nlist.ref_x, nlist.ref_y, nlist.ref_u, nlist.prof_par
+    box_length = grains.box_length
     tau = prof_par[3] * stepping.dt
     dev_d = 0.0
     for a in range(grains.n_free):
-        ddx = minimum_image(x[a] - nlist.ref_x[a] - nlist.ref_u[a] * tau, grains.box_length)
-        ddy = y[a] - nlist.ref_y[a]
+        ddx = minimum_image(x[a] - ref_x[a] - ref_u[a] * tau, box_length)
+        ddy = y[a] - ref_y[a]
         dev_d = max(dev_d, math.sqrt(ddx * ddx + ddy * ddy))
     dev_v = largest_relative_speed(vx, vy, y, grains.n_free, nlist.prof_u, prof_par[0],
                                    prof_par[1])
@@ -671,13 +674,14 @@ def _build_list(state, grains, stepping, r_max, y_base, bin_width):
                          np.array([y_base, bin_width, lip, 0.0]))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _detect_contacts(state, grains, stepping, nlist):
     """The step's contacts among the listed pairs: a pair whose gap at the predicted
     configuration q_m is below alert + Δt |v_i − v_j| (so that a fast pair closing within the
     step is never missed), or whose gap now is below alert. Returns (ci, cj, keys, nx, ny, gm,
     gn): the grains, the pair keys i·N + j (sorted, as the list), the unit normal from j to i at
-    q_m, the gap (m) at q_m and at the start of the step."""
+    q_m, the gap (m) at q_m and at the start of the step (gm, gn: the first nc = len(ci)
+    entries of arrays as long as the list)."""
     x, y, vx, vy = state.x, state.y, state.vx, state.vy
     radius = grains.radius
     box_length = grains.box_length
@@ -718,11 +722,10 @@ def _detect_contacts(state, grains, stepping, nlist):
         ci[c] = nb_i[sel[c]]
         cj[c] = nb_j[sel[c]]
         keys[c] = ci[c] * n + cj[c]
-    return (ci, cj, keys, nx_all[:nc].copy(), ny_all[:nc].copy(), gm_all[:nc].copy(),
-            gn_all[:nc].copy())
+    return ci, cj, keys, nx_all[:nc].copy(), ny_all[:nc].copy(), gm_all, gn_all
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _local_problems(state, grains, law, stepping, previous, detected):
     """Each contact's local problem (module docstring: the contact law): its bond and adhesive
     impulse A (N·s/m), the warm start (the previous step's impulses of a persisting contact,
@@ -734,7 +737,11 @@ def _local_problems(state, grains, law, stepping, previous, detected):
     radius, mass, inv_mass, inv_inertia = (grains.radius, grains.mass, grains.inv_mass,
                                            grains.inv_inertia)
     mu, e_n, e_t, bog = law.mu, law.e_n, law.e_t, law.bog
+    rupture_factor, g_abs = law.rupture_factor, law.g_abs
+    wet_onset, shifted_friction = law.wet_onset, law.shifted_friction
     dt = stepping.dt
+    open_bound_dt = dt if law.next_prediction_bound else stepping.theta * dt
+    c_pn, c_pt, c_bond = previous.pn, previous.pt, previous.bond
     ci, cj, keys, cnx, cny, gm_all, gn_all = detected
     nc = ci.shape[0]
     prev = _match_previous(keys, previous.key)
@@ -760,11 +767,11 @@ def _local_problems(state, grains, law, stepping, previous, detected):
         old_pt = 0.0
         old_bond = False
         if k >= 0:
-            old_pn = previous.pn[k]
-            old_pt = previous.pt[k]
-            old_bond = previous.bond[k] != 0
-        lr = law.rupture_factor * (radius[i] + radius[j])
-        if law.wet_onset:  # LMGC90's wet thickness: the predicted gap alone decides
+            old_pn = c_pn[k]
+            old_pt = c_pt[k]
+            old_bond = c_bond[k] != 0
+        lr = rupture_factor * (radius[i] + radius[j])
+        if wet_onset:  # LMGC90's wet thickness: the predicted gap alone decides
             bonded = bog > 0.0 and gm <= lr
         else:
             touching = gn <= 0.0 or old_pn > 0.0
@@ -772,7 +779,7 @@ def _local_problems(state, grains, law, stepping, previous, detected):
         a_imp = 0.0
         if bonded:
             mij = 2.0 / (1.0 / mass[i] + 1.0 / mass[j])
-            a_imp = bog * mij * law.g_abs * dt
+            a_imp = bog * mij * g_abs * dt
             bond[c] = 1
         amax[c] = a_imp
         # warm start, projected on the admissible set of this step
@@ -780,7 +787,7 @@ def _local_problems(state, grains, law, stepping, previous, detected):
         if p0 < -a_imp:
             p0 = -a_imp
         pn[c] = p0
-        if law.shifted_friction:
+        if shifted_friction:
             s0 = mu * (p0 + a_imp)
         else:
             s0 = mu * max(p0, 0.0)
@@ -795,7 +802,7 @@ def _local_problems(state, grains, law, stepping, previous, detected):
         ut0 = (-(vx[i] - vx[j]) * nyc + (vy[i] - vy[j]) * nxc
                - (radius[i] * omega[i] + radius[j] * omega[j]))
         if gm > 0.0:
-            bn[c] = -gm / (dt if law.next_prediction_bound else stepping.theta * dt)
+            bn[c] = -gm / open_bound_dt
         else:
             bn[c] = e_n * max(-un0, 0.0)
         bt[c] = -e_t * ut0
@@ -806,7 +813,7 @@ def _local_problems(state, grains, law, stepping, previous, detected):
     return pn, pt, bond, amax, bn, bt, wnn, wtt, height, largest_overlap
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _sweep_order(height, ci, cj, x, solver, box_length):
     """The order the sweeps visit the contacts in (solver.sweep_order: by the height (m) of the
     contact point from the top down, from the bottom up, or in key order), regrouped by strip
@@ -822,16 +829,13 @@ def _sweep_order(height, ci, cj, x, solver, box_length):
     return order, bounds, _grain_slots(x, solver.n_strips, box_length)
 
 
-@njit(cache=True)
-def _free_velocities(state, grains, stepping, slot):
-    """The velocities (m/s, rad/s) at the start of the step (vx0, vy0, om0) and the solver's
-    velocity array vel (rows ``slot``), at the free velocities v⁻ + Δt g."""
+@njit(cache=True, inline="always")
+def _free_velocities(state, grains, stepping, slot, vel, vx0, vy0, om0):
+    """Into vx0, vy0, om0 (N,): the velocities (m/s, rad/s) at the start of the step; into vel
+    (N, 3), the solver's velocity array (rows ``slot``): the free velocities v⁻ + Δt g."""
     vx, vy, omega = state.vx, state.vy, state.omega
     n = vx.shape[0]
-    vel = np.empty((n, 3))
-    vx0 = np.empty(n)
-    vy0 = np.empty(n)
-    om0 = np.empty(n)
+    dt, gx, gy = stepping.dt, stepping.gx, stepping.gy
     for a in range(n):
         vx0[a] = vx[a]
         vy0[a] = vy[a]
@@ -840,12 +844,11 @@ def _free_velocities(state, grains, stepping, slot):
         vel[slot[a], 1] = vy[a]
         vel[slot[a], 2] = omega[a]
     for a in range(grains.n_free):
-        vel[slot[a], 0] += stepping.dt * stepping.gx
-        vel[slot[a], 1] += stepping.dt * stepping.gy
-    return vel, vx0, vy0, om0
+        vel[slot[a], 0] += dt * gx
+        vel[slot[a], 1] += dt * gy
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _pack(vel, grains, order, slot, ci, cj, local, cnx, cny):
     """The contacts packed in sweep order for the sweeps: (s_i, s_j, s_f, s_p), the grains'
     rows in vel (uint32), the per-contact data (columns F_*) and the impulses; the warm start's
@@ -887,7 +890,7 @@ def _pack(vel, grains, order, slot, ci, cj, local, cnx, cny):
     return s_i, s_j, s_f, s_p
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _unpack(vel, s_p, order, slot, pn, pt, state):
     """The solved impulses back in key order (pn, pt) and the solved velocities back into the
     state (vx, vy, omega)."""
@@ -902,7 +905,7 @@ def _unpack(vel, s_p, order, slot, pn, pt, state):
         omega[a] = vel[slot[a], 2]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _move_grains(state, grains, stepping, vx0, vy0, om0):
     """q⁺ = q⁻ + Δt [(1 − θ) v⁻ + θ v⁺] for the free grains (x wrapped into [0, L)). Returns
     (kinetic energy (J/m), Σ vx (m/s)) of the free grains at v⁺."""
@@ -923,7 +926,7 @@ def _move_grains(state, grains, stepping, vx0, vy0, om0):
     return ke, sum_vx
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _write_diagnostics(row, contacts, cj, n_free, stepping, solved, largest_overlap, ke, sum_vx):
     """One row of the diagnostics (DIAGNOSTICS, DIAGNOSTIC_UNITS) of a step: ``contacts`` its
     new Contacts, cj their second grains, ``solved`` what :func:`_solve` returned, then the
@@ -981,6 +984,10 @@ def advance(state, grains, law, stepping, solver, contacts, nlist, n_steps, diag
     if n_free == n and n > 0:
         y_base = y[:n_free].min()
     bin_width = 4.0 * r_max
+    vel = np.empty((n, 3))  # the solver's velocities and the start of the step's, reused
+    vx0 = np.empty(n)
+    vy0 = np.empty(n)
+    om0 = np.empty(n)
     viol_tol = solver.overlap_tol / (stepping.theta * stepping.dt)
     stop = (solver.tol, solver.max_iterations, solver.min_iterations, viol_tol)
     rule = (law.mu, law.shifted_friction, solver.relaxation)
@@ -993,13 +1000,13 @@ def advance(state, grains, law, stepping, solver, contacts, nlist, n_steps, diag
         local = _local_problems(state, grains, law, stepping, contacts, detected)
         pn, pt, bond = local[0], local[1], local[2]
         order, bounds, slot = _sweep_order(local[8], ci, cj, x, solver, grains.box_length)
-        vel, vx0, vy0, om0 = _free_velocities(state, grains, stepping, slot)
+        _free_velocities(state, grains, stepping, slot, vel, vx0, vy0, om0)
         packed = _pack(vel, grains, order, slot, ci, cj, local, cnx, cny)
         solved = _solve(vel, packed, rule, stop, solver.method, bounds,
                         solver.n_strips > 1 and ci.shape[0] >= solver.parallel_from)
         _unpack(vel, packed[3], order, slot, pn, pt, state)
         ke, sum_vx = _move_grains(state, grains, stepping, vx0, vy0, om0)
-        contacts = Contacts(keys, pn, pt, bond, cnx, cny, gn)
+        contacts = Contacts(keys, pn, pt, bond, cnx, cny, gn[:ci.shape[0]].copy())
         row = diag[diag_row + step]
         _write_diagnostics(row, contacts, cj, n_free, stepping, solved, local[9], ke, sum_vx)
         nlist.prof_par[3] += 1.0  # steps since the build
