@@ -125,7 +125,24 @@ presets:
       n_boot: 200
       seed: 12345
       block_factor: 2.0
-    fits: {gdot_max: 1.6, I_targets: [0.05, 0.1, 0.15], phi: null, mu_s: null}
+    fits:
+      gdot_max: 1.6
+      I_targets: [0.05, 0.1, 0.15]
+      phi: null
+      mu_s: null
+      # beside each number: chuteflow's at the paper's scale, once that campaign is published,
+      # and what the 16 d layer is expected to give (docs/results.md, the sections named)
+      paper_scale_from: published/paper
+      expected:
+        mu0: "not expected to differ: 0.254 +- 0.006 at 65 d (18-22 deg); on 16 d realisations scatter by ~0.02, more than their errors (mu(I))"
+        dmu_over_I0: "not expected to differ: 1.01 +- 0.06 at 65 d (18-22 deg); the 16 d realisations scatter beyond their errors (mu(I))"
+        k_umax: "expected to differ at every depth: tau_c from u_max falls with theta at fixed Bo_g, so no constant k (0.044 at 65 d; The plug and tau_c)"
+        k_Hc_0.01: "expected lower on 16 d: the cutoff rule's plug grows with depth (dV/V ~ d/H): 0.065 on 16 d, 0.151 on 32 d, 0.210 at 65 d (The plug and tau_c)"
+        k_Hc_0.007: "expected lower on 16 d: the plug grows with depth: 0.055 on 16 d, 0.113 on 32 d, 0.168 at 65 d (The plug and tau_c)"
+        k_Hc_0.005: "expected lower on 16 d: the plug grows with depth: 0.041 on 16 d, 0.139 at 65 d (The plug and tau_c)"
+        k_rumpf_Z: "expected lower by definition: this table averages each run's phi_bulk; the paper's constants and a fit through the origin give 0.205 +- 0.003 on 16 d (Rumpf's tau_c)"
+        k_rumpf_Zc: "expected near: the paper's definitions overshoot 0.067 by 19 % on 16 d; 0.052 at 65 d (Rumpf's tau_c)"
+        lambda_slip: "expected ~1 d at every depth (16-65 d) on the polydisperse bottom; the paper's 2 d needs its monodisperse bottom (Slip at the bottom)"
     resources: {runtime: 30, mem_mb: 2000}
 
   # ------------------------------------------------------------------------------------------

@@ -353,3 +353,26 @@ def test_rumpf_k_through_the_origin_is_the_bo_g_squared_weighted_mean():
             assert origin.value != pytest.approx(mean.value, rel=1e-6)
     with pytest.raises(ValueError, match="rumpf_fit"):
         fits.global_fits(runs, rumpf_fit="median")
+
+
+def test_paper_scale_column_says_not_yet_published_with_the_count(tmp_path):
+    from chuteflow.fits import paper_scale_column
+    pd.DataFrame({"run_id": ["a", "b", "c"], "status": ["done", "in progress", "not made"]}).to_csv(
+        tmp_path / "campaign.csv", index=False)
+    col, note = paper_scale_column(["mu0", "k_umax"], tmp_path)
+    assert col == [f"not yet published (1 of 3 runs in {tmp_path})"] * 2
+    assert note == col[0]
+    col, note = paper_scale_column(["mu0"], tmp_path / "absent")
+    assert col[0].startswith("not yet published (no campaign in")
+    assert paper_scale_column(["mu0"], None) == ([None], "")
+
+
+def test_paper_scale_column_reads_the_published_comparison(tmp_path):
+    from chuteflow.fits import paper_scale_column
+    (tmp_path / "tables").mkdir()
+    pd.DataFrame({"quantity": ["mu0", "k_umax"], "measured": [0.2541, float("nan")],
+                  "uncertainty": [0.0061, float("nan")]}).to_csv(
+        tmp_path / "tables" / "paper_comparison.csv", index=False)
+    col, note = paper_scale_column(["mu0", "k_umax", "lambda_slip"], tmp_path)
+    assert col == ["0.2541 ± 0.0061", "not measured", "not measured"]
+    assert str(tmp_path / "tables" / "paper_comparison.csv") in note

@@ -508,3 +508,39 @@ def comparison_table(measured: Mapping, paper: Mapping[str, float]) -> pd.DataFr
         rows.append(dict(quantity=q, paper=p, measured=float(v), uncertainty=float(e), n=n,
                          agree=bool(abs(v - p) <= 2 * e) if comparable else None))
     return pd.DataFrame(rows, columns=["quantity", "paper", "measured", "uncertainty", "n", "agree"])
+
+
+def paper_scale_column(quantities, published_dir) -> tuple[list, str]:
+    """chuteflow's own value of each quantity at the paper's scale, from a published campaign.
+
+    ``published_dir`` (published/paper, written by ``snakemake publish``): its ``campaign.csv``
+    (one row per run, ``status``) and, once its fits are published,
+    ``tables/paper_comparison.csv`` (columns quantity, measured, uncertainty; the same
+    quantities and units as this table: μ0 and Δμ/I0 dimensionless, k = τ_c/(F_c/d), λ_slip in
+    d). Returns (one text per quantity: "value ± err", "not measured" where the published table
+    has no finite value; the note on where they come from). Before the campaign's table exists
+    every entry reads "not yet published" with the count of runs published so far.
+    """
+    from pathlib import Path
+    quantities = list(quantities)
+    if published_dir is None:
+        return [None] * len(quantities), ""
+    folder = Path(published_dir)
+    table = folder / "tables" / "paper_comparison.csv"
+    if not table.exists():
+        campaign = folder / "campaign.csv"
+        if campaign.exists():
+            status = pd.read_csv(campaign)["status"]
+            note = (f"not yet published ({int((status == 'done').sum())} of {len(status)} runs "
+                    f"in {folder})")
+        else:
+            note = f"not yet published (no campaign in {folder})"
+        return [note] * len(quantities), note
+    pub = pd.read_csv(table).set_index("quantity")
+    out = []
+    for q in quantities:
+        if q in pub.index and np.isfinite(pub.at[q, "measured"]):
+            out.append(f"{pub.at[q, 'measured']:.4g} ± {pub.at[q, 'uncertainty']:.2g}")
+        else:
+            out.append("not measured")
+    return out, f"chuteflow at the paper's scale: {table}"

@@ -257,6 +257,19 @@ $defs:
             items: {$ref: "#/$defs/positive"}
           phi: {type: [number, "null"], exclusiveMinimum: 0, exclusiveMaximum: 1}
           mu_s: {type: [number, "null"], exclusiveMinimum: 0}
+          paper_scale_from:
+            description: >-
+              a published campaign at the paper's scale (e.g. published/paper): the comparison
+              table shows chuteflow's value there beside this preset's (from its
+              tables/paper_comparison.csv once published; until then "not yet published")
+            type: [string, "null"]
+            minLength: 1
+          expected:
+            description: >-
+              quantity of the comparison table -> one clause saying whether this preset's layer
+              is expected to give the paper's value, and why (column expected_here)
+            type: object
+            additionalProperties: {type: string, minLength: 1}
       resources:
         type: object
         additionalProperties: false
