@@ -376,3 +376,20 @@ def test_paper_scale_column_reads_the_published_comparison(tmp_path):
     col, note = paper_scale_column(["mu0", "k_umax", "lambda_slip"], tmp_path)
     assert col == ["0.2541 ± 0.0061", "not measured", "not measured"]
     assert str(tmp_path / "tables" / "paper_comparison.csv") in note
+
+
+def test_annotate_comparison_adds_what_to_expect_and_refuses_an_unknown_quantity(tmp_path):
+    from chuteflow.fits import annotate_comparison
+    comp = pd.DataFrame({"quantity": ["mu0", "k_umax"], "measured": [0.24, 0.05]})
+    out, intro = annotate_comparison(comp, tmp_path, {"mu0": "not expected to differ"})
+    assert list(out.columns) == ["quantity", "measured", "chuteflow_paper_scale", "expected_here"]
+    assert out["expected_here"].tolist()[0] == "not expected to differ"
+    assert pd.isna(out["expected_here"].tolist()[1])
+    assert out["chuteflow_paper_scale"].tolist() == [
+        f"not yet published (no campaign in {tmp_path})"] * 2
+    assert "expected_here" in intro and "chuteflow_paper_scale" in intro
+    assert list(comp.columns) == ["quantity", "measured"]  # the input is left as it was
+    unchanged, none = annotate_comparison(comp)
+    assert none == "" and list(unchanged.columns) == ["quantity", "measured"]
+    with pytest.raises(ValueError, match="k_Hc_0.02"):
+        annotate_comparison(comp, None, {"k_Hc_0.02": "a typo"})

@@ -544,3 +544,29 @@ def paper_scale_column(quantities, published_dir) -> tuple[list, str]:
         else:
             out.append("not measured")
     return out, f"chuteflow at the paper's scale: {table}"
+
+
+def annotate_comparison(comparison: pd.DataFrame, paper_scale_from=None, expected=None):
+    """The comparison table with what to expect beside each number (a new frame) and the
+    sentence that describes the added columns.
+
+    paper_scale_from: a published campaign at the paper's scale (:func:`paper_scale_column`):
+    column ``chuteflow_paper_scale``. expected: {quantity: one clause saying whether this
+    preset's layer is expected to give the paper's value, and why}: column ``expected_here``;
+    a quantity the table does not have is refused (ValueError, naming it).
+    """
+    out = comparison.copy()
+    intro = ""
+    if paper_scale_from is not None:
+        out["chuteflow_paper_scale"], where = paper_scale_column(out["quantity"], paper_scale_from)
+        intro += (" `chuteflow_paper_scale`: chuteflow's value on the paper's layer and box, "
+                  f"from the published campaign ({where}).")
+    if expected:
+        unknown = sorted(set(expected) - set(out["quantity"]))
+        if unknown:
+            raise ValueError(f"fits.expected names quantities the comparison table does not "
+                             f"have: {unknown} (it has: {list(out['quantity'])})")
+        out["expected_here"] = out["quantity"].map(dict(expected))
+        intro += (" `expected_here`: whether this preset's layer is expected to give the "
+                  "paper's value, and why (the evidence: docs/results.md).")
+    return out, intro

@@ -56,20 +56,9 @@ intro = ("`paper_reported`: the values Ma et al. (2026) report "
          "(chuteflow.fits.PAPER_REFERENCE_VALUES), reference only. `measured` ± "
          "`uncertainty` (1σ): this workflow's fits of its own runs. `agree`: |measured − "
          "paper| ≤ 2σ.")
-if cfg.get("paper_scale_from") is not None:
-    # chuteflow's own value at the paper's scale (a published campaign), beside this preset's
-    comparison["chuteflow_paper_scale"], where = fits.paper_scale_column(
-        comparison["quantity"], cfg["paper_scale_from"])
-    intro += (" `chuteflow_paper_scale`: chuteflow's value on the paper's layer and box, from "
-              f"the published campaign ({where}).")
-if cfg.get("expected"):
-    # what this preset's layer is expected to give, from the evidence in docs/results.md
-    unknown = sorted(set(cfg["expected"]) - set(comparison["quantity"]))
-    if unknown:
-        raise ValueError(f"fits.expected names quantities the table does not have: {unknown}")
-    comparison["expected_here"] = comparison["quantity"].map(cfg["expected"])
-    intro += (" `expected_here`: whether this preset's layer is expected to give the paper's "
-              "value, and why (the evidence: docs/results.md).")
+comparison, more = fits.annotate_comparison(comparison, cfg.get("paper_scale_from"),
+                                            cfg.get("expected"))
+intro += more
 comparison.to_csv(sm.output.comparison_csv, index=False)
 write_markdown(sm.output.comparison_md, "Comparison with the paper", intro, comparison)
 
