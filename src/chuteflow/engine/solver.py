@@ -643,6 +643,13 @@ def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_i
     (sweeps × nc without skipping).
     """
     nc = s_i.shape[0]
+    # the sweeps' flags as run-time booleans, never literal True/False (nor use_idx, which
+    # numba types as a literal False on one path): numba compiles a specialisation of
+    # _sweep_all, and so of the whole inlined sweep, per combination of literal flags. With
+    # literals it compiled 7 of them, 247 s of one core on a fresh clone (AMD EPYC); with
+    # run-time flags 2 took 99 s, the steps bit for bit the same
+    yes = nc >= 0
+    no = nc < 0
     quad = 0.0
     residual = 0.0
     max_viol = 0.0
@@ -693,15 +700,15 @@ def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_i
         # (a pair's forward sweep needs no norms unless the cap leaves it the step's last)
         sum_dv2, sum_wr2, max_dv, max_viol = _sweep_all(
             vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, pair or it % 2 == 0,
-            False, not pair or it + 1 >= max_iterations, b, part, parallel, idx, use_idx)
+            no, not pair or it + 1 >= max_iterations, b, part, parallel, idx, use_idx != no)
         it += 1
         visits += n_visit
         if pair and it < max_iterations:
             # dp becomes Δ_k, the change over both sweeps; the stopping test and β use the
             # backward sweep's own change
             sum_dv2, sum_wr2, max_dv, max_viol = _sweep_all(
-                vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, False, True, True,
-                b, part, parallel, idx, use_idx)
+                vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, no, yes, yes,
+                b, part, parallel, idx, use_idx != no)
             it += 1
             visits += n_visit
         if sum_wr2 > 0.0:
@@ -746,11 +753,11 @@ def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_i
         vel_start[:, :] = vel
         prev_dv2 = 0.0
         for _ in range(polish_max):
-            _sweep_all(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, True,
-                       False, False, polish_bounds, part, parallel, polish_idx, True)
+            _sweep_all(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, yes,
+                       no, no, polish_bounds, part, parallel, polish_idx, yes)
             zd2, zw2, zmax, zviol = _sweep_all(
-                vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, False, True, True,
-                polish_bounds, part, parallel, polish_idx, True)
+                vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, no, yes, yes,
+                polish_bounds, part, parallel, polish_idx, yes)
             it += 2
             visits += 2 * n_zone
             if zw2 == 0.0 or (math.sqrt(zd2 / zw2) < polish_tol and zviol < viol_tol):
@@ -761,11 +768,11 @@ def _solve(vel, s_i, s_j, s_f, s_p, mu, shifted_friction, relaxation, tol, max_i
                 beta = 0.0
             _momentum(vel, vel_start, s_p, dp, dir_p, dir_v, beta)
         # the step ends on an iteration over every contact (its impulses a sweep's)
-        _sweep_all(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, True, False,
-                   False, bounds, part, parallel, idx, False)
+        _sweep_all(vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, yes, no,
+                   no, bounds, part, parallel, idx, no)
         sum_dv2, sum_wr2, max_dv, max_viol = _sweep_all(
-            vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, False, True, True,
-            bounds, part, parallel, idx, False)
+            vel, s_i, s_j, s_f, s_p, dp, mu, shifted_friction, relaxation, no, yes, yes,
+            bounds, part, parallel, idx, no)
         it += 2
         visits += 2 * nc
         if sum_wr2 > 0.0:
