@@ -52,6 +52,41 @@ def test_packing_is_reproducible(tiny_geometry, tiny_packing):
     np.testing.assert_array_equal(again.y, tiny_packing.y)
 
 
+def _digest(*arrays):
+    import hashlib
+    return hashlib.sha256(b"".join(np.ascontiguousarray(a, dtype=np.float64).tobytes()
+                                   for a in arrays)).hexdigest()
+
+
+#: SHA-256 of the test packing's grains (x, y, radius) and of the free grains' state (x, y,
+#: angle, vx, vy, omega) after 300 steps of a flow on it at (24°, Bo_g = 20), recorded with the
+#: engine before its sweep flags became run-time booleans (a change of what numba compiles, not
+#: of the arithmetic): the default deposition and every solver must step bit for bit as then.
+#: Recorded on x86-64 (AMD EPYC), numba 0.68.1, numpy as in environment-lock.txt.
+RECORDED_DIGESTS = {
+    "packing": "c77ec54571857bc2b0ea86b345a8033e1396230dbffe5ca451458cf751714036",
+    "nncg": "0702cd727208080dcfd8352ba4da328916c0ff4b0d813f7d35be6e5bc649d32f",
+    "nlgs": "1cd45ecd171c223839a16e642340478a32ea117b4e05a69625f720cbfb0809d6",
+    "nesterov": "a4447a0127608914165af5acaaa938ea0d2167edbe2f631f69b14a19564c90d8",
+}
+
+
+def test_the_default_deposition_gives_the_recorded_packing_bit_for_bit(tiny_packing):
+    p = tiny_packing
+    assert _digest(p.x, p.y, p.radius) == RECORDED_DIGESTS["packing"]
+
+
+@pytest.mark.parametrize("method", SOLVER_METHODS)
+def test_every_solver_steps_a_flow_bit_for_bit_as_recorded(tiny_packing, method):
+    sc = tiny_packing.scene()
+    th = math.radians(24.0)
+    eng = ContactDynamics(sc, (9.8 * math.sin(th), -9.8 * math.cos(th)), 2e-4,
+                          ContactLawConfig(mu=0.2, bog=20.0, k_r=5e-4), SolverConfig(method=method),
+                          d_ref=tiny_packing.geometry.d_mean, g_abs=9.8)
+    eng.step(300)
+    assert _digest(sc.x, sc.y, sc.angle, sc.vx, sc.vy, sc.omega) == RECORDED_DIGESTS[method]
+
+
 @pytest.mark.parametrize("method", SOLVER_METHODS)
 @pytest.mark.parametrize("bog", [0.0, 20.0])
 def test_dense_flow_invariants(tiny_packing, bog, method):

@@ -160,6 +160,13 @@ class ContactDynamics:
         diag = np.zeros((n_steps, N_DIAG))
         if v.threads > 1:
             set_threads(v.threads)
+        else:
+            # start numba's threading layer before the kernel runs, even on one thread: the
+            # kernel holds the parallel strip sweep, and loaded from the on-disk cache into a
+            # process whose threading layer was never started it crashed (segmentation fault)
+            # on its first step, measured with the engine compiled with one specialisation of
+            # the sweep. Starting it changes no result (engine.solver, "Strips")
+            numba.get_num_threads()
         out = advance(
             s.x, s.y, s.angle, s.vx, s.vy, s.omega,
             s.radius, self._mass, self._inv_mass, self._inv_inertia, s.n_free, s.box_length,
