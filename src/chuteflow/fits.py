@@ -536,3 +536,65 @@ def comparison_table(measured: Mapping, paper: Mapping[str, float]) -> pd.DataFr
         rows.append(dict(quantity=q, paper=p, measured=float(v), uncertainty=float(e), n=n,
                          agree=bool(abs(v - p) <= 2 * e) if comparable else None))
     return pd.DataFrame(rows, columns=["quantity", "paper", "measured", "uncertainty", "n", "agree"])
+
+
+def paper_scale_column(quantities, published_dir) -> tuple[list, str]:
+    """chuteflow's own value of each quantity at the paper's scale, from a published campaign.
+
+    ``published_dir`` (published/paper, written by ``snakemake publish``): its ``campaign.csv``
+    (one row per run, ``status``) and, once its fits are published,
+    ``tables/paper_comparison.csv`` (columns quantity, measured, uncertainty; the same
+    quantities and units as this table: μ0 and Δμ/I0 dimensionless, k = τ_c/(F_c/d), λ_slip in
+    d). Returns (one text per quantity: "value ± err", "not measured" where the published table
+    has no finite value; the note on where they come from). Before the campaign's table exists
+    every entry reads "not yet published" with the count of runs published so far.
+    """
+    from pathlib import Path
+    quantities = list(quantities)
+    if published_dir is None:
+        return [None] * len(quantities), ""
+    folder = Path(published_dir)
+    table = folder / "tables" / "paper_comparison.csv"
+    if not table.exists():
+        campaign = folder / "campaign.csv"
+        if campaign.exists():
+            status = pd.read_csv(campaign)["status"]
+            note = (f"not yet published ({int((status == 'done').sum())} of {len(status)} runs "
+                    f"in {folder})")
+        else:
+            note = f"not yet published (no campaign in {folder})"
+        return [note] * len(quantities), note
+    pub = pd.read_csv(table).set_index("quantity")
+    out = []
+    for q in quantities:
+        if q in pub.index and np.isfinite(pub.at[q, "measured"]):
+            out.append(f"{pub.at[q, 'measured']:.4g} ± {pub.at[q, 'uncertainty']:.2g}")
+        else:
+            out.append("not measured")
+    return out, f"chuteflow at the paper's scale: {table}"
+
+
+def annotate_comparison(comparison: pd.DataFrame, paper_scale_from=None, expected=None):
+    """The comparison table with what to expect beside each number (a new frame) and the
+    sentence that describes the added columns.
+
+    paper_scale_from: a published campaign at the paper's scale (:func:`paper_scale_column`):
+    column ``chuteflow_paper_scale``. expected: {quantity: one clause saying whether this
+    preset's layer is expected to give the paper's value, and why}: column ``expected_here``;
+    a quantity the table does not have is refused (ValueError, naming it).
+    """
+    out = comparison.copy()
+    intro = ""
+    if paper_scale_from is not None:
+        out["chuteflow_paper_scale"], where = paper_scale_column(out["quantity"], paper_scale_from)
+        intro += (" `chuteflow_paper_scale`: chuteflow's value on the paper's layer and box, "
+                  f"from the published campaign ({where}).")
+    if expected:
+        unknown = sorted(set(expected) - set(out["quantity"]))
+        if unknown:
+            raise ValueError(f"fits.expected names quantities the comparison table does not "
+                             f"have: {unknown} (it has: {list(out['quantity'])})")
+        out["expected_here"] = out["quantity"].map(dict(expected))
+        intro += (" `expected_here`: whether this preset's layer is expected to give the "
+                  "paper's value, and why (the evidence: docs/results.md).")
+    return out, intro

@@ -58,12 +58,15 @@ def write_markdown(path, title, intro, df):
 
 
 comparison = result.comparison()
+intro = ("`paper_reported`: the values Ma et al. (2026) report "
+         "(chuteflow.fits.PAPER_REFERENCE_VALUES), reference only. `measured` ± "
+         "`uncertainty` (1σ): this workflow's fits of its own runs. `agree`: |measured − "
+         "paper| ≤ 2σ.")
+comparison, more = fits.annotate_comparison(comparison, cfg.get("paper_scale_from"),
+                                            cfg.get("expected"))
+intro += more
 comparison.to_csv(sm.output.comparison_csv, index=False)
-write_markdown(sm.output.comparison_md, "Comparison with the paper",
-               "`paper_reported`: the values Ma et al. (2026) report "
-               "(chuteflow.fits.PAPER_REFERENCE_VALUES), reference only. `measured` ± "
-               "`uncertainty` (1σ): this workflow's fits of its own runs. `agree`: |measured − "
-               "paper| ≤ 2σ.", comparison)
+write_markdown(sm.output.comparison_md, "Comparison with the paper", intro, comparison)
 
 trends = fits.trend_table(runs)
 trends.to_csv(sm.output.trends_csv, index=False)
