@@ -1,4 +1,4 @@
-"""Stress scenes (issue 9, section 3), the fast cases of benchmarks/stress.py on the tiny packing:
+"""Stress scenes, the fast cases of benchmarks/stress.py on the tiny packing:
 no NaN, overlaps below stated bounds, nothing moving that should rest."""
 import math
 

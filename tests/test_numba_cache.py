@@ -26,7 +26,7 @@ def _stats(env):
 
 def test_second_process_does_not_recompile():
     # this process is the first: it runs the kernels (compiling them into the cache, or loading
-    # them if an earlier test or session did), then a second process with the same cache
+    # them if an earlier test or run did), then a second process with the same cache
     # directory must find every one of them there. (A cache of its own, as this test once had,
     # compiled the whole engine twice more: three minutes of the suite.)
     exec(compile(SCRIPT.replace("print(", "_ = ("), "<first process>", "exec"), {})
