@@ -168,7 +168,7 @@ def test_inert_solver_keys_are_dropped_only_while_inert():
 def test_a_removed_solver_option_is_refused_naming_the_key_as_removed(key, option):
     """A configuration that sets a removed option's key, even at its old off value, gets an
     error naming the key and the option as removed, not a silent default."""
-    with pytest.raises(ConfigError, match=f"parameter '{key}' in solver was removed: "
+    with pytest.raises(ConfigError, match=f"parameter '{key}' in run.solver was removed: "
                                       f"{option} is no longer a solver option"):
         run_from_dict({"solver": {key: 0}})
 

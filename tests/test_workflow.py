@@ -282,7 +282,7 @@ def test_snakemake_config_strings_are_numbers_and_typos_are_named(smoke):
         assert p.returncode != 0 and words in p.stdout + p.stderr, (value, p.stderr[-2000:])
     p = _smk(wd, "-n", "--config", "preset=smoke", "presets={smoke: {run: {dt: 0.01}}}",
              env=env, check=False)
-    assert "unsafe" in p.stderr
+    assert p.returncode != 0 and "is unsafe for grains" in p.stdout + p.stderr
 
 
 def test_editing_analysis_code_reruns_measurements_not_simulations(smoke):

@@ -101,7 +101,8 @@ def test_every_rule_with_an_action_has_the_conda_env():
             continue
         text = smk.read_text()
         n_actions = len(re.findall(r"^\s+(?:script|shell|run):", text, flags=re.M))
-        n_conda = text.count('conda:\n        "../envs/chuteflow.yaml"')
+        # a rule inside an `if` (analyse.smk, packing.smk: the published sources) is indented
+        n_conda = len(re.findall(r'^\s+conda:\n\s+"\.\./envs/chuteflow\.yaml"', text, flags=re.M))
         assert n_conda == n_actions, smk.name
 
 
