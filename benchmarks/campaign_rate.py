@@ -34,50 +34,19 @@ from __future__ import annotations
 
 import glob
 import os
-import re
-
 
 import h5py
 import numpy as np
 import pandas as pd
 
+from chuteflow.provenance import read_progress
+
 from .common import parser
 from .flow_states import sweeps_and_visits
 
-START = re.compile(r"^(\d{4}-\d\d-\d\d \d\d:\d\d:\d\d) \S+: (?:resumed at step (\d+)|started)"
-                   r" of (\d+)")
-PROGRESS = re.compile(
-    r"^(\d{4}-\d\d-\d\d \d\d:\d\d:\d\d) step (\d+)/(\d+): t\* = ([-0-9.e+]+), "
-    r"V = ([-0-9.e+a-z]+) sqrt\(g d\), (\d+) sweeps and ([0-9.e+]+) ms per step over the last "
-    r"(\d+) steps$")
-
-
-def read_intervals(log_path: str) -> list[dict]:
-    """The progress lines of a simulate log: (log_time, step_from, step_to, ms_per_step, t_star,
-    v_star) per line, step_from being the previous line's step or the step the run (re)started
-    at. Other lines (the summary, a discarded checkpoint) are skipped."""
-    out, last, last_time = [], None, None
-    with open(log_path) as f:
-        for line in f:
-            line = line.rstrip("\n")
-            m = START.match(line)
-            if m:
-                last = int(m.group(2) or 0)
-                last_time = m.group(1)
-                continue
-            m = PROGRESS.match(line)
-            if not m:
-                continue
-            step, done = int(m.group(2)), int(m.group(8))
-            start = step - done
-            if last is not None and last != start:
-                raise ValueError(f"{log_path}: the line at step {step} covers {done} steps, "
-                                 f"but the previous mark is step {last}")
-            out.append(dict(log_time_from=last_time, log_time=m.group(1), step_from=start,
-                            step_to=step, steps=done, ms_per_step=float(m.group(7)),
-                            t_star=float(m.group(4)), v_star=float(m.group(5))))
-            last, last_time = step, m.group(1)
-    return out
+# the progress lines of a simulate log, one dict per logged interval (one parser, the one
+# chuteflow.publish uses for a published run's cost)
+read_intervals = read_progress
 
 
 def paused_seconds(pauses: pd.DataFrame, run: str, t_from: str, t_to: str) -> float:

@@ -835,3 +835,16 @@ def test_a_segment_written_before_a_diagnostics_column_gets_nan_in_it():
     np.testing.assert_array_equal(_diagnostics_columns(now), now)
     assert _diagnostics_columns(np.zeros((0, n - 1))).shape == (0, n)
     assert np.concatenate([got, now]).shape == (5, n)
+
+
+def test_every_dataset_of_a_run_file_carries_a_checksum(reference_run):
+    """Fletcher32 on every dataset (grains, frames, contacts, diagnostics): a damaged chunk of
+    any of them fails to read instead of giving numbers."""
+    out = []
+    with h5py.File(reference_run[0], "r") as f:
+        f.visititems(lambda name, obj: out.append((name, obj.fletcher32))
+                     if isinstance(obj, h5py.Dataset) else None)
+    names = {n for n, _ in out}
+    assert {"grains/radius", "grains/x0", "frames/x", "contacts/fn",
+            "diagnostics/iterations"} <= names
+    assert [n for n, checked in out if not checked] == []

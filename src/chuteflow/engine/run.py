@@ -599,12 +599,12 @@ class Simulation:
             start = self.full_config.get("start_from")
             a["start"] = "rest" if start is None else "run"
             a["start_from_hash"] = "" if start is None else start["config_hash"]
-            g = f.create_group("grains")
-            g["radius"] = p.radius
-            g["mass"] = self.scene.mass
-            g["fixed"] = np.arange(len(p.x)) >= p.n_free
-            g["x0"] = p.x
-            g["y0"] = p.y
+            # every dataset of the file carries a Fletcher32 checksum (a damaged chunk fails to
+            # read), the grains' too
+            for k, data in (("radius", p.radius), ("mass", self.scene.mass),
+                            ("fixed", np.arange(len(p.x)) >= p.n_free), ("x0", p.x),
+                            ("y0", p.y)):
+                f.create_dataset(f"grains/{k}", data=data, chunks=True, **_COMPRESS)
             nf = p.n_free
             for k in FRAME_FIELDS:
                 f.create_dataset(f"frames/{k}", data=frames[k],
