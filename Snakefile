@@ -26,6 +26,7 @@ include: "workflow/rules/fits.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/bench.smk"
 include: "workflow/rules/publish.smk"
+include: "workflow/rules/boundaries_common.smk"
 include: "workflow/rules/boundaries.smk"
 
 
