@@ -29,7 +29,7 @@ What stops a search without a converged bracket (``SearchState.status``):
 
 The continuum model's onset (Sec. III, eqs. 2-3 with τ = μ_s P + τ_c at the bottom of a layer at
 rest): the pile yields when (tan θ − μ_s) φ ρ g H cos θ > τ_c. With τ_c = k F_c/d, F_c = Bo_g m g
-and the 2D grain mass m = ρ π d²/4 (NOTES.md, erratum 5), that is
+and the 2D grain mass m = ρ π d²/4 (the paper gives no ρ and normalises stresses by m g/d, Sec. II; chuteflow takes the 2D mass, chuteflow.analysis.frames), that is
 
     (tan θ − μ_s) cos θ (φ H/d) > (π/4) k Bo_g,
 

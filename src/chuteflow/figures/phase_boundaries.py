@@ -13,7 +13,7 @@ import pandas as pd
 from . import style
 
 #: The (Bo_g, θ in degrees) the paper names as steady flows, from rest on its 80 d box at
-#: H ≈ 64 d. Ma et al. (2026) do not list the grid of Fig. 3(a) (NOTES.md); these are the
+#: H ≈ 64 d. Ma et al. (2026) do not list the grid of Fig. 3(a) (its caption gives the range only); these are the
 #: points its text and captions name: the two circled points of Fig. 3(b), (0, 20°) and
 #: (20, 20°); the four flows of Figs. 5-6, (0, 16°), (15, 20°), (30, 24°), (50, 26°); and the
 #: end of the noncohesive range of Fig. 9(a), "θ varying between 16° and 22°", (0, 22°).
