@@ -283,7 +283,8 @@ def _select_runs(runs, selected):
 
 def _run_identity(run_cfg):
     """A run configuration as the tracked parameters see it (physics_params): without
-    checkpoint_every, the inert solver keys and a zero end_star."""
+    checkpoint_every, the inert solver keys (threads among them) and a zero end_star (no end
+    before n_steps: runs made before the key keep their parameters)."""
     cfg = copy.deepcopy(run_cfg)
     cfg.pop("checkpoint_every", None)
     drop_inert_solver_keys(cfg.get("solver", {}))
@@ -310,7 +311,6 @@ def _published_selection(runs, folder):
     for rid, prov in published.items():
         mine = _run_identity(runs[rid]["run"])
         theirs = _run_identity(prov["config"]["run"])
-        theirs.get("solver", {}).pop("threads", None)
         geo = GEOMETRIES[runs[rid]["geometry"]]
         if mine != theirs or prov["config"]["geometry"] != geo:
             raise WorkflowError(
@@ -371,13 +371,7 @@ RUN_TABLES = ["scalars", "profiles", "correlation", "eta_pdf", "timeseries", "sn
 def physics_params(rid):
     """The run configuration of ``rid`` without the keys that do not change its result
     (checkpoint_every, solver.threads): as a tracked parameter, changing those reruns nothing."""
-    cfg = copy.deepcopy(RUNS[rid]["run"])
-    cfg.pop("checkpoint_every", None)
-    drop_inert_solver_keys(cfg.get("solver", {}))
-    regime = cfg.get("regime", {})
-    if not regime.get("end_star", 0.0):  # no end before n_steps (runs made before the key)
-        regime.pop("end_star", None)
-    return cfg
+    return _run_identity(RUNS[rid]["run"])
 
 
 def io_params(rid):
