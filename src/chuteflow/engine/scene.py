@@ -155,6 +155,13 @@ class ContactDynamics:
         diag = np.zeros((n_steps, N_DIAG))
         if v.threads > 1:
             set_threads(v.threads)
+        else:
+            # numba's threading layer started before the kernel runs, even on one thread: the
+            # kernel holds the parallel strip sweep, and an engine compiled with one
+            # specialisation of that sweep, loaded from the on-disk cache into a process whose
+            # threading layer was never started, crashed (segmentation fault) on its first
+            # step (measured on the solver before its split). Starting it changes no result.
+            numba.get_num_threads()
         contacts, nlist, nreb = advance(
             State(s.x, s.y, s.angle, s.vx, s.vy, s.omega),
             Grains(s.radius, self._mass, self._inv_mass, self._inv_inertia, s.n_free,

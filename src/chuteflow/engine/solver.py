@@ -437,12 +437,19 @@ def _iterate(vel, packed, dp, rule, bounds, part, parallel, pair, it, max_iterat
     cap leaves room for one sweep only). Returns (sweeps done, (Σ|W ΔP|², Σ|W P|², max |W ΔP|²,
     max violation) of the last sweep); the stopping test and β use the last sweep's own
     change."""
+    # The flags are run-time booleans, never the literals True and False: numba compiles a
+    # specialisation of _sweep_all, and of everything it calls (the parallel strip sweep
+    # among them), for each combination of literal flags it is called with. With literals the
+    # engine compiled 2 of _sweep_all and 4 of _sweep_into; a fresh compilation took
+    # (docs/quick.md) the time below, with the same steps bit for bit.
+    yes = it >= 0
+    no = it < 0
     # (a pair's forward sweep needs no norms unless the cap leaves it the step's last)
-    sums = _sweep_all(vel, packed, dp, rule, pair or it % 2 == 0, False,
+    sums = _sweep_all(vel, packed, dp, rule, pair or it % 2 == 0, no,
                       not pair or it + 1 >= max_iterations, bounds, part, parallel)
     it += 1
     if pair and it < max_iterations:
-        sums = _sweep_all(vel, packed, dp, rule, False, True, True, bounds, part, parallel)
+        sums = _sweep_all(vel, packed, dp, rule, no, yes, yes, bounds, part, parallel)
         it += 1
     return it, sums
 
@@ -819,10 +826,8 @@ def _sweep_order(height, ci, cj, x, solver, box_length):
     contact point from the top down, from the bottom up, or in key order), regrouped by strip
     (:func:`_split_strips`), and the row of each grain in the solver's velocity array
     (:func:`_grain_slots`). Returns (order, bounds, slot)."""
-    if solver.sweep_order == 0:
-        order = _order_by_height(height, True)
-    elif solver.sweep_order == 1:
-        order = _order_by_height(height, False)
+    if solver.sweep_order <= 1:  # (a run-time flag: one compilation of the sort)
+        order = _order_by_height(height, solver.sweep_order == 0)
     else:
         order = np.arange(height.shape[0])
     order, bounds = _split_strips(order, ci, cj, x, solver.n_strips, box_length)
