@@ -44,6 +44,16 @@ from .space import minimum_image
 
 
 @njit(cache=True)
+def _grown(a, n, length):
+    """A new int64 array of ``length`` holding a[:n] (a loop: a slice assignment would compile
+    numba's broadcasting and its shape-error messages, ~5 s of one core)."""
+    out = np.empty(length, dtype=np.int64)
+    for k in range(n):
+        out[k] = a[k]
+    return out
+
+
+@njit(cache=True)
 def build_neighbor_list(x, y, radius, n_free, box_length, extra):
     """Pairs (i < j) with gap < ``extra``, i or j free, sorted by key i·N + j.
 
@@ -133,9 +143,7 @@ def build_neighbor_list(x, y, radius, n_free, box_length, extra):
                     reach = radius[i] + radius[j] + extra
                     if dx * dx + dy * dy < reach * reach:
                         if nb == buf.shape[0]:
-                            buf2 = np.empty(2 * nb, dtype=np.int64)
-                            buf2[:nb] = buf[:nb]
-                            buf = buf2
+                            buf = _grown(buf, nb, 2 * nb)
                         # insertion into the sorted partners of i
                         q = nb
                         while q > 0 and buf[q - 1] > j:
@@ -145,12 +153,8 @@ def build_neighbor_list(x, y, radius, n_free, box_length, extra):
                         nb += 1
         if n_pairs + nb > cap:
             cap = 2 * (n_pairs + nb)
-            pi2 = np.empty(cap, dtype=np.int64)
-            pj2 = np.empty(cap, dtype=np.int64)
-            pi2[:n_pairs] = pi[:n_pairs]
-            pj2[:n_pairs] = pj[:n_pairs]
-            pi = pi2
-            pj = pj2
+            pi = _grown(pi, n_pairs, cap)
+            pj = _grown(pj, n_pairs, cap)
         for q in range(nb):
             pi[n_pairs] = i
             pj[n_pairs] = buf[q]

@@ -505,9 +505,9 @@ def _solve(vel, packed, rule, stop, method, bounds, parallel):
     dir_p = np.zeros((nc, 2)) if pair else np.zeros((0, 2))
     dir_v = np.zeros(vel.shape) if pair else np.zeros((0, 3))
     vel_start = vel.copy() if nncg else np.zeros((0, 3))
-    if nesterov:
-        dir_p[:, :] = s_p
-        dir_v[:, :] = vel
+    if nesterov:  # (copies, not slice assignments: those compile numba's shape checks)
+        dir_p = s_p.copy()
+        dir_v = vel.copy()
     theta_n = 1.0
     prev_dv2 = 0.0
     while it < max_iterations and nc > 0:
