@@ -38,6 +38,7 @@ from scipy.optimize import curve_fit
 
 from chuteflow import model
 from chuteflow.analysis.plug import DEFAULT_CUTOFFS
+from chuteflow.selection import fit_mask, left_out_note, unfit_runs  # noqa: F401 (re-exported)
 
 #: The paper's REPORTED values (Ma et al. 2026, Secs. V–VI). For the comparison table and
 #: for reference marks on figures ONLY; never used as defaults or inputs of any fit.
@@ -195,36 +196,11 @@ def local_coulomb(profiles, I_targets):
     return out
 
 
-def _fit_mask(runs):
-    """True for the runs within the health thresholds (column ``fit``; every run of a table
-    made before the column)."""
-    import pandas as pd
-
-    if "fit" not in runs:
-        return pd.Series(True, index=runs.index)
-    return runs["fit"].map(lambda v: str(v).strip().lower() not in ("false", "0", "0.0"))
-
-
 def _steady(runs):
     """The steady runs within the health thresholds: an unfit run (column ``fit`` False,
     chuteflow.analysis.health) is never fitted."""
-    runs = runs[_fit_mask(runs)]
+    runs = runs[fit_mask(runs)]
     return runs[runs["regime"] == "steady"] if "regime" in runs else runs
-
-
-def unfit_runs(runs):
-    """The rows of the runs beyond the health thresholds (column ``fit`` False)."""
-    return runs[~_fit_mask(runs)]
-
-
-def left_out_note(runs) -> str:
-    """One sentence naming every run left out as numerically unfit, with why ('' if none)."""
-    bad = unfit_runs(runs)
-    if not len(bad):
-        return ""
-    why = "; ".join(f"{r.run_id} ({getattr(r, 'health_note', '')})" for r in bad.itertuples())
-    return (f"Left out as numerically unfit (health thresholds, docs/guarantees.md): {len(bad)} "
-            f"run(s): {why}.")
 
 
 def calibrate_mu_of_I(runs):

@@ -9,7 +9,7 @@ sys.stdout = sys.stderr = open(snakemake.log[0], "w", buffering=1)  # noqa: F821
 import pandas as pd  # noqa: E402
 
 from chuteflow import __version__  # noqa: E402
-from chuteflow import fits  # noqa: E402
+from chuteflow import selection  # noqa: E402
 from chuteflow.figures import source_data, style  # noqa: E402
 
 sm = snakemake  # noqa: F821
@@ -27,10 +27,10 @@ if "runs" in inputs:  # the runs the figure draws on, with the hash of their con
         runs = [f"{r.run_id}: config {r.config_hash}" for r in table.itertuples()]
     else:
         runs = list(table["run_id"])
-    left_out = fits.left_out_note(table)
+    left_out = selection.left_out_note(table)
     if left_out:  # unfit runs are drawn nowhere (chuteflow.figures.data): say which
         fig.text(0.01, 0.003, "Numerically unfit, left out: "
-                 + ", ".join(fits.unfit_runs(table)["run_id"]), fontsize=5, ha="left",
+                 + ", ".join(selection.unfit_runs(table)["run_id"]), fontsize=5, ha="left",
                  va="bottom", color="0.3")
 with open(sm.params.caption) as fh:
     caption = " ".join(fh.read().split())

@@ -6,6 +6,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..selection import fit_mask
+
 
 def campaign(runs):
     """The runs of the θ × Bo_g campaign (column ``study``), not the restitution appendix;
@@ -27,12 +29,10 @@ def from_flow(runs):
 
 
 def fit(runs):
-    """Boolean Series: the run is within the health thresholds (column ``fit``; True for tables
-    made before the column). An unfit run is drawn in no figure (campaign, restitution and
-    steady leave it out); workflow/scripts/figure.py names it on the figure."""
-    if "fit" not in runs:
-        return pd.Series(True, index=runs.index)
-    return runs["fit"].map(lambda v: str(v).strip().lower() not in ("false", "0", "0.0"))
+    """Boolean Series: the run is within the health thresholds (chuteflow.selection.fit_mask).
+    An unfit run is drawn in no figure (campaign, restitution and steady leave it out);
+    workflow/scripts/figure.py names it on the figure."""
+    return fit_mask(runs)
 
 
 def steady(runs):
