@@ -607,3 +607,25 @@ def test_a_published_run_made_again_from_its_packing_has_the_published_digests(p
     # and a different run is told apart
     other = wd / "results" / "smoke" / "runs" / "theta28.0_bog0_e0.00" / "run.h5"
     assert verify_digests(other, prov)
+
+
+def test_rerun_check_gives_the_published_digest_at_a_checkpoint(published_smoke, tmp_path):
+    """chuteflow.publish.rerun_check (``chuteflow rerun-check``): a published run made again
+    from its packing up to its first checkpoint has the published digest there; a provenance
+    whose digest was altered is told apart, and a step that is no checkpoint is refused."""
+    import json
+
+    from chuteflow.publish import rerun_check
+
+    wd, _env, pub, _ = published_smoke
+    rid = "theta24.0_bog0_e0.00"
+    prov = json.loads((pub / "runs" / rid / "provenance.json").read_text())
+    packing = wd / "results" / "smoke" / "packings" / "main.h5"
+    first = min(d["step"] for d in prov["digests"])
+    out = rerun_check(prov, packing, tmp_path / "a")
+    assert out["step"] == first and out["equal"] and out["digest"] == out["published"]
+    altered = json.loads(json.dumps(prov))
+    altered["digests"][0]["sha256"] = "0" * 64
+    assert not rerun_check(altered, packing, tmp_path / "b")["equal"]
+    with pytest.raises(ValueError, match="no published digest"):
+        rerun_check(prov, packing, tmp_path / "c", steps=first + 1)

@@ -303,6 +303,28 @@ def cmd_analyse(args) -> int:
     return _verdict(args, args.run, health, "analyse")
 
 
+def cmd_rerun_check(args) -> int:
+    """A published run made again from its packing to one of its checkpoints, its state digest
+    compared with the published one (chuteflow.publish.rerun_check)."""
+    from .publish import rerun_check
+
+    for name, path in (("PROVENANCE", args.provenance), ("--packing", args.packing)):
+        if not os.path.exists(path):
+            raise ConfigError(f"invalid parameter '{name}': {path} does not exist")
+    work = args.work or os.path.join(
+        "results", "rerun-check", os.path.basename(os.path.dirname(os.path.abspath(args.provenance))))
+    try:
+        out = rerun_check(args.provenance, args.packing, work, steps=args.steps,
+                          threads=args.threads, log=sys.stdout)
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
+    verdict = "equal" if out["equal"] else "DIFFERENT"
+    print(f"{out['run_id']}: step {out['step']}: digest {out['digest'][:16]}… {verdict} to the "
+          f"published {str(out['published'])[:16]}… (made by {out['published_commit'][:12]}; "
+          f"{out['wall_s']} s)")
+    return 0 if out["equal"] else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="chuteflow", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -362,6 +384,20 @@ def build_parser() -> argparse.ArgumentParser:
     an.add_argument("--keep-unfit", action="store_true",
                     help="exit 0 for a run beyond the health thresholds (default: status 3)")
     an.set_defaults(func=cmd_analyse)
+
+    rc = sub.add_parser("rerun-check", help="make a published run again to one of its "
+                        "checkpoints and compare its state digest with the published one")
+    rc.add_argument("provenance", metavar="PROVENANCE",
+                    help="published/<preset>/runs/<run id>/provenance.json")
+    rc.add_argument("--packing", required=True,
+                    help="the packing of the run's geometry (results/<preset>/packings/<g>.h5)")
+    rc.add_argument("--steps", type=int, help="the checkpoint to stop at (default: the first "
+                    "published one; a paper run's is 50 000 steps, ~5 min of one core)")
+    rc.add_argument("--work", help="folder of the rerun's checkpoint (default: "
+                    "results/rerun-check/<run id>)")
+    rc.add_argument("--threads", type=int, default=1, help="numba threads (no result depends "
+                    "on them)")
+    rc.set_defaults(func=cmd_rerun_check)
     return p
 
 

@@ -342,3 +342,55 @@ def verify_digests(run_path, published: dict) -> list[str]:
         elif got != rec["sha256"]:
             out.append(f"step {rec['step']}: {got[:16]}… against the published {rec['sha256'][:16]}…")
     return out
+
+
+def rerun_check(provenance, packing_path, work_dir, steps: int | None = None,
+                threads: int = 1, log=None) -> dict:
+    """Make a published run again from its packing with the engine importable here, up to a
+    published checkpoint, and compare the state digests there.
+
+    ``provenance``: a run's ``provenance.json`` (path or dict); ``packing_path``: the packing
+    of its geometry (checked against the provenance's packing digest by the run, through its
+    geometry); ``work_dir``: where the rerun's checkpoint is written (``rerun.h5.parts``);
+    ``steps``: the checkpoint to stop at (a published digest's step; default: the first).
+    The rerun uses the published run configuration (the removed solver options' keys at their
+    off values dropped, threads set to ``threads``: neither changes a step). Returns a dict:
+    run_id, step, digest (the rerun's), published (the published digest at that step), equal,
+    wall_s, published_commit. A paper run's first checkpoint (50 000 steps) takes ~5 min of one
+    core."""
+    import time
+
+    import h5py
+
+    from .config import drop_removed_solver_keys, geometry_from_dict, run_from_dict
+    from .engine.run import Simulation
+    from .provenance import state_digest
+
+    prov = provenance if isinstance(provenance, dict) else json.loads(Path(provenance).read_text())
+    published = {int(r["step"]): r["sha256"] for r in prov["digests"]}
+    if steps is None:
+        steps = min(published)
+    if steps not in published:
+        raise ValueError(f"no published digest at step {steps} for {prov['run_id']} "
+                         f"(published: {', '.join(str(s) for s in sorted(published))})")
+    every = int(prov.get("checkpoint_every") or DEFAULT_CHECKPOINT_EVERY)
+    if steps % every:
+        raise ValueError(f"step {steps} is not a checkpoint of {prov['run_id']} (every {every}); "
+                         "the published digest at the run's end is checked by a whole rerun "
+                         "(verify_digests)")
+    run = json.loads(json.dumps(prov["config"]["run"]))
+    drop_removed_solver_keys(run["solver"])
+    run["solver"]["threads"] = int(threads)
+    out = Path(work_dir) / "rerun.h5"
+    os.makedirs(work_dir, exist_ok=True)
+    t0 = time.time()
+    sim = Simulation(packing_path, run_from_dict(run), out,
+                     expect_geometry=geometry_from_dict(prov["config"]["geometry"]))
+    sim.run(progress=False, resume=False, stop_after_steps=steps, log=log)
+    with h5py.File(str(out) + ".parts/checkpoint.h5", "r") as f:
+        step = int(f.attrs["step"])
+        nf = sim.scene.n_free
+        digest = state_digest(*(f[k][()][:nf] for k in ("x", "y", "angle", "vx", "vy", "omega")))
+    return {"run_id": prov["run_id"], "step": step, "digest": digest,
+            "published": published.get(step), "equal": digest == published.get(step),
+            "wall_s": round(time.time() - t0, 1), "published_commit": prov["chuteflow_commit"]}
