@@ -113,3 +113,24 @@ def test_a_roughness_drifting_across_the_window_is_flagged():
     s = RunAnalysis(n_boot=20, contacts=False).compute(Frames(**drifting)).scalars
     assert s["sigma_drift_sigma"] > 4.0
     assert s["sigma_half_change"] == pytest.approx(1.15 / 1.05 - 1.0, abs=0.03)
+
+
+def test_gaussian_fit_and_density_are_scipys_to_the_bit():
+    """The surface's Gaussian (mean, population σ) and its density: the numbers of
+    scipy.stats.norm.fit and norm.pdf exactly, on samples of 2 to 10⁴ values; a non-finite
+    value is refused."""
+    from scipy import stats
+
+    from chuteflow.analysis.surface import gaussian_density, gaussian_fit
+
+    rng = np.random.default_rng(11)
+    c = np.linspace(-4.0, 4.0, 41)
+    for n in (2, 3, 17, 1000, 10_000):
+        x = rng.normal(rng.normal(), 0.05 + abs(rng.normal()), n)
+        ref = tuple(float(v) for v in stats.norm.fit(x))
+        assert gaussian_fit(x) == ref
+        assert np.array_equal(gaussian_density(c, *ref), stats.norm.pdf(c, *ref))
+    m, s = gaussian_fit([1.0, 3.0])
+    assert (m, s) == (2.0, 1.0)
+    with pytest.raises(ValueError, match="non-finite"):
+        gaussian_fit([0.0, np.nan])

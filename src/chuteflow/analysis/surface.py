@@ -22,7 +22,8 @@ Measurements
 ------------
 * h(x_i, t) = y_i of the surface grains (centres); h̄(t) their mean in frame t;
   η_i(t) = h(x_i, t) − h̄(t) (eq. 15), pooled over the window.
-* σ: scipy.stats.norm.fit of the pooled η (maximum likelihood; the fitted mean is η̄ ≈ 0).
+* σ: the maximum-likelihood Gaussian of the pooled η (:func:`gaussian_fit`, scipy.stats.norm.fit's
+  arithmetic; the fitted mean is η̄ ≈ 0).
 * K(r) (eq. 16) at r = k·d, k = 0 … floor(L/(2d)): Σ_t Σ_{i<j} η_i η_j Π / Σ_t Σ_{i<j} Π with
   Π = 1 when |r − r_ij| < d/2 and r_ij = |x_i − x_j| the periodic (minimum-image) horizontal
   distance of the two surface grains in the same frame.
@@ -125,6 +126,25 @@ def correlation_length(r, K, threshold: float = 0.1, ref_index: int = 1) -> floa
     return float(r[k - 1] + (q[k - 1] - threshold) / (q[k - 1] - q[k]) * (r[k] - r[k - 1]))
 
 
+def gaussian_fit(values) -> tuple[float, float]:
+    """The maximum-likelihood Gaussian of a sample: (mean, σ) with σ² = mean((x − mean)²), i.e.
+    the population standard deviation (ddof = 0). The same arithmetic, operation for
+    operation, as scipy.stats.norm.fit (scipy 1.17), which it replaces so that the per-run
+    analysis does not import scipy.stats (~1.2 s of one core per job). Values in d."""
+    data = np.asarray(values)
+    if not np.isfinite(data).all():
+        raise ValueError("The data contains non-finite values.")
+    loc = data.mean()
+    return float(loc), float(np.sqrt(((data - loc) ** 2).mean()))
+
+
+def gaussian_density(x, mean: float, sigma: float) -> np.ndarray:
+    """The Gaussian probability density of mean ``mean`` and standard deviation ``sigma`` > 0
+    at x (the arithmetic of scipy.stats.norm.pdf: exp(−z²/2)/√(2π)/σ with z = (x − mean)/σ)."""
+    z = (np.asarray(x, dtype=float) - mean) / sigma
+    return np.exp(-z ** 2 / 2.0) / np.sqrt(2 * np.pi) / sigma
+
+
 class SurfaceRoughness:
     """Surface grains, η, σ, K(r), l_x of a steady window (module docstring for conventions).
 
@@ -144,8 +164,6 @@ class SurfaceRoughness:
                                                                        pdf_bins, chunk)
 
     def compute(self, frames: Frames):
-        from scipy import stats
-
         d, L = frames.d_mean, frames.L
         F = frames.n_frames
         m = surface_grains(frames, self.detach_gap, self.depth, chunk=self.chunk)
@@ -159,7 +177,7 @@ class SurfaceRoughness:
         self.eta_star = eta[m]
         if self.eta_star.size < 2:
             raise ValueError("fewer than two surface grains in the window: no roughness")
-        self.eta_mean_star, self.sigma_star = (float(v) for v in stats.norm.fit(self.eta_star))
+        self.eta_mean_star, self.sigma_star = gaussian_fit(self.eta_star)
         nr = int(math.floor(L / (2 * d))) + 1
         self.r_star = np.arange(nr, dtype=float)
         KS = np.zeros((F, nr))
@@ -195,14 +213,13 @@ class SurfaceRoughness:
     @property
     def pdf(self):
         """(bin centres, histogram density, Gaussian density of the fit) of η/d."""
-        from scipy import stats
         e = self.eta_star
         lim = max(4 * self.sigma_star, float(np.abs(e).max())) or 1.0  # flat surface: η ≡ 0
         dens, edges = np.histogram(e, bins=self.pdf_bins, range=(-lim, lim), density=True)
         c = 0.5 * (edges[1:] + edges[:-1])
         if not self.sigma_star > 0:  # a delta distribution has no Gaussian density
             return c, dens, np.full_like(c, np.nan)
-        return c, dens, stats.norm.pdf(c, self.eta_mean_star, self.sigma_star)
+        return c, dens, gaussian_density(c, self.eta_mean_star, self.sigma_star)
 
     #: names of the scalars :meth:`weighted_scalars` gives, as in RunAnalysis.scalars (units d)
     SCALARS = ("sigma_eta_star", "l_x_star")

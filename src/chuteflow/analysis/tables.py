@@ -165,7 +165,8 @@ def write_run_tables(analysis, frames: Frames, out_prefix, extra: dict | None = 
             "table": "PDF of the surface fluctuation eta, eq. (15), with its Gaussian fit",
             "units": {"eta_star": "d", "pdf": "1/d", "gaussian_fit": "1/d"},
             "fit": {"eta_mean_star": surf.eta_mean_star, "sigma_star": surf.sigma_star,
-                    "method": "scipy.stats.norm.fit (maximum likelihood)",
+                    "method": "maximum-likelihood Gaussian: mean and population standard "
+                              "deviation (scipy.stats.norm.fit's arithmetic)",
                     "n_samples": int(surf.eta_star.size)},
             "provenance": prov}), indent=2))
         paths.update(correlation_csv=k_csv, eta_pdf_csv=e_csv)
