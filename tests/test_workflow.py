@@ -629,3 +629,29 @@ def test_rerun_check_gives_the_published_digest_at_a_checkpoint(published_smoke,
     assert not rerun_check(altered, packing, tmp_path / "b")["equal"]
     with pytest.raises(ValueError, match="no published digest"):
         rerun_check(prov, packing, tmp_path / "c", steps=first + 1)
+
+
+def test_publish_results_puts_the_rebuilt_tables_and_figure_data_in_the_published_tree(
+        published_smoke):
+    """`snakemake publish_results` with from_published: the fits, tables and every figure's
+    source data, byte-equal to those the rebuild made, with RESULTS.md naming the runs; no
+    image is copied."""
+    wd, env, pub, _ = published_smoke
+    _smk(wd, "publish_results", "--cores", "1", "--config", "preset=smoke",
+         f"from_published={pub}", "results_dir=regen", f"publish_to={pub}", env=env)
+    regen = wd / "regen" / "smoke"
+    from chuteflow.publish import RESULT_FILES
+
+    for f in RESULT_FILES:
+        assert (pub / f).read_bytes() == (regen / f).read_bytes(), f
+    import gzip
+
+    data = sorted(p.name for p in (regen / "figures").glob("*.data.csv"))
+    assert len(data) == 19
+    for name in data:
+        got = gzip.decompress((pub / "figures" / f"{name}.gz").read_bytes())
+        assert got == (regen / "figures" / name).read_bytes(), name
+    assert not list((pub / "figures").glob("*.png")) and not list((pub / "figures").glob("*.pdf"))
+    text = (pub / "RESULTS.md").read_text()
+    runs = pd.read_csv(regen / "tables" / "runs.csv")
+    assert f"from {len(runs)} runs" in text and "commit" in text

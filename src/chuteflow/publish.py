@@ -394,3 +394,61 @@ def rerun_check(provenance, packing_path, work_dir, steps: int | None = None,
     return {"run_id": prov["run_id"], "step": step, "digest": digest,
             "published": published.get(step), "equal": digest == published.get(step),
             "wall_s": round(time.time() - t0, 1), "published_commit": prov["chuteflow_commit"]}
+
+
+#: what publish_results copies, relative to results/<preset>/: the campaign's tables and fits
+#: (text) and each figure's source data and the figure index; the images are rebuilt from these
+#: (from_published) and not kept, so that the repository does not carry binary churn
+RESULT_FILES = ("tables/runs.csv", "tables/phase_diagram.csv", "tables/paper_comparison.csv",
+                "tables/paper_comparison.md", "tables/trends.csv", "tables/trends.md",
+                "fits/global_fits.csv", "fits/tau_c_per_run.csv", "fits/local_coulomb.csv",
+                "fits/local_coulomb_points.csv", "figures/README.md")
+
+
+def publish_results(results, dest, *, preset: str, selection_note: str = "",
+                    commit: str | None = None) -> list[Path]:
+    """Copy the preset's fits, tables and figure source data (gzip'd) from ``results``
+    (results/<preset>/, as the workflow made them: from the published runs with
+    ``from_published``) into ``dest``/{tables,fits,figures}/, with a README.md saying which
+    commit made them, when, and from which runs (``selection_note``: the workflow's note on a
+    partial campaign). Every file is written to a temporary name and moved into place, the
+    README last, so that an interrupted copy never leaves a README over stale tables. Returns
+    the files written. A file missing from ``results`` is a FileNotFoundError naming it, before
+    anything is written."""
+    results, dest = Path(results), Path(dest)
+    files = list(RESULT_FILES) + sorted(
+        str(p.relative_to(results)) for p in (results / "figures").glob("*.data.csv"))
+    missing = [f for f in files if not (results / f).is_file()]
+    if missing:
+        raise FileNotFoundError(f"not in {results}: {', '.join(missing)} (make them first: "
+                                f"snakemake --config preset={preset} from_published={dest})")
+    written = []
+    for f in files:
+        out = dest / f
+        out.parent.mkdir(parents=True, exist_ok=True)
+        if f.endswith(".data.csv"):  # gzip'd, with no time in the header: same data, same file
+            out = out.with_name(out.name + ".gz")
+            _gzip_to(results / f, out)
+        else:
+            tmp = out.with_name(out.name + ".tmp")
+            shutil.copyfile(results / f, tmp)
+            os.replace(tmp, out)
+        written.append(out)
+    # the commit of the workflow that made them (the working directory), else of the results
+    commit = commit or _git_commit(Path.cwd()) or _git_commit(results) or "unknown"
+    n_runs = len(pd.read_csv(results / "tables" / "runs.csv"))
+    readme = dest / "RESULTS.md"
+    tmp = readme.with_name("RESULTS.md.tmp")
+    tmp.write_text(
+        f"# The {preset} preset's results, from its published runs\n\n"
+        f"`tables/`, `fits/` and the figures' source data (`figures/*.data.csv.gz`, "
+        f"`figures/README.md`) as `snakemake --config preset={preset} "
+        f"from_published=<this folder>` makes them, copied by `snakemake publish_results` "
+        f"(chuteflow.publish.publish_results). The figures themselves are rebuilt from the "
+        f"published runs by that command and are not kept here.\n\n"
+        f"- made by commit {commit} on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}\n"
+        f"- from {n_runs} runs (tables/runs.csv; their status: campaign.csv)\n"
+        + (f"- {selection_note}\n" if selection_note else ""))
+    os.replace(tmp, readme)
+    written.append(readme)
+    return written

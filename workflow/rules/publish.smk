@@ -24,3 +24,27 @@ rule publish:
         "../envs/chuteflow.yaml"
     script:
         "../scripts/publish.py"
+
+
+rule publish_results:
+    """Copy the preset's fits, tables and figures' source data into <publish_to>/{tables,fits,
+    figures}/ with RESULTS.md (commit, date, runs). Made from the published runs with
+    `--config from_published=<publish_to>`, this puts the paper-scale numbers in the repository
+    (the quick preset's fits.paper_scale_from reads <publish_to>/tables/paper_comparison.csv)."""
+    input:
+        runs=f"{RESULTS}/tables/runs.csv",
+        tables=rules.tables.input,
+        figures=rules.figures.input,
+    params:
+        # results/<preset>/, the folder of tables/runs.csv
+        results=lambda wc, input: os.path.dirname(os.path.dirname(input.runs)),
+        dest=PUBLISH_TO,
+        preset=PRESET,
+        selection=SELECTION_NOTE,
+    log:
+        f"{RESULTS}/logs/publish_results.log",
+    localrule: True
+    conda:
+        "../envs/chuteflow.yaml"
+    script:
+        "../scripts/publish_results.py"
