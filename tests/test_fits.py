@@ -376,6 +376,12 @@ def test_paper_scale_column_reads_the_published_comparison(tmp_path):
     col, note = paper_scale_column(["mu0", "k_umax", "lambda_slip"], tmp_path)
     assert col == ["0.2541 ± 0.0061", "not measured", "not measured"]
     assert str(tmp_path / "tables" / "paper_comparison.csv") in note
+    # a campaign still being made says from how many runs its table is
+    pd.DataFrame({"run_id": ["a", "b", "c"], "status": ["done", "in progress", "done"]}).to_csv(
+        tmp_path / "campaign.csv", index=False)
+    col, note = paper_scale_column(["mu0", "k_umax"], tmp_path)
+    assert col == ["0.2541 ± 0.0061 (2 of 3 runs)", "not measured (2 of 3 runs)"]
+    assert note.endswith("(2 of 3 runs)")
 
 
 def test_annotate_comparison_adds_what_to_expect_and_refuses_an_unknown_quantity(tmp_path):

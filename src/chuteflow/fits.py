@@ -522,8 +522,9 @@ def paper_scale_column(quantities, published_dir) -> tuple[list, str]:
     ``tables/paper_comparison.csv`` (columns quantity, measured, uncertainty; the same
     quantities and units as this table: μ0 and Δμ/I0 dimensionless, k = τ_c/(F_c/d), λ_slip in
     d). Returns (one text per quantity: "value ± err", "not measured" where the published table
-    has no finite value; the note on where they come from). Before the campaign's table exists
-    every entry reads "not yet published" with the count of runs published so far.
+    has no finite value, each followed by "(k of n runs)" while the campaign.csv beside it has
+    runs not done; the note on where they come from). Before the campaign's table exists every
+    entry reads "not yet published" with the count of runs published so far.
     """
     from pathlib import Path
     quantities = list(quantities)
@@ -541,13 +542,21 @@ def paper_scale_column(quantities, published_dir) -> tuple[list, str]:
             note = f"not yet published (no campaign in {folder})"
         return [note] * len(quantities), note
     pub = pd.read_csv(table).set_index("quantity")
+    # a campaign still being made: its table is a partial one, and says from how many runs
+    partial = ""
+    campaign = folder / "campaign.csv"
+    if campaign.exists():
+        status = pd.read_csv(campaign)["status"]
+        done = int((status == "done").sum())
+        if done < len(status):
+            partial = f" ({done} of {len(status)} runs)"
     out = []
     for q in quantities:
         if q in pub.index and np.isfinite(pub.at[q, "measured"]):
-            out.append(f"{pub.at[q, 'measured']:.4g} ± {pub.at[q, 'uncertainty']:.2g}")
+            out.append(f"{pub.at[q, 'measured']:.4g} ± {pub.at[q, 'uncertainty']:.2g}{partial}")
         else:
-            out.append("not measured")
-    return out, f"chuteflow at the paper's scale: {table}"
+            out.append(f"not measured{partial}")
+    return out, f"chuteflow at the paper's scale: {table}{partial}"
 
 
 def annotate_comparison(comparison: pd.DataFrame, paper_scale_from=None, expected=None):
