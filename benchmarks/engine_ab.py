@@ -27,6 +27,7 @@ and median ms per step, sweeps per step, digest.
 """
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import subprocess
@@ -87,7 +88,7 @@ def main(argv=None):
     p.add_argument("--warmup", type=int, default=5)
     p.add_argument("--steps", type=int, default=150)
     p.add_argument("--repeats", type=int, default=8)
-    p.add_argument("--worker", help=argparse_suppress())
+    p.add_argument("--worker", help=argparse.SUPPRESS)
     a = p.parse_args(argv)
     if a.worker:
         job = json.loads(a.worker)
@@ -136,12 +137,6 @@ def main(argv=None):
               f"{g.ms_per_step.median():.3f}, sweeps {g.mean_sweeps.iloc[0]:.3f}, digests "
               f"{' '.join(sorted(set(d[:16] for d in g.state_digest)))}"
               + (f", dropped {g.dropped_keys.iloc[0]}" if g.dropped_keys.iloc[0] else ""))
-
-
-def argparse_suppress():
-    import argparse
-
-    return argparse.SUPPRESS
 
 
 if __name__ == "__main__":

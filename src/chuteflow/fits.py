@@ -514,6 +514,16 @@ def comparison_table(measured: Mapping, paper: Mapping[str, float]) -> pd.DataFr
     return pd.DataFrame(rows, columns=["quantity", "paper", "measured", "uncertainty", "n", "agree"])
 
 
+def _published_counts(folder):
+    """(runs done, runs in all) of the campaign.csv in ``folder`` (a pathlib.Path), or None if
+    it has none."""
+    campaign = folder / "campaign.csv"
+    if not campaign.exists():
+        return None
+    status = pd.read_csv(campaign)["status"]
+    return int((status == "done").sum()), len(status)
+
+
 def paper_scale_column(quantities, published_dir) -> tuple[list, str]:
     """chuteflow's own value of each quantity at the paper's scale, from a published campaign.
 
@@ -532,24 +542,14 @@ def paper_scale_column(quantities, published_dir) -> tuple[list, str]:
         return [None] * len(quantities), ""
     folder = Path(published_dir)
     table = folder / "tables" / "paper_comparison.csv"
+    counts = _published_counts(folder)
     if not table.exists():
-        campaign = folder / "campaign.csv"
-        if campaign.exists():
-            status = pd.read_csv(campaign)["status"]
-            note = (f"not yet published ({int((status == 'done').sum())} of {len(status)} runs "
-                    f"in {folder})")
-        else:
-            note = f"not yet published (no campaign in {folder})"
+        note = (f"not yet published ({counts[0]} of {counts[1]} runs in {folder})" if counts
+                else f"not yet published (no campaign in {folder})")
         return [note] * len(quantities), note
     pub = pd.read_csv(table).set_index("quantity")
     # a campaign still being made: its table is a partial one, and says from how many runs
-    partial = ""
-    campaign = folder / "campaign.csv"
-    if campaign.exists():
-        status = pd.read_csv(campaign)["status"]
-        done = int((status == "done").sum())
-        if done < len(status):
-            partial = f" ({done} of {len(status)} runs)"
+    partial = f" ({counts[0]} of {counts[1]} runs)" if counts and counts[0] < counts[1] else ""
     out = []
     for q in quantities:
         if q in pub.index and np.isfinite(pub.at[q, "measured"]):

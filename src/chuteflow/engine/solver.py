@@ -440,8 +440,8 @@ def _iterate(vel, packed, dp, rule, bounds, part, parallel, pair, it, max_iterat
     # The flags are run-time booleans, never the literals True and False: numba compiles a
     # specialisation of _sweep_all, and of everything it calls (the parallel strip sweep
     # among them), for each combination of literal flags it is called with. With literals the
-    # engine compiled 2 of _sweep_all and 4 of _sweep_into; a fresh compilation took
-    # (docs/quick.md) the time below, with the same steps bit for bit.
+    # engine compiled 2 of _sweep_all and 4 of _sweep_into, and a fresh compilation took 50.7 s
+    # of one core instead of 40.3 s (docs/quick.md), the steps bit for bit the same.
     yes = it >= 0
     no = it < 0
     # (a pair's forward sweep needs no norms unless the cap leaves it the step's last)

@@ -28,11 +28,10 @@ def from_flow(runs):
     return runs["start"].fillna("rest").astype(str) != "rest"
 
 
-def fit(runs):
-    """Boolean Series: the run is within the health thresholds (chuteflow.selection.fit_mask).
-    An unfit run is drawn in no figure (campaign, restitution and steady leave it out);
-    workflow/scripts/figure.py names it on the figure."""
-    return fit_mask(runs)
+#: Boolean Series over a run table: the run is within the health thresholds. An unfit run is
+#: drawn in no figure (campaign, restitution and steady leave it out);
+#: workflow/scripts/figure.py names it on the figure.
+fit = fit_mask
 
 
 def steady(runs):
