@@ -171,15 +171,20 @@ presets:
         k_rumpf_Zc: "expected near: the paper's definitions overshoot 0.067 by 19 % on 16 d; 0.052 at 65 d (Rumpf's tau_c)"
         lambda_slip: "expected ~1 d at every depth (16-65 d) on the polydisperse bottom; the paper's 2 d needs its monodisperse bottom (Slip at the bottom)"
     # `snakemake phase_boundaries` (docs/phase-boundaries.md): theta_start and theta_acc on the
-    # main layer (H ~ 16 d) at the main grid's Bo_g, two packings (seed 1 is the campaign's),
-    # the campaign's run settings and regime rule (its early stops end a pile at rest and an
-    # accelerating flow at 30 sqrt(H/g)); [15, 35] halved 7 times: brackets of 0.156 degree,
-    # ~15 runs per Bo_g and seed (the searches share their first three angles), 120 in all
+    # main layer (H ~ 16 d) at the main grid's Bo_g, two packings (seed 1 is the campaign's).
+    # theta_start: the campaign's run settings and regime rule (its early stop ends a pile at
+    # rest at 30 sqrt(H/g)); [15, 35] halved 7 times: brackets of 0.156 degree, 9 runs per Bo_g
+    # and seed. theta_acc: its own runs, to 159 sqrt(H/g) with no early stop before 80: a flow
+    # from rest on this layer takes 60-160 sqrt(H/g) to level off, and at 30 sqrt(H/g) the early
+    # stop called the developing flows at 32 and 35 degrees accelerating (at 41 and 44). 35
+    # degrees is the top: at 40 the largest overlap reaches 0.12 d at this time step (> 0.1).
     phase_boundaries:
       bog: [0, 2.5, 5, 7.5]
       theta_range: [15.0, 35.0]
       tolerance_deg: 0.25
       seeds: [1, 2]
+      theta_acc:
+        run: {n_steps: 72000, regime: {min_time_star: 80.0}}
       check: {bog: [0, 7.5], seeds: [1], length_factor: 2.0}
     resources: {runtime: 30, mem_mb: 2000}
 

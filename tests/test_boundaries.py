@@ -93,6 +93,31 @@ def test_one_sided_brackets_say_so():
     assert st.status == "above_range" and st.hi is None and st.lo == 31.0
 
 
+def test_the_check_reruns_the_runs_a_result_rests_on():
+    """Both ends of a converged bracket; the range end of a one-sided search (the result
+    theta > theta_max rests on the run at theta_max being below the boundary)."""
+    conv = B.bisect(synthetic(19.37, 26.81), "theta_start", [15.0, 31.0], 0.25)
+    assert B.check_ends(conv.status, conv.lo, conv.hi) == [("below", conv.lo), ("above", conv.hi)]
+    up = B.bisect(synthetic(10.0, 40.0), "theta_acc", [15.0, 31.0], 0.25)
+    assert B.check_ends(up.status, up.lo, up.hi) == [("below", 31.0)]
+    down = B.bisect(synthetic(10.0, 40.0), "theta_start", [15.0, 31.0], 0.25)
+    assert B.check_ends(down.status, down.lo, down.hi) == [("above", 15.0)]
+    assert B.check_ends("undetermined", 20.0, None) == []
+    assert B.check_ends("non_monotone", 25.0, 20.0) == []
+
+
+def test_a_boundary_beyond_the_range_in_every_realisation_is_a_bound():
+    searches = [dict(bog=0, seed=s, boundary="theta_acc", status="above_range", lo=35.0,
+                     hi=None, n_runs=2) for s in (1, 2)]
+    row = B.summarise(searches).iloc[0]
+    assert math.isnan(row["mean"]) and row["statuses"] == "above_range"
+    assert B.one_sided_bound(row["statuses"], row["lo_max"], row["hi_min"]) == "> 35"
+    assert B.one_sided_bound("below_range", math.nan, 15.0) == "< 15"
+    # one realisation converged or stopped otherwise: no common bound
+    assert B.one_sided_bound("above_range, converged", 35.0, 30.0) == ""
+    assert B.one_sided_bound("above_range, undetermined", 35.0, math.nan) == ""
+
+
 def test_an_undetermined_run_inside_the_bracket_stops_the_search():
     def f(theta):
         return "undetermined" if abs(theta - 23.0) < 1e-9 else synthetic(20.0, 27.0)(theta)
@@ -204,6 +229,14 @@ def test_the_figure_shows_the_table_the_model_and_the_paper_points():
     fig = figmod.plot(table, runs, {"k_umax": 0.08, "k_Hc_0.01": 0.12, "k_rumpf_Zc": 0.067})
     d = source_data.figure_data(fig)
     style.plt.close(fig)
+    # a boundary above the range at a Bo_g is drawn at the range's end, labelled so
+    bounded = pd.concat([table, pd.DataFrame(dict(Bo_g=[7.5], theta_acc=[np.nan],
+                                                  theta_acc_bound=["> 35"]))])
+    fig = figmod.plot(bounded, runs)
+    db = source_data.figure_data(fig)
+    style.plt.close(fig)
+    mark = db[db.series == f"{figmod.BOUNDARY_STYLE['theta_acc']['label']} > the searched range"]
+    assert list(zip(mark["x"], mark["y"])) == [(35.0, 7.5)]
     eb = d[d.kind == "errorbar"]
     for k in ("theta_start", "theta_acc"):
         pts = eb[eb.series == figmod.BOUNDARY_STYLE[k]["label"]].sort_values("y")
@@ -253,6 +286,9 @@ def _validate(cfg):
     (dict(boundaries=["theta_stop"]), "boundaries"),
     (dict(check=dict(length_factor=1.0)), "length_factor"),
     (dict(unknown_key=1), "unknown_key"),
+    (dict(theta_acc=dict(run=dict(n_steps=0))), "n_steps"),
+    (dict(theta_acc=dict(tolerance=0.5)), "tolerance"),
+    (dict(theta_start=dict(theta_range=[12.0, 95.0])), "theta_range"),
 ])
 def test_the_schema_refuses_a_bad_phase_boundaries_section(change, match):
     cfg = _config()
@@ -290,6 +326,12 @@ def _write_config(wd, edit):
     (lambda pb: pb.update(bog=[1, 2]), r"phase_boundaries\.mu_s'.*not in bog"),
     (lambda pb: pb.update(check=dict(bog=[3])), r"phase_boundaries\.check\.bog'"),
     (lambda pb: pb.update(geometry="deep"), r"phase_boundaries\.geometry'.*'deep'"),
+    (lambda pb: pb.update(theta_acc=dict(theta_range=[30.0, 20.0])),
+     r"phase_boundaries\.theta_acc\.theta_range'.*min < max"),
+    (lambda pb: pb.update(theta_acc=dict(tolerance_deg=40.0)),
+     r"phase_boundaries\.theta_acc\.tolerance_deg'.*below the width"),
+    (lambda pb: pb.update(theta_acc=dict(run=dict(record_every=7))),
+     r"phase_boundaries\.theta_acc\.run"),
 ])
 def test_the_workflow_refuses_a_bad_section_before_any_job(tmp_path, edit, match):
     wd = _copy_workflow(tmp_path / "wf")
@@ -306,13 +348,15 @@ def test_the_workflow_refuses_a_bad_section_before_any_job(tmp_path, edit, match
 def test_a_smoke_search_end_to_end(tmp_path):
     """One Bo_g, two seeds, the check: every search ends in a state its own runs give, a
     converged bracket is ended by a run below and a run above, the table is the summary of the
-    searches, and an interrupted search resumes with the runs it has."""
+    searches, and an interrupted search resumes with the runs it has. theta_acc has its own run
+    length: its runs are its own (runs_theta_acc/), twice as long as theta_start's."""
     wd = _copy_workflow(tmp_path / "wf")
 
     def edit(cfg):
-        # one midpoint (24 deg) per search, shared by both: three runs per seed
-        cfg["presets"]["smoke"]["phase_boundaries"].update(bog=[0], tolerance_deg=12.0,
-                                                           check=dict(bog=[0]))
+        # one midpoint (24 deg) per search: three runs per seed and boundary
+        cfg["presets"]["smoke"]["phase_boundaries"].update(
+            bog=[0], tolerance_deg=12.0, check=dict(bog=[0]),
+            theta_acc=dict(run=dict(n_steps=4000)))
     _write_config(wd, edit)
     res = tmp_path / "res"
     env = _env(tmp_path)
@@ -320,6 +364,8 @@ def test_a_smoke_search_end_to_end(tmp_path):
     _smk(wd, "phase_boundaries", "phase_boundaries_check", *args, env=env, timeout=600)
     bres = res / "smoke" / "boundaries"
     pb = dict(_config()["presets"]["smoke"]["phase_boundaries"], tolerance_deg=12.0)
+    stages = dict(theta_start=("runs", "check"), theta_acc=("runs_theta_acc", "check_theta_acc"))
+    steps = dict(theta_start=2000, theta_acc=4000)
     searches = sorted((bres / "searches").glob("*/*/*.json"))
     assert len(searches) == 2 * 2  # 2 seeds x 2 boundaries at one Bo_g
     for path in searches:
@@ -330,10 +376,13 @@ def test_a_smoke_search_end_to_end(tmp_path):
         assert [r["theta_deg"] for r in s["runs"]][:2] == pb["theta_range"]
         for r in s["runs"]:  # the regime the search read is the run file's
             import h5py
+            assert Path(r["run"]).relative_to(bres).parts[0] == stages[s["boundary"]][0]
             with h5py.File(r["run"]) as f:
                 assert f.attrs["regime"] == r["regime"]
                 assert float(f.attrs["theta_deg"]) == r["theta_deg"]
                 assert f.attrs["start"] == "rest"
+                if r["stop_reason"] == "completed n_steps":
+                    assert int(f.attrs["n_steps_done"]) == steps[s["boundary"]]
         if s["status"] == "converged":
             assert B.side(runs[s["lo"]], s["boundary"]) == "below"
             assert B.side(runs[s["hi"]], s["boundary"]) == "above"
@@ -350,24 +399,30 @@ def test_a_smoke_search_end_to_end(tmp_path):
             assert np.isnan(table[k].iloc[0])
         assert table[f"{k}_n"].iloc[0] == f"{len(ok)}/2"
     runs = pd.read_csv(bres / "boundary_runs.csv")
-    assert len(runs) == len({(r.seed, r.theta_deg) for r in runs.itertuples()})
+    # each boundary its own runs (theta_start's shared by nothing else here): one row per run
+    assert len(runs) == len(set(runs["run"])) == sum(
+        json.loads(p.read_text())["n_runs"] for p in searches)
+    assert set(runs["searches"]) == {"theta_start", "theta_acc"}
     assert table["n_runs"].iloc[0] == len(runs)
     for fmt in ("pdf", "png"):
         assert (bres / f"phase_boundaries.{fmt}").stat().st_size > 1000
-    # the check: one row per end of a converged bracket, the longer run made 2x as long
+    # the check: one row per end a search's result rests on (both of a converged bracket, the
+    # range end of a one-sided one), the longer run made 2x as long
     check = pd.read_csv(bres / "boundary_check.csv")
-    n_conv = sum(json.loads(p.read_text())["status"] == "converged" for p in searches
-                 if "seed7" in str(p))
-    assert (check["end"].isin(["below", "above"])).sum() == 2 * n_conv
+    n_ends = sum(len(B.check_ends(d["status"], d["lo"], d["hi"]))
+                 for d in (json.loads(p.read_text()) for p in searches if "seed7" in str(p)))
+    assert n_ends >= 2 and (check["end"].isin(["below", "above"])).sum() == n_ends
     for r in check[check["end"].isin(["below", "above"])].itertuples():
         assert r.same == (r.side == r.side_long == r.end)
         assert r.side == r.end
-        long = json.loads((bres / "check" / f"main_seed{r.seed}" / "bog0"
+        short_dir, long_dir = stages[r.boundary]
+        long = json.loads((bres / long_dir / f"main_seed{r.seed}" / "bog0"
                            / f"theta{B.angle_label(r.theta_deg)}" / "regime.json").read_text())
-        short = json.loads((bres / "runs" / f"main_seed{r.seed}" / "bog0"
+        short = json.loads((bres / short_dir / f"main_seed{r.seed}" / "bog0"
                             / f"theta{B.angle_label(r.theta_deg)}" / "regime.json").read_text())
         # the longer run goes to 2 x n_steps without an early stop: at least twice as long
-        assert long["n_steps_done"] == 2 * 2000 and long["stop_reason"] == "completed n_steps"
+        assert long["n_steps_done"] == 2 * steps[r.boundary]
+        assert long["stop_reason"] == "completed n_steps"
         assert long["t_end_star"] >= 2 * short["t_end_star"] - 0.1
     # nothing left to do
     p = _smk(wd, "-n", "phase_boundaries", "phase_boundaries_check", *args, env=env)

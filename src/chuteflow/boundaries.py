@@ -260,6 +260,32 @@ def side(regime: str, boundary: str) -> str:
     return "above" if RANK[regime] >= BOUNDARIES[boundary] else "below"
 
 
+def check_ends(status: str, lo: float | None, hi: float | None) -> list[tuple[str, float]]:
+    """The runs a search's result rests on, as [(side, θ in degrees)], for the check that reruns
+    them longer: both ends of a converged bracket; the range end that is still below the
+    boundary when the search is ``above_range`` (the result θ > θ_max rests on it), the one
+    already above it when ``below_range``; none for a search that stopped otherwise."""
+    if status == "converged":
+        return [("below", lo), ("above", hi)]
+    if status == "above_range":
+        return [("below", lo)]
+    if status == "below_range":
+        return [("above", hi)]
+    return []
+
+
+def one_sided_bound(statuses: str, lo_max: float, hi_min: float) -> str:
+    """A boundary's bound (text, degrees) when every realisation's search ended one-sided the
+    same way: "> θ" (all ``above_range``: θ the highest angle still below the boundary), "< θ"
+    (all ``below_range``: the lowest already above it); "" otherwise. ``statuses`` is
+    :func:`summarise`'s column."""
+    if statuses == "above_range" and math.isfinite(lo_max):
+        return f"> {lo_max:g}"
+    if statuses == "below_range" and math.isfinite(hi_min):
+        return f"< {hi_min:g}"
+    return ""
+
+
 def summarise(searches) -> "pd.DataFrame":
     """One row per (Bo_g, boundary) from the searches' final states over realisations.
 

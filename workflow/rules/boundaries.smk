@@ -18,6 +18,8 @@
 #                                        (that one is the campaign's packings/<geometry>.h5)
 #   runs/<geometry>_seed<s>/bog<b>/theta<t>/{run.h5,regime.json}     the searches' runs
 #   check/<geometry>_seed<s>/bog<b>/theta<t>/{run.h5,regime.json}    the same, length_factor x
+#   runs_<boundary>/..., check_<boundary>/...  the same for a boundary with its own run keys
+#                                        (phase_boundaries.<boundary>.run, e.g. theta_acc's length)
 #   searches/<geometry>_seed<s>/bog<b>/<theta_start|theta_acc>.json  a search's final state
 #   boundaries.csv/.md, boundary_searches.csv, boundary_runs.csv, boundary_check.csv,
 #   onset_comparison.csv/.md, phase_boundaries.{pdf,png,data.csv}
@@ -49,8 +51,9 @@ rule boundary_packing:
 
 
 rule boundary_simulate:
-    """One run of a search (stage runs) or of the check (stage check, longer), from rest, with
-    the campaign's simulation script."""
+    """One run of a search (stage runs, or runs_<boundary> for a boundary with its own run keys)
+    or of the check (stage check / check_<boundary>, longer), from rest, with the campaign's
+    simulation script."""
     input:
         packing=lambda wc: boundary_packing(wc.seed),
         start=[],
@@ -59,13 +62,13 @@ rule boundary_simulate:
     params:
         run=lambda wc: boundary_physics(wc.theta, wc.bog, wc.stage),
         io=lambda wc: types.SimpleNamespace(
-            checkpoint_every=int(merge_config(P["run"], _need_pb()["run"])["checkpoint_every"])),
+            checkpoint_every=int(stage_run_section(wc.stage)["checkpoint_every"])),
         geometry=lambda wc: boundary_geometry(wc.seed),
     log:
         f"{BRES}/logs/{{stage}}/{{geometry}}_seed{{seed}}_bog{{bog}}_theta{{theta}}.log",
     benchmark:
         f"{BRES}/benchmarks/{{stage}}/{{geometry}}_seed{{seed}}_bog{{bog}}_theta{{theta}}.tsv"
-    threads: lambda wc: int(merge_config(P["run"], _need_pb()["run"])["solver"].get("threads", 1))
+    threads: lambda wc: int(stage_run_section(wc.stage)["solver"].get("threads", 1))
     resources:
         runtime=_boundary_sim_runtime,
         mem_mb=lambda wc, attempt: _capped(2000, P["resources"]["mem_mb"], attempt),
@@ -97,8 +100,8 @@ checkpoint boundary_search:
     output:
         f"{BRES}/searches/{{geometry}}_seed{{seed}}/bog{{bog}}/{{boundary}}.json",
     params:
-        theta_range=lambda wc: _need_pb()["theta_range"],
-        tolerance=lambda wc: _need_pb()["tolerance"],
+        theta_range=lambda wc: _need_pb()["by"][wc.boundary]["theta_range"],
+        tolerance=lambda wc: _need_pb()["by"][wc.boundary]["tolerance"],
     log:
         f"{BRES}/logs/search/{{geometry}}_seed{{seed}}_bog{{bog}}_{{boundary}}.log",
     conda:
@@ -211,7 +214,7 @@ rule phase_boundaries_comparison:
 
 
 wildcard_constraints:
-    stage="runs|check",
+    stage="|".join(STAGES),
     seed="[0-9]+",
     bog="[0-9]+(\.[0-9]+)?",
     theta="[0-9]+\.[0-9]{3}",

@@ -97,6 +97,24 @@ $defs:
       - {$ref: "#/$defs/run_fields"}
       - required: [dt, n_steps, record_every, checkpoint_every]
 
+  boundary_settings:
+    description: >-
+      settings of one boundary's searches that differ from the phase_boundaries section's: its
+      own angle range, tolerance, or run keys (over the section's run). A boundary with its own
+      run keys makes its own runs (results/<preset>/boundaries/runs_<boundary>/...); without,
+      the two searches share the runs they both make. theta_acc needs runs long enough that a
+      developing flow is not called accelerating (docs/phase-boundaries.md)
+    type: object
+    additionalProperties: false
+    properties:
+      theta_range:
+        type: array
+        minItems: 2
+        maxItems: 2
+        items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 90}
+      tolerance_deg: {type: number, minimum: 0.01}
+      run: {$ref: "#/$defs/run_fields"}
+
   run_fields:
     type: object
     additionalProperties: false
@@ -252,6 +270,8 @@ $defs:
           keys of the preset's run section that differ for the searches' runs (merged into it),
           e.g. {n_steps: 54000, regime: {min_time_star: 20}} for the run length
         $ref: "#/$defs/run_fields"
+      theta_start: {$ref: "#/$defs/boundary_settings"}
+      theta_acc: {$ref: "#/$defs/boundary_settings"}
       mu_s:
         description: >-
           mu_s of the continuum model's onset: onset (tan theta_start at Bo_g = 0 of the same

@@ -1,10 +1,11 @@
 """Snakemake adapter: does a bracket end keep its class when its run is made longer?
 
-For every converged search of the check's Bo_g and seeds, the two runs that end its bracket (the
-highest angle below the boundary, the lowest above) were rerun to length_factor x n_steps
-without early stops (a pile that stopped early as no flow must still be at rest at the end, an
-accelerating flow must still accelerate, a steady one stay steady). One row per bracket end: the class
-(below/above the boundary) of the run and of the longer one, and whether it is the same.
+For every search of the check's Bo_g and seeds, the runs its result rests on
+(chuteflow.boundaries.check_ends: both ends of a converged bracket, the range end of a one-sided
+one) were rerun to length_factor x n_steps without early stops (a pile that stopped early as no
+flow must still be at rest at the end, an accelerating flow must still accelerate, a steady one
+stay steady). One row per end: the class (below/above the boundary) of the run and of the longer
+one, and whether it is the same.
 """
 import json
 import sys
@@ -13,7 +14,7 @@ sys.stdout = sys.stderr = open(snakemake.log[0], "w", buffering=1)  # noqa: F821
 
 import pandas as pd  # noqa: E402
 
-from chuteflow.boundaries import angle_label, side  # noqa: E402
+from chuteflow.boundaries import angle_label, check_ends, side  # noqa: E402
 
 sm = snakemake  # noqa: F821
 reg = {}
@@ -25,13 +26,15 @@ rows = []
 for path in sm.input.searches:
     with open(path) as fh:
         s = json.load(fh)
-    if s["status"] != "converged":
+    ends = check_ends(s["status"], s["lo"], s["hi"])
+    if not ends:
         rows.append(dict(Bo_g=s["bog"], seed=s["seed"], boundary=s["boundary"], end="",
                          theta_deg=float("nan"), note=f"not checked: {s['status']}"))
         continue
-    for end, theta in (("below", s["lo"]), ("above", s["hi"])):
+    stages = sm.params.pb["by"][s["boundary"]]["stages"]
+    for end, theta in ends:
         key = (s["seed"], s["bog"], angle_label(theta))
-        short, long = reg[("runs", *key)], reg[("check", *key)]
+        short, long = reg[(stages["runs"], *key)], reg[(stages["check"], *key)]
         a, b = side(short["regime"], s["boundary"]), side(long["regime"], s["boundary"])
         rows.append(dict(Bo_g=s["bog"], seed=s["seed"], boundary=s["boundary"], end=end,
                          theta_deg=theta, regime=short["regime"],
@@ -39,7 +42,8 @@ for path in sm.input.searches:
                          regime_long=long["regime"], t_end_star_long=long["t_end_star"],
                          V_end_star_long=long["V_end_star"], side=a, side_long=b,
                          same=(a == b == end), stop_reason=short["stop_reason"],
-                         stop_reason_long=long["stop_reason"], note=""))
+                         stop_reason_long=long["stop_reason"],
+                         note="" if s["status"] == "converged" else s["status"]))
 df = pd.DataFrame(rows)
 df.to_csv(sm.output[0], index=False)
 print(df.to_string(index=False))

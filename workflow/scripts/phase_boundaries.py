@@ -28,11 +28,12 @@ for path in sm.input.searches:
     with open(path) as fh:
         searches.append(json.load(fh))
 
-# one row per run (a run that both searches made appears once)
+# one row per run (a run that both searches made appears once; a boundary with its own run keys
+# makes its own runs, which may share an angle with the other's)
 runs = {}
 for s in searches:
     for r in s["runs"]:
-        key = (s["bog"], s["seed"], r["theta_deg"])
+        key = (s["bog"], s["seed"], r["theta_deg"], r["run"])
         row = runs.setdefault(key, dict(Bo_g=s["bog"], seed=s["seed"], theta_deg=r["theta_deg"],
                                         regime=r["regime"], searches=[],
                                         t_end_star=r["t_end_star"], V_end_star=r["V_end_star"],
@@ -81,12 +82,13 @@ for bog in sorted(st["Bo_g"].unique()):
         if not len(sel):  # a boundary the section does not search (phase_boundaries.boundaries)
             row.update({k: np.nan, f"{k}_std": np.nan, f"{k}_min": np.nan, f"{k}_max": np.nan,
                         f"{k}_half_width": np.nan, f"{k}_n": "0/0",
-                        f"{k}_status": "not searched"})
+                        f"{k}_status": "not searched", f"{k}_bound": ""})
             continue
         s = sel.iloc[0]
         row.update({k: s["mean"], f"{k}_std": s["std"], f"{k}_min": s["min"],
                     f"{k}_max": s["max"], f"{k}_half_width": s["half_width"],
-                    f"{k}_n": f"{s['n_converged']}/{s['n_real']}", f"{k}_status": s["statuses"]})
+                    f"{k}_n": f"{s['n_converged']}/{s['n_real']}", f"{k}_status": s["statuses"],
+                    f"{k}_bound": B.one_sided_bound(s["statuses"], s["lo_max"], s["hi_min"])})
     row["steady_width"] = row["theta_acc"] - row["theta_start"]
     here = st[st["Bo_g"] == bog]
     row["mu_s"] = float(here["mu_s"].mean())
@@ -118,25 +120,35 @@ table.to_csv(sm.output.table, index=False)
 st.to_csv(sm.output.searches, index=False)
 run_table.to_csv(sm.output.runs, index=False)
 
-def fmt(v, s=None):
+def fmt(v, s=None, bound=""):
     if not np.isfinite(v):
-        return "–"
+        return bound or "–"
     return f"{v:.3f}" + (f" ± {s:.3f}" if s is not None and np.isfinite(s) else "")
+
+
+def searched_range(k):
+    by = pb["by"][k]
+    own = by["stages"]["runs"]
+    return (f"{k} in [{by['theta_range'][0]:g}, {by['theta_range'][1]:g}] deg to "
+            f"{by['tolerance']:g} deg" + (f" (its own runs, {own}/)" if own != "runs" else ""))
 
 
 lines = [f"# Phase boundaries, preset {sm.params.preset}", "",
          f"Geometry `{pb['geometry']}` (H ≈ {np.nanmean(st['H_over_d']):.1f} d), "
-         f"theta in [{pb['theta_range'][0]:g}, {pb['theta_range'][1]:g}] deg, bisection to "
-         f"{pb['tolerance']:g} deg, packing seeds {', '.join(map(str, pb['seeds']))}, "
+         + "; ".join(searched_range(k) for k in pb["boundaries"]) + "; "
+         f"packing seeds {', '.join(map(str, pb['seeds']))}, "
          f"e = {pb['e']:g}. Angles in degrees: mean ± std over the realisations that converged "
-         f"(n = converged/realisations); every run behind them is in boundary_runs.csv.", "",
+         f"(n = converged/realisations; > or < a bound where every realisation's search ended "
+         f"one-sided at the range's end); every run behind them is in boundary_runs.csv.", "",
          "| Bo_g | theta_start | n | theta_acc | n | steady width | k_onset | "
          + " | ".join(f"model theta_start, paper k_{n[2:]} = {k:g}"
                       for n, k in sm.params.paper_k.items()) + " |",
          "|---:|---:|---:|---:|---:|---:|---:|" + "---:|" * len(sm.params.paper_k)]
 for d in table.to_dict("records"):
-    lines.append(f"| {d['Bo_g']:g} | {fmt(d['theta_start'], d['theta_start_std'])} | "
-                 f"{d['theta_start_n']} | {fmt(d['theta_acc'], d['theta_acc_std'])} | "
+    lines.append(f"| {d['Bo_g']:g} | "
+                 f"{fmt(d['theta_start'], d['theta_start_std'], d['theta_start_bound'])} | "
+                 f"{d['theta_start_n']} | "
+                 f"{fmt(d['theta_acc'], d['theta_acc_std'], d['theta_acc_bound'])} | "
                  f"{d['theta_acc_n']} | {fmt(d['steady_width'])} | "
                  f"{fmt(d['k_onset'], d['k_onset_std'])} | "
                  + " | ".join(fmt(d[f"theta_start_model_{n[2:]}"]) for n in sm.params.paper_k)

@@ -44,6 +44,13 @@ def plot(table, runs, paper_k=None, routes=("umax", "Hc_0.01", "rumpf_Zc"), **_)
     for k, st in BOUNDARY_STYLE.items():
         if k not in table:
             continue
+        bound = table.get(f"{k}_bound", pd.Series([""] * len(table))).fillna("").astype(str)
+        for side, mark in ((">", 5), ("<", 4)):  # one-sided: the range's end
+            sel = bound.str.startswith(side)
+            if sel.any():
+                ax.plot([float(v[1:]) for v in bound[sel]], table.loc[sel, "Bo_g"], ls="none",
+                        marker=mark, ms=6, mfc="none", mec=st["color"],
+                        label=f"{st['label']} {side} the searched range")
         ok = np.isfinite(table[k].to_numpy(float))
         t = table[ok]
         if not len(t):
