@@ -301,6 +301,11 @@ def test_linear_slopes_refuse_too_few_or_collinear_runs():
         fits.linear_slopes([1.0, 2.0, 3.0], np.c_[[0, 1, 2.0], [3, 1, 2.0]])
     with pytest.raises(ValueError, match="independently"):
         fits.linear_slopes([1.0, 2.0, 3.0, 4.0], np.c_[[0, 1, 2, 3.0], [0, 2, 4, 6.0]])
+    # no run at all (a campaign with nothing steady yet): the same message, not a shape error
+    with pytest.raises(ValueError, match="needs >= 4 runs, got 0"):
+        fits.linear_slopes(np.empty(0), np.empty((0, 2)))
+    with pytest.raises(ValueError, match="needs >= 3 runs, got 0"):
+        fits.linear_slopes(np.empty(0), np.empty(0))
 
 
 def test_trend_table_verdicts_on_synthetic_runs():

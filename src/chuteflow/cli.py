@@ -325,6 +325,34 @@ def cmd_rerun_check(args) -> int:
     return 0 if out["equal"] else 1
 
 
+def cmd_readme_results(args) -> int:
+    """The README's paper-scale block rewritten from a published campaign's tables
+    (chuteflow.publish.readme_results); with --check, only say whether it is up to date."""
+    from .publish import readme_results
+
+    for name, path in (("--readme", args.readme),
+                       ("--published", os.path.join(args.published, "tables"))):
+        if not os.path.exists(path):
+            raise ConfigError(f"invalid parameter '{name}': {path} does not exist")
+    with open(args.readme, encoding="utf-8") as fh:
+        old = fh.read()
+    try:
+        new = readme_results(old, args.published)
+    except ValueError as exc:
+        raise ConfigError(f"invalid parameter '--readme': {exc}") from None
+    if args.check:
+        print(f"{args.readme}: the paper-scale block is "
+              + ("up to date" if new == old else f"out of date with {args.published}"))
+        return 0 if new == old else 1
+    if new != old:
+        tmp = args.readme + ".tmp"
+        with open(tmp, "w", encoding="utf-8") as fh:
+            fh.write(new)
+        os.replace(tmp, args.readme)
+    print(f"{args.readme}: paper-scale block {'rewritten' if new != old else 'unchanged'}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="chuteflow", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -398,6 +426,15 @@ def build_parser() -> argparse.ArgumentParser:
     rc.add_argument("--threads", type=int, default=1, help="numba threads (no result depends "
                     "on them)")
     rc.set_defaults(func=cmd_rerun_check)
+
+    rr = sub.add_parser("readme-results", help="rewrite the README's paper-scale results "
+                        "from a published campaign's tables")
+    rr.add_argument("--published", default="published/paper",
+                    help="the published campaign (default: published/paper)")
+    rr.add_argument("--readme", default="README.md", help="the README (default: README.md)")
+    rr.add_argument("--check", action="store_true",
+                    help="only check: exit 1 if the block is out of date")
+    rr.set_defaults(func=cmd_readme_results)
     return p
 
 

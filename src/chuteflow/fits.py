@@ -440,7 +440,7 @@ def linear_slopes(y, X):
     ValueError naming what is missing.
     """
     y, X = np.asarray(y, float), np.asarray(X, float)
-    X = X.reshape(len(y), -1)
+    X = X.reshape(len(y), 1 if X.ndim == 1 else X.shape[1])  # (n, p), n = 0 included
     ok = np.isfinite(y) & np.all(np.isfinite(X), axis=1)
     y, X = y[ok], X[ok]
     n, p = X.shape

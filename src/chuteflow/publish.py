@@ -53,8 +53,8 @@ from .analysis.health import run_health
 from .provenance import frame_digests, machine, read_progress
 
 __all__ = ["RUN_TABLES", "run_status", "publish_run", "publish_campaign", "published_runs",
-           "campaign_summary",
-           "unpack_table", "verify_digests"]
+           "campaign_summary", "publish_results", "rerun_check", "results_summary",
+           "readme_results", "unpack_table", "verify_digests"]
 
 #: the per-run tables of the workflow's analyse rule (workflow/rules/common.smk, RUN_TABLES)
 RUN_TABLES = ("scalars", "profiles", "correlation", "eta_pdf", "timeseries", "snapshot")
@@ -452,3 +452,77 @@ def publish_results(results, dest, *, preset: str, selection_note: str = "",
     os.replace(tmp, readme)
     written.append(readme)
     return written
+
+
+# --- the README's paper-scale table -----------------------------------------------------------
+#: the markers of the README block that :func:`readme_results` writes (nothing between them is
+#: edited by hand: tests/test_docs.py checks the block against the published tables)
+README_BEGIN = ("<!-- begin paper-scale results: written by `chuteflow readme-results` from "
+                "published/paper; do not edit -->")
+README_END = "<!-- end paper-scale results -->"
+
+#: the comparison table's quantities, as the README names them (chuteflow.fits' keys)
+_QUANTITY_LABEL = {
+    "mu0": "μ0 of μ(I) (Fig. 9b)", "dmu_over_I0": "Δμ/I0 of μ(I) (Fig. 9b)",
+    "k_umax": "k = τ_c/(F_c/d) from u_max (Sec. V B)",
+    "k_Hc_0.01": "k from H_c, cutoff 0.01 (eq. 18)",
+    "k_Hc_0.007": "k from H_c, cutoff 0.007 (eq. 18)",
+    "k_Hc_0.005": "k from H_c, cutoff 0.005 (eq. 18)",
+    "k_rumpf_Z": "Rumpf's k with Z (eq. 19)", "k_rumpf_Zc": "Rumpf's k with Z_c (eq. 19)",
+    "lambda_slip": "λ_slip/d (Sec. V E)",
+}
+
+
+def _sig(x: float, err: float) -> str:
+    """x ± err with err to 2 significant digits and x to the same decimal."""
+    if not (np.isfinite(x) and np.isfinite(err)) or err <= 0:
+        return f"{x:.4g}"
+    dec = max(0, 1 - int(np.floor(np.log10(err))))
+    return f"{x:.{dec}f} ± {err:.{dec}f}"
+
+
+def results_summary(published) -> str:
+    """The paper-scale results as markdown, from a published campaign's tables
+    (``published``/tables/paper_comparison.csv and trends.csv, campaign.csv): one table of the
+    paper's numbers against chuteflow's (± 1σ, runs used, within 2σ), one of the trends' signs.
+    What cannot be fitted yet says why (the fit's own note)."""
+    published = Path(published)
+    comp = pd.read_csv(published / "tables" / "paper_comparison.csv")
+    trends = pd.read_csv(published / "tables" / "trends.csv")
+    campaign = pd.read_csv(published / "campaign.csv")
+    n_done = int((campaign["status"] == "done").sum())
+    n_runs = len(pd.read_csv(published / "tables" / "runs.csv"))
+    where = f"{published.resolve().parent.name}/{published.resolve().name}"  # published/<preset>
+    lines = [f"chuteflow on the paper's own box (80 d, H ≈ 64 d, 5280 grains): "
+             f"**{n_done} of the campaign's {len(campaign)} runs ended** and published, "
+             f"{n_runs} in the tables below ({where}/RESULTS.md). A fit that "
+             f"its runs cannot support yet says why.", "",
+             "| quantity | the paper | chuteflow, paper campaign (± 1σ) | runs | within 2σ |",
+             "|---|---:|---:|---:|---|"]
+    for r in comp.itertuples():
+        label = _QUANTITY_LABEL.get(r.quantity, r.quantity)
+        measured = pd.to_numeric(pd.Series([r.measured, r.uncertainty]), errors="coerce")
+        if np.isfinite(measured[0]):
+            value, agree = _sig(measured[0], measured[1]), str(r.agree)
+        else:
+            value, agree = str(r.note).replace("|", "/"), "–"
+        lines.append(f"| {label} | {r.paper_reported:g} | {value} | {int(r.n)} | {agree} |")
+    lines += ["", "| trend (Secs. IV–V) | the paper's sign | slope ± 1σ | runs | verdict |",
+              "|---|---:|---:|---:|---|"]
+    for r in trends.itertuples():
+        slope = pd.to_numeric(pd.Series([r.slope, r.slope_err]), errors="coerce")
+        value = _sig(slope[0], slope[1]) if np.isfinite(slope[0]) else "–"
+        sign = "+" if r.paper_sign > 0 else "−"
+        lines.append(f"| {r.description} | {sign} | {value} | {int(r.n)} | "
+                     f"{str(r.verdict).replace('|', '/')} |")
+    return "\n".join(lines) + "\n"
+
+
+def readme_results(readme_text: str, published) -> str:
+    """``readme_text`` with the block between README_BEGIN and README_END replaced by
+    :func:`results_summary` of ``published``. ValueError if the markers are missing."""
+    i, j = readme_text.find(README_BEGIN), readme_text.find(README_END)
+    if i < 0 or j < i:
+        raise ValueError(f"the README has no block {README_BEGIN!r} ... {README_END!r}")
+    return (readme_text[:i + len(README_BEGIN)] + "\n" + results_summary(published)
+            + readme_text[j:])

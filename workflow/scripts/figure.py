@@ -2,6 +2,7 @@
 config's figures section, save it in each of its formats, and write its source data beside it
 (chuteflow.figures.source_data: the numbers every panel shows)."""
 import importlib
+import os
 import sys
 
 sys.stdout = sys.stderr = open(snakemake.log[0], "w", buffering=1)  # noqa: F821
@@ -36,6 +37,12 @@ with open(sm.params.caption) as fh:
     caption = " ".join(fh.read().split())
 files = [v for k, v in sm.input.items() if k not in ("code", "style_file")]
 flat = [f for v in files for f in ([v] if isinstance(v, str) else v)]
+# the inputs relative to results/<preset>/ (the data file's folder's parent): the same data gives
+# the same file wherever the results folder is (the published figure data are compared byte for
+# byte)
+base = os.path.abspath(os.path.dirname(os.path.dirname(sm.output.data)))
+flat = [os.path.relpath(os.path.abspath(f), base) if os.path.abspath(f).startswith(base + os.sep)
+        else f for f in flat]
 source_data.write(fig, sm.output.data, {
     "figure": f"Fig. {int(sm.params.number)} ({sm.params.module})",
     "caption": caption,
