@@ -237,6 +237,14 @@ def test_the_figure_shows_the_table_the_model_and_the_paper_points():
     style.plt.close(fig)
     mark = db[db.series == f"{figmod.BOUNDARY_STYLE['theta_acc']['label']} > the searched range"]
     assert list(zip(mark["x"], mark["y"])) == [(35.0, 7.5)]
+    # a run made for theta_start alone is drawn as "flows", not by its steady/accelerating class
+    runs2 = runs.assign(searches=["theta_start theta_acc", "theta_start", "theta_acc"],
+                        regime=["no_flow", "accelerating", "accelerating"])
+    fig = figmod.plot(table, runs2)
+    d2 = source_data.figure_data(fig)
+    style.plt.close(fig)
+    assert list(d2[d2.series.str.startswith("run: flows")]["x"]) == [25.0]
+    assert list(d2[d2.series == "run: accelerating"]["x"]) == [35.0]
     eb = d[d.kind == "errorbar"]
     for k in ("theta_start", "theta_acc"):
         pts = eb[eb.series == figmod.BOUNDARY_STYLE[k]["label"]].sort_values("y")

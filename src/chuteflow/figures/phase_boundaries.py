@@ -36,11 +36,20 @@ def plot(table, runs, paper_k=None, routes=("umax", "Hc_0.01", "rumpf_Zc"), **_)
     from chuteflow.boundaries import onset_angle
 
     fig, (ax,) = style.figure("double", 3.2)
+    # a run made for theta_start alone (where theta_acc has its own, longer runs) tells only
+    # whether the pile flows: steady or accelerating at its length is not theta_acc's class
+    start_only = (runs["searches"].astype(str) == "theta_start") if "searches" in runs else (
+        pd.Series(False, index=runs.index))
+    flows = start_only & runs["regime"].isin(["steady", "accelerating"])
     for reg, st in style.REGIME_STYLE.items():
-        s = runs[runs["regime"] == reg]
+        s = runs[(runs["regime"] == reg) & ~flows]
         if len(s):
             ax.plot(s["theta_deg"], s["Bo_g"], ls="none", alpha=0.35, ms=2.5,
                     **dict(st, label=f"run: {st['label']}"))
+    if flows.any():
+        ax.plot(runs.loc[flows, "theta_deg"], runs.loc[flows, "Bo_g"], ls="none", alpha=0.35,
+                ms=2.5, marker="o", mfc="none", color="tab:blue",
+                label=r"run: flows ($\theta_\mathrm{start}$'s run)")
     for k, st in BOUNDARY_STYLE.items():
         if k not in table:
             continue
