@@ -95,3 +95,37 @@ def test_read_progress_refuses_a_gap(tmp_path):
     log.write_text("\n".join([lines[0], lines[2]]) + "\n")  # 50000-60000 right after the start
     with pytest.raises(ValueError, match="previous mark is step 0"):
         read_progress(log)
+
+
+def test_read_progress_reads_a_history_then_the_last_log_as_one(tmp_path):
+    """A run's jobs: the first job's log (kept in the history), the resumed job's log; read in
+    turn they give the intervals of the whole log, and a lost line between them is refused."""
+    lines = LOG.splitlines()
+    whole, first, second = tmp_path / "whole.log", tmp_path / "x.log.history", tmp_path / "x.log"
+    whole.write_text(LOG)
+    first.write_text("\n".join(lines[:3]) + "\n")
+    second.write_text("\n".join(lines[3:]) + "\n")
+    assert read_progress([first, second]) == read_progress(whole)
+    first.write_text(lines[0] + "\n")
+    second.write_text(lines[2] + "\n")  # the 50000 line lost: 50000-60000 right after the start
+    with pytest.raises(ValueError, match="previous mark is step 0"):
+        read_progress([first, second])
+
+
+def test_the_cost_reads_the_history_and_says_what_it_covers(tmp_path):
+    from chuteflow.publish import progress_logs
+    logs = tmp_path / "logs" / "simulate"
+    logs.mkdir(parents=True)
+    lines = LOG.splitlines()
+    log = logs / "x.log"
+    # a job that wrote no history: the log alone
+    log.write_text("\n".join(lines[3:]) + "\n")
+    assert progress_logs(tmp_path, "x") == [log]
+    # a history of the earlier job, the last job not in it: both, history first
+    hist = logs / "x.log.history"
+    hist.write_text("\n".join(lines[:3]) + "\n")
+    assert progress_logs(tmp_path, "x") == [hist, log]
+    # the last job teed into the history too: the history alone
+    hist.write_text(LOG)
+    assert progress_logs(tmp_path, "x") == [hist]
+    assert progress_logs(tmp_path, "missing") == []

@@ -530,7 +530,12 @@ def test_publish_writes_every_run_with_its_provenance(published_smoke):
         steps = [d["step"] for d in prov["digests"]]
         assert steps[-1] == prov["n_steps_done"] and all(s % 1000 == 0 for s in steps[:-1])
         assert prov["cost"]["stepping_wall_s"] > 0 and prov["cost"]["sweeps_per_step"] >= 2
+        # the simulate job teed its log into the run's history, which covers every step
+        assert (wd / "results" / "smoke" / "logs" / "simulate" / f"{rid}.log.history").exists()
+        assert prov["cost"]["steps_logged"] == prov["n_steps_done"]
+        assert prov["cost"]["cost_note"] == ""
         assert not list((pub / "runs" / rid).glob("*.h5"))
+    assert list(campaign["steps_logged"]) == list(campaign["n_steps_done"])
 
 
 def test_regeneration_from_published_tables_runs_no_simulation(published_smoke):

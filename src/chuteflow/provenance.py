@@ -11,6 +11,7 @@ the checkpoint steps (multiples of ``checkpoint_every``) and at its last frame.
 from __future__ import annotations
 
 import hashlib
+import os
 import re
 import platform
 from pathlib import Path
@@ -82,32 +83,40 @@ _PROGRESS = re.compile(
     r"(\d+) steps$")
 
 
+def _log_lines(paths):
+    for path in paths:
+        with open(path) as f:
+            yield from f
+
+
 def read_progress(log_path) -> list[dict]:
-    """The progress lines of a simulate log, one dict per logged interval: ``log_time_from``,
+    """The progress lines of a simulate log (a path, or several read in turn as one: a run's
+    log history, then its last log), one dict per logged interval: ``log_time_from``,
     ``log_time`` (the clock at the interval's start and end, 'YYYY-mm-dd HH:MM:SS'),
     ``step_from``, ``step_to``, ``steps``, ``ms_per_step`` (wall ms per step over the interval),
     ``sweeps_per_step``, ``t_star`` (√(H/g)) and ``v_star`` (√(g d)) at its end. A line that
     does not continue from the previous mark (the run's start or a resume) is a ValueError
     naming the log. Other lines (the summary, a discarded checkpoint) are skipped."""
+    paths = [log_path] if isinstance(log_path, (str, os.PathLike)) else list(log_path)
+    name = ", ".join(str(p) for p in paths)
     out, last, last_time = [], None, None
-    with open(log_path) as f:
-        for line in f:
-            line = line.rstrip("\n")
-            m = _START.match(line)
-            if m:
-                last, last_time = int(m.group(2) or 0), m.group(1)
-                continue
-            m = _PROGRESS.match(line)
-            if not m:
-                continue
-            step, done = int(m.group(2)), int(m.group(8))
-            start = step - done
-            if last is not None and last != start:
-                raise ValueError(f"{log_path}: the line at step {step} covers {done} steps, "
-                                 f"but the previous mark is step {last}")
-            out.append(dict(log_time_from=last_time, log_time=m.group(1), step_from=start,
-                            step_to=step, steps=done, ms_per_step=float(m.group(7)),
-                            sweeps_per_step=float(m.group(6)), t_star=float(m.group(4)),
-                            v_star=float(m.group(5))))
-            last, last_time = step, m.group(1)
+    for line in _log_lines(paths):
+        line = line.rstrip("\n")
+        m = _START.match(line)
+        if m:
+            last, last_time = int(m.group(2) or 0), m.group(1)
+            continue
+        m = _PROGRESS.match(line)
+        if not m:
+            continue
+        step, done = int(m.group(2)), int(m.group(8))
+        start = step - done
+        if last is not None and last != start:
+            raise ValueError(f"{name}: the line at step {step} covers {done} steps, "
+                             f"but the previous mark is step {last}")
+        out.append(dict(log_time_from=last_time, log_time=m.group(1), step_from=start,
+                        step_to=step, steps=done, ms_per_step=float(m.group(7)),
+                        sweeps_per_step=float(m.group(6)), t_star=float(m.group(4)),
+                        v_star=float(m.group(5))))
+        last, last_time = step, m.group(1)
     return out

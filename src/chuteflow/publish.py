@@ -23,7 +23,10 @@ Layout::
 * ``regime``, ``regime_reason``, ``stop_reason``, ``n_steps_done``, ``unconverged_steps``;
 * ``health``: :func:`chuteflow.analysis.health.run_health` of the run file at the default
   thresholds (largest overlap / d, fraction of steps at the sweep cap, largest residual, fit);
-* ``cost``: ``stepping_wall_s`` (the simulate log's intervals, summed over every resume),
+* ``cost``: ``stepping_wall_s`` (the simulate log's intervals, summed over every resume: the
+  log history and the last log, :func:`progress_logs`), ``steps_logged`` (the steps those
+  intervals cover; below ``n_steps_done`` when an earlier job's log was not kept, which
+  ``cost_note`` then says),
   ``core_hours`` (stepping wall × threads), ``sweeps_per_step`` (mean of
   ``diagnostics/iterations``), ``contact_sweeps`` (Σ ``diagnostics/contact_visits``),
   ``ns_per_contact_sweep``, ``job_wall_s`` and ``job_cpu_s`` (the Snakemake benchmark of the
@@ -127,10 +130,28 @@ def _log_error(log: Path) -> str:
     return ""
 
 
+def progress_logs(results: Path, rid: str) -> list[Path]:
+    """The logs that record a run's progress, in order: its history (``<log>.history``: every
+    job of the run appends to it, since Snakemake removes a job's log before the job runs),
+    then its last log unless the history already holds it (a job that wrote no history)."""
+    log = Path(results) / "logs" / "simulate" / f"{rid}.log"
+    hist = log.with_name(log.name + ".history")
+    paths = [hist] if hist.exists() else []
+    if log.exists():
+        first = next((ln for ln in log.read_text().splitlines() if ln.strip()), None)
+        if not paths or first is None or first not in hist.read_text().splitlines():
+            paths.append(log)
+    return paths
+
+
 def _cost(run_dir: Path, results: Path, rid: str, attrs: dict, diag_iter, diag_visits) -> dict:
-    log = results / "logs" / "simulate" / f"{rid}.log"
-    intervals = read_progress(log) if log.exists() else []
+    intervals = read_progress(progress_logs(results, rid))
     stepping_s = sum(iv["ms_per_step"] * iv["steps"] / 1e3 for iv in intervals)
+    steps_done = int(attrs.get("n_steps_done", 0))
+    covered, reach = 0, 0  # the steps with a logged cost: the union of the intervals' steps
+    for a, b in sorted((iv["step_from"], iv["step_to"]) for iv in intervals):
+        covered += max(0, b - max(a, reach))
+        reach = max(reach, b)
     cfg = json.loads(attrs.get("config_json", "{}"))
     job = {}
     bench = results / "benchmarks" / "simulate" / f"{rid}.tsv"
@@ -148,7 +169,10 @@ def _cost(run_dir: Path, results: Path, rid: str, attrs: dict, diag_iter, diag_v
                 contact_sweeps=visits,
                 ns_per_contact_sweep=(1e9 * stepping_s / visits
                                       if visits and math.isfinite(visits) else float("nan")),
-                logged_intervals=len(intervals), **job)
+                logged_intervals=len(intervals), steps_logged=int(covered),
+                cost_note=("" if covered >= steps_done else
+                           f"cost of {covered} of the {steps_done} steps: the logs of the "
+                           f"run's earlier jobs were not kept"), **job)
 
 
 def publish_run(results, rid: str, dest, *, preset: str, commit: str | None) -> dict:
@@ -258,8 +282,14 @@ def campaign_summary(dest, table: pd.DataFrame, projected_hours: float | None = 
     lines = [f"# The campaign so far ({len(done)} of {len(table)} runs ended)", "",
              "| status | runs |", "|---|---:|"]
     lines += [f"| {k} | {int(v)} |" for k, v in counts.items()]
+    logged = pd.to_numeric(done["steps_logged"], errors="coerce")
+    steps = pd.to_numeric(done["n_steps_done"], errors="coerce")
+    partial = done[~(logged >= steps)]
     lines += ["", f"- core-hours of the ended runs (stepping, one thread each): "
-              f"{done['core_hours'].sum():.2f}",
+              f"{done['core_hours'].sum():.2f}, over {int(np.nansum(logged))} of their "
+              f"{int(np.nansum(steps))} steps"
+              + (f" (the logs of earlier jobs of {', '.join(partial['run_id'])} were not kept: "
+                 f"their cost is that of their last job)" if len(partial) else ""),
               f"- wall time in which they stepped (union of their logged intervals): "
               f"{_union_hours(spans):.2f} h",
               "- regimes: " + ", ".join(f"{k} {int(v)}" for k, v in
@@ -273,7 +303,8 @@ def campaign_summary(dest, table: pd.DataFrame, projected_hours: float | None = 
 
 CAMPAIGN_COLUMNS = ["run_id", "status", "status_reason", "regime", "stop_reason", "n_steps_done",
                     "t_star_end", "unconverged_steps", "fit", "largest_overlap_d",
-                    "capped_fraction", "largest_residual", "stepping_wall_s", "core_hours",
+                    "capped_fraction", "largest_residual", "stepping_wall_s", "steps_logged",
+                    "core_hours",
                     "sweeps_per_step", "ns_per_contact_sweep", "run_h5_bytes", "config_hash",
                     "chuteflow_commit"]
 
@@ -316,6 +347,7 @@ def publish_campaign(results, dest, run_ids, *, preset: str, commit: str | None 
                        **{k: prov.get("health", {}).get(k) for k in
                           ("fit", "largest_overlap_d", "capped_fraction", "largest_residual")},
                        stepping_wall_s=c["stepping_wall_s"], core_hours=c["core_hours"],
+                       steps_logged=c.get("steps_logged"),
                        sweeps_per_step=round(c["sweeps_per_step"], 2),
                        ns_per_contact_sweep=round(c["ns_per_contact_sweep"], 2),
                        run_h5_bytes=prov["run_h5"]["bytes"], config_hash=prov["config_hash"],
