@@ -80,6 +80,28 @@ def test_resume_after_interruption_is_bitwise_identical(reference_run, tiny_pack
 
 
 
+def test_the_stepping_cost_is_summed_over_the_jobs_that_made_the_steps(tiny_packing_file,
+                                                                       tmp_path):
+    """Each segment carries the wall time its steps took in the process that made it; the run
+    file's stepping_wall_s is their sum over every job (a kill and a resume included), within
+    the jobs' own elapsed time, and stepping_core_s weighs it by the thread count."""
+    import time
+    import h5py
+    out = tmp_path / "run.h5"
+    cfg = run_from_dict(RUN)
+    t0 = time.time()
+    assert Simulation(tiny_packing_file, cfg, out).run(stop_after_steps=250) is None
+    with h5py.File(tmp_path / "run.h5.parts" / "segment_00000.h5", "r") as f:
+        first = float(f.attrs["wall_s"])
+        assert first > 0 and int(f.attrs["threads"]) == 1
+    Simulation(tiny_packing_file, cfg, out).run()
+    elapsed = time.time() - t0
+    with h5py.File(out, "r") as f:
+        wall, core = float(f.attrs["stepping_wall_s"]), float(f.attrs["stepping_core_s"])
+    assert first < wall < elapsed
+    assert core == pytest.approx(wall)
+
+
 def test_the_progress_log_has_a_line_per_checkpoint_and_says_where_it_resumed(
         reference_run, tiny_packing_file, tmp_path):
     """log=: a line at the start, one per checkpoint with its step, t* and V (those of the run

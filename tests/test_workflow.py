@@ -514,6 +514,8 @@ def published_smoke(smoke, tmp_path_factory):
 def test_publish_writes_every_run_with_its_provenance(published_smoke):
     import json
 
+    import h5py
+
     from chuteflow.publish import verify_digests
 
     wd, _, pub, _ = published_smoke
@@ -530,8 +532,9 @@ def test_publish_writes_every_run_with_its_provenance(published_smoke):
         steps = [d["step"] for d in prov["digests"]]
         assert steps[-1] == prov["n_steps_done"] and all(s % 1000 == 0 for s in steps[:-1])
         assert prov["cost"]["stepping_wall_s"] > 0 and prov["cost"]["sweeps_per_step"] >= 2
-        # the simulate job teed its log into the run's history, which covers every step
-        assert (wd / "results" / "smoke" / "logs" / "simulate" / f"{rid}.log.history").exists()
+        # the run file records its own stepping cost, over every step it kept
+        with h5py.File(h5, "r") as f:
+            assert prov["cost"]["stepping_wall_s"] == round(float(f.attrs["stepping_wall_s"]), 1)
         assert prov["cost"]["steps_logged"] == prov["n_steps_done"]
         assert prov["cost"]["cost_note"] == ""
         assert not list((pub / "runs" / rid).glob("*.h5"))

@@ -23,10 +23,11 @@ Layout::
 * ``regime``, ``regime_reason``, ``stop_reason``, ``n_steps_done``, ``unconverged_steps``;
 * ``health``: :func:`chuteflow.analysis.health.run_health` of the run file at the default
   thresholds (largest overlap / d, fraction of steps at the sweep cap, largest residual, fit);
-* ``cost``: ``stepping_wall_s`` (the simulate log's intervals, summed over every resume: the
-  log history and the last log, :func:`progress_logs`), ``steps_logged`` (the steps those
-  intervals cover; below ``n_steps_done`` when an earlier job's log was not kept, which
-  ``cost_note`` then says),
+* ``cost``: ``stepping_wall_s`` (the run file's own, summed over the segments of every job
+  that made its steps; for a file made before segments carried it, the simulate log's
+  intervals over every resume: the log history and the last log, :func:`progress_logs`),
+  ``steps_logged`` (the steps that cost covers; below ``n_steps_done`` when an earlier job's
+  log was not kept, which ``cost_note`` then says),
   ``core_hours`` (stepping wall × threads), ``sweeps_per_step`` (mean of
   ``diagnostics/iterations``), ``contact_sweeps`` (Σ ``diagnostics/contact_visits``),
   ``ns_per_contact_sweep``, ``job_wall_s`` and ``job_cpu_s`` (the Snakemake benchmark of the
@@ -131,9 +132,10 @@ def _log_error(log: Path) -> str:
 
 
 def progress_logs(results: Path, rid: str) -> list[Path]:
-    """The logs that record a run's progress, in order: its history (``<log>.history``: every
-    job of the run appends to it, since Snakemake removes a job's log before the job runs),
-    then its last log unless the history already holds it (a job that wrote no history)."""
+    """The logs that record a run's progress, in order: its history (``<log>.history``, the
+    logs of its earlier jobs, kept by whoever restarts them: Snakemake removes a job's log
+    when the job runs again), then its last log unless the history already holds it. The cost
+    of a run file made before its segments carried their wall time rests on these."""
     log = Path(results) / "logs" / "simulate" / f"{rid}.log"
     hist = log.with_name(log.name + ".history")
     paths = [hist] if hist.exists() else []
@@ -146,12 +148,17 @@ def progress_logs(results: Path, rid: str) -> list[Path]:
 
 def _cost(run_dir: Path, results: Path, rid: str, attrs: dict, diag_iter, diag_visits) -> dict:
     intervals = read_progress(progress_logs(results, rid))
-    stepping_s = sum(iv["ms_per_step"] * iv["steps"] / 1e3 for iv in intervals)
     steps_done = int(attrs.get("n_steps_done", 0))
-    covered, reach = 0, 0  # the steps with a logged cost: the union of the intervals' steps
-    for a, b in sorted((iv["step_from"], iv["step_to"]) for iv in intervals):
-        covered += max(0, b - max(a, reach))
-        reach = max(reach, b)
+    recorded = float(attrs.get("stepping_wall_s", math.nan))
+    if math.isfinite(recorded):
+        # the run file's own record: each segment's wall time, over every job that made it
+        stepping_s, covered = recorded, steps_done
+    else:  # a file made before segments carried their wall time: the logs
+        stepping_s = sum(iv["ms_per_step"] * iv["steps"] / 1e3 for iv in intervals)
+        covered, reach = 0, 0  # the steps with a logged cost: the union of the intervals' steps
+        for a, b in sorted((iv["step_from"], iv["step_to"]) for iv in intervals):
+            covered += max(0, b - max(a, reach))
+            reach = max(reach, b)
     cfg = json.loads(attrs.get("config_json", "{}"))
     job = {}
     bench = results / "benchmarks" / "simulate" / f"{rid}.tsv"

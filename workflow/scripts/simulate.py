@@ -6,27 +6,7 @@ that run (chuteflow.engine.run.Simulation, start_from). The numba thread count i
 """
 import sys
 
-
-class _Tee:
-    """Write to the job's log and to the run's log history: Snakemake removes a job's log
-    before it runs, so a resumed run's earlier progress lines (its cost, chuteflow.publish)
-    live on in <log>.history, which no rule declares and each resume appends to."""
-
-    def __init__(self, *files):
-        self.files = files
-
-    def write(self, text):
-        for f in self.files:
-            f.write(text)
-        return len(text)
-
-    def flush(self):
-        for f in self.files:
-            f.flush()
-
-
-sys.stdout = sys.stderr = _Tee(open(snakemake.log[0], "a", buffering=1),  # noqa: F821
-                               open(snakemake.log[0] + ".history", "a", buffering=1))  # noqa: F821
+sys.stdout = sys.stderr = open(snakemake.log[0], "a", buffering=1)  # noqa: F821
 
 from chuteflow.config import geometry_from_dict, run_from_dict  # noqa: E402
 from chuteflow.engine.run import simulate  # noqa: E402

@@ -279,9 +279,14 @@ class Simulation:
         self._mean_v.append(float(np.mean(s.vx[:nf])) if nf else 0.0)
         self._t_rec.append(step * self.cfg.dt)
 
-    def _write_segment(self, index: int):
+    def _write_segment(self, index: int, wall_s: float):
+        """Segment ``index``: the frames, contacts and diagnostics since the last one, and
+        ``wall_s``, the wall time (s) its steps took in this process (its stepping cost; a
+        segment redone after a kill costs what its redoing took)."""
         path = os.path.join(self.parts, f"segment_{index:05d}.h5")
         with _atomic_h5(path) as f:
+            f.attrs["wall_s"] = float(wall_s)
+            f.attrs["threads"] = int(self.cfg.solver.threads)
             for k, v in self._frames.items():
                 f[f"frames/{k}"] = np.asarray(v)
             for k, v in self._contacts.items():
@@ -491,6 +496,7 @@ class Simulation:
                   + (f"resumed at step {step}" if step else "started")
                   + f" of {cfg.n_steps} ({self.scene.n_free} free grains)", file=log, flush=True)
         log_wall, log_step = time.time(), step
+        segment_wall = time.time()
         while step < cfg.n_steps and early is None:
             n = min(cfg.record_every - step % cfg.record_every, cfg.n_steps - step)
             self._diag.append(self.engine.step(n))
@@ -507,7 +513,8 @@ class Simulation:
             if step % cfg.checkpoint_every == 0 or last:
                 if log is not None:
                     log_wall, log_step = self._log_progress(log, step, log_wall, log_step)
-                self._write_segment(nseg)
+                self._write_segment(nseg, time.time() - segment_wall)
+                segment_wall = time.time()
                 nseg += 1
                 self._new_buffers()
                 self._write_checkpoint(step, nseg, early)
@@ -546,9 +553,11 @@ class Simulation:
     def _assemble(self, step, nseg, regime, reason, early, stop_reason, wall) -> RunSummary:
         frames = {k: [] for k in FRAME_FIELDS + ("time", "step")}
         contacts = {k: [] for k in CONTACT_FIELDS}
-        counts, diag = [], []
+        counts, diag, seg_wall, seg_threads = [], [], [], []
         for k in range(nseg):
             with h5py.File(os.path.join(self.parts, f"segment_{k:05d}.h5"), "r") as f:
+                seg_wall.append(float(f.attrs.get("wall_s", np.nan)))
+                seg_threads.append(int(f.attrs.get("threads", 0)))
                 for name in frames:
                     frames[name].append(f[f"frames/{name}"][()])
                 for name in contacts:
@@ -585,6 +594,11 @@ class Simulation:
             a["stopped_early"] = bool(early)
             a["stop_reason"] = stop_reason
             a["n_steps_done"] = step
+            # the stepping cost of the steps kept, over every job that made them: each segment's
+            # wall time (s) and thread count as the process that made it measured them (NaN / 0
+            # for a segment written before segments carried them)
+            a["stepping_wall_s"] = float(np.sum(seg_wall)) if seg_wall else 0.0
+            a["stepping_core_s"] = float(np.sum(np.asarray(seg_wall) * np.asarray(seg_threads)))
             a["unconverged_steps"] = int(np.sum(diag[:, 0] >= cfg.solver.max_iterations))
             # the numerical health (chuteflow.analysis.health, from the diagnostics below; the
             # analysis computes the same from them for files made before these attributes)
