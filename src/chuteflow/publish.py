@@ -495,7 +495,7 @@ def publish_results(results, dest, *, preset: str, selection_note: str = "",
 
 # --- the README's paper-scale table -----------------------------------------------------------
 #: the markers of the README block that :func:`readme_results` writes (nothing between them is
-#: edited by hand: tests/test_docs.py checks the block against the published tables)
+#: edited by hand: tests/test_readme_results.py checks the block against the published tables)
 README_BEGIN = ("<!-- begin paper-scale results: written by `chuteflow readme-results` from "
                 "published/paper; do not edit -->")
 README_END = "<!-- end paper-scale results -->"
@@ -528,6 +528,9 @@ def results_summary(published) -> str:
     published = Path(published)
     comp = pd.read_csv(published / "tables" / "paper_comparison.csv")
     trends = pd.read_csv(published / "tables" / "trends.csv")
+    for df, cols in ((comp, ("measured", "uncertainty")), (trends, ("slope", "slope_err"))):
+        for c in cols:  # "–" or empty where not fitted
+            df[c] = pd.to_numeric(df[c], errors="coerce")
     campaign = pd.read_csv(published / "campaign.csv")
     n_done = int((campaign["status"] == "done").sum())
     n_runs = len(pd.read_csv(published / "tables" / "runs.csv"))
@@ -540,17 +543,15 @@ def results_summary(published) -> str:
              "|---|---:|---:|---:|---|"]
     for r in comp.itertuples():
         label = _QUANTITY_LABEL.get(r.quantity, r.quantity)
-        measured = pd.to_numeric(pd.Series([r.measured, r.uncertainty]), errors="coerce")
-        if np.isfinite(measured[0]):
-            value, agree = _sig(measured[0], measured[1]), str(r.agree)
+        if np.isfinite(r.measured):
+            value, agree = _sig(r.measured, r.uncertainty), str(r.agree)
         else:
             value, agree = str(r.note).replace("|", "/"), "–"
         lines.append(f"| {label} | {r.paper_reported:g} | {value} | {int(r.n)} | {agree} |")
     lines += ["", "| trend (Secs. IV–V) | the paper's sign | slope ± 1σ | runs | verdict |",
               "|---|---:|---:|---:|---|"]
     for r in trends.itertuples():
-        slope = pd.to_numeric(pd.Series([r.slope, r.slope_err]), errors="coerce")
-        value = _sig(slope[0], slope[1]) if np.isfinite(slope[0]) else "–"
+        value = _sig(r.slope, r.slope_err) if np.isfinite(r.slope) else "–"
         sign = "+" if r.paper_sign > 0 else "−"
         lines.append(f"| {r.description} | {sign} | {value} | {int(r.n)} | "
                      f"{str(r.verdict).replace('|', '/')} |")

@@ -61,8 +61,8 @@ def _pb_setup(pb):
                      run=merge_config(base_run, own.get("run", {})),
                      stages=({kind: f"{kind}_{k}" for kind in ("runs", "check")} if own.get("run")
                              else dict(runs="runs", check="check")))
-    out = dict(boundaries=names, geometry=geo, theta_range=[lo, hi], tolerance=tol, bogs=bogs,
-               seeds=seeds, e=float(pb.get("e", 0.0)), run=base_run, by=by, mu_s=mu_s,
+    out = dict(boundaries=names, geometry=geo, bogs=bogs, seeds=seeds, e=float(pb.get("e", 0.0)),
+               run=base_run, by=by, mu_s=mu_s,
                check_bogs=cb, check_seeds=cs, check_factor=factor)
     for s in seeds:  # every packing and run configuration the searches can make, checked now
         _chuteflow_check(f"{_PBW}.seeds", geometry_from_dict,

@@ -53,7 +53,7 @@ def plot(table, runs, paper_k=None, routes=("umax", "Hc_0.01", "rumpf_Zc"), **_)
     for k, st in BOUNDARY_STYLE.items():
         if k not in table:
             continue
-        bound = table.get(f"{k}_bound", pd.Series([""] * len(table))).fillna("").astype(str)
+        bound = table.get(f"{k}_bound", pd.Series("", index=table.index)).fillna("").astype(str)
         for side, mark in ((">", 5), ("<", 4)):  # one-sided: the range's end
             sel = bound.str.startswith(side)
             if sel.any():
